@@ -1,0 +1,166 @@
+"""Bodies from the Anny parametric model (Z-up in Anny, converted to Bolt's Y-up frame)."""
+
+from __future__ import annotations
+
+import functools
+import os
+from typing import Mapping
+
+import numpy as np
+
+from ..model import Body, BoltInputError, Skeleton, limit_influences
+from .measurements import measure_body
+
+#: Anny phenotype parameters and their defaults (all in [0, 1]).  In Anny, gender 0 is male and
+#: 1 female; age 0 is a baby, 1/3 a child of about 11, 2/3 a young adult of 25, 1 an old adult.
+PHENOTYPE_DEFAULTS = {
+    "gender": 0.5, "age": 2.0 / 3.0, "muscle": 0.5, "weight": 0.5, "height": 0.5, "proportions": 0.5,
+}
+
+# Anny's frame: Z up, facing -Y.  Bolt's: Y up, facing +Z.  (x, y, z) -> (x, z, -y).
+_ANNY_TO_BOLT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+#: Bolt's landmark name -> Anny joint whose bind-pose origin marks it.
+LANDMARK_JOINTS = {
+    "pelvis": "root", "spine-low": "spine05", "spine-mid": "spine03", "chest": "spine01",
+    "neck": "neck01", "head": "head",
+    "shoulder.L": "upperarm01.L", "shoulder.R": "upperarm01.R",
+    "elbow.L": "lowerarm01.L", "elbow.R": "lowerarm01.R",
+    "wrist.L": "wrist.L", "wrist.R": "wrist.R",
+    "hip.L": "upperleg01.L", "hip.R": "upperleg01.R",
+    "knee.L": "lowerleg01.L", "knee.R": "lowerleg01.R",
+    "ankle.L": "foot.L", "ankle.R": "foot.R",
+}
+
+
+@functools.lru_cache(maxsize=1)
+def anny_model():
+    """The Anny model with every local change enabled, built once per process.
+
+    Anny itself caches the expensive construction on disk (``~/.cache/anny``, or
+    ``ANNY_CACHE_DIR``), so only the first process on a machine pays about a minute.
+    """
+    import torch  # noqa: F401  (Anny needs it; imported here so `import bolt` stays light)
+    import anny
+
+    return anny.Anny(local_changes="default")
+
+
+def phenotype_labels() -> list[str]:
+    return list(PHENOTYPE_DEFAULTS)
+
+
+def local_change_labels() -> list[str]:
+    return list(anny_model().local_change_labels)
+
+
+def _check_parameters(phenotype: Mapping[str, float], local_changes: Mapping[str, float]) -> None:
+    for key, value in phenotype.items():
+        if key not in PHENOTYPE_DEFAULTS:
+            raise BoltInputError(
+                f"unknown phenotype parameter {key!r}", element=f"phenotype {key}",
+                fix=f"use one of {', '.join(PHENOTYPE_DEFAULTS)}",
+            )
+        if not (isinstance(value, (int, float)) and 0.0 <= float(value) <= 1.0):
+            raise BoltInputError(
+                f"phenotype value {value!r} is outside [0, 1]", element=f"phenotype {key}",
+                fix="give a number between 0 and 1",
+            )
+    if local_changes:
+        labels = set(local_change_labels())
+        for key, value in local_changes.items():
+            if key not in labels:
+                close = sorted(label for label in labels if key.split("-")[0] in label)[:6]
+                raise BoltInputError(
+                    f"unknown local change {key!r}", element=f"local change {key}",
+                    fix=f"use an Anny local-change label{' such as ' + ', '.join(close) if close else ''}",
+                )
+            if not (isinstance(value, (int, float)) and -1.0 <= float(value) <= 1.0):
+                raise BoltInputError(
+                    f"local change value {value!r} is outside [-1, 1]", element=f"local change {key}",
+                    fix="give a number between -1 and 1",
+                )
+
+
+def make_body(
+    phenotype: Mapping[str, float] | None = None,
+    local_changes: Mapping[str, float] | None = None,
+    *,
+    name: str = "body",
+    max_influences: int = 8,
+) -> Body:
+    """A rigged body from Anny, in Bolt's frame (metres, +Y up, facing +Z, feet on y = 0).
+
+    Args:
+        phenotype: Anny phenotype values in [0, 1] (gender, age, muscle, weight, height,
+            proportions); missing keys take :data:`PHENOTYPE_DEFAULTS`.
+        local_changes: Anny local changes in [-1, 1], e.g. ``{"stomach-pregnant-incr": 1}``.
+        name: the body's name in reports.
+        max_influences: skin influences kept per vertex (Anny uses up to 9; Bolt keeps ≤ 8).
+
+    Returns:
+        A :class:`Body` with skeleton, skin weights, landmarks and measurements; its provenance
+        records the parameters.
+    """
+    import torch
+
+    phenotype = dict(phenotype or {})
+    local_changes = dict(local_changes or {})
+    _check_parameters(phenotype, local_changes)
+    values = {**PHENOTYPE_DEFAULTS, **{k: float(v) for k, v in phenotype.items()}}
+    model = anny_model()
+    with torch.no_grad():
+        out = model(
+            phenotype_kwargs=values,
+            local_changes_kwargs={k: float(v) for k, v in local_changes.items()} or None,
+        )
+    vertices = out["vertices"][0].double().cpu().numpy() @ _ANNY_TO_BOLT.T
+    bone_poses = out["bone_poses"][0].double().cpu().numpy()
+    faces = model.get_triangular_faces().cpu().numpy().astype(np.int64)
+
+    root = bone_poses[0, :3, 3] @ _ANNY_TO_BOLT.T
+    shift = np.array([-root[0], -vertices[:, 1].min(), -root[2]])
+    vertices = vertices + shift
+    to_bolt = np.eye(4)
+    to_bolt[:3, :3] = _ANNY_TO_BOLT
+    to_bolt[:3, 3] = shift
+    bind = to_bolt @ bone_poses
+
+    skeleton = Skeleton(
+        joint_names=tuple(model.bone_labels),
+        parents=np.asarray(model.bone_parents, dtype=np.int64),
+        bind_matrices=bind,
+    )
+    joints, weights = limit_influences(
+        model.vertex_bone_indices.cpu().numpy().astype(np.int64),
+        model.vertex_bone_weights.double().cpu().numpy(),
+        max_influences,
+    )
+    landmarks = {key: bind[skeleton.index(joint), :3, 3] for key, joint in LANDMARK_JOINTS.items()}
+    provenance = {
+        "model": "anny",
+        "anny_version": _anny_version(),
+        "phenotype": values,
+        "local_changes": local_changes,
+        "frame": "metres, +Y up, facing +Z, feet on y=0, root joint on x=z=0",
+    }
+    body = Body(
+        vertices=vertices, faces=faces, skeleton=skeleton, skin_joints=joints, skin_weights=weights,
+        landmarks=landmarks, provenance=provenance, name=name,
+    )
+    measurements, extra = measure_body(body)
+    return Body(
+        vertices=body.vertices, faces=body.faces, skeleton=skeleton, skin_joints=body.skin_joints,
+        skin_weights=body.skin_weights, landmarks={**body.landmarks, **extra},
+        measurements=measurements, provenance=provenance, name=name,
+    )
+
+
+def _anny_version() -> str:
+    import importlib.metadata
+
+    return importlib.metadata.version("anny")
+
+
+def anny_cache_dir() -> str:
+    return os.environ.get("ANNY_CACHE_DIR", os.path.expanduser("~/.cache/anny"))

@@ -1,0 +1,237 @@
+"""The ``bolt`` command.  Thin: parses options and calls the packages.
+
+Exit codes:
+    0  success
+    1  internal error (a bug: please report it with the traceback)
+    2  usage error (unknown command or option)
+    3  bad input (a file, a preset or a parameter Bolt refuses; the message says how to fix it)
+    4  output could not be written
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import click
+
+EXIT_OK, EXIT_INTERNAL, EXIT_USAGE, EXIT_INPUT, EXIT_OUTPUT = 0, 1, 2, 3, 4
+
+
+def _parse_pairs(values: tuple[str, ...], what: str) -> dict[str, float]:
+    out = {}
+    for item in values:
+        key, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[key.strip()] = float(value)
+        except ValueError:
+            raise click.UsageError(f"{what} {item!r} must look like key=value with a number") from None
+    return out
+
+
+class _BoltGroup(click.Group):
+    """Turns Bolt's typed errors into one-line messages and documented exit codes."""
+
+    def invoke(self, ctx):
+        from .model import BoltInputError
+
+        try:
+            return super().invoke(ctx)
+        except BoltInputError as err:
+            click.echo(f"bolt: error: {err}", err=True)
+            sys.exit(EXIT_INPUT)
+        except OSError as err:
+            click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
+            sys.exit(EXIT_OUTPUT)
+
+
+@click.group(cls=_BoltGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="bolt-cloth", prog_name="bolt")
+def main() -> None:
+    """Bolt clothes virtual characters at scale.
+
+    \b
+    Exit codes: 0 ok, 1 internal error, 2 usage error, 3 bad input, 4 output not written.
+    """
+    _quiet_warp()
+
+
+def _quiet_warp() -> None:
+    """Keep Warp's start-up banner and per-module load lines out of the command's output."""
+    import logging
+
+    import warp as wp
+
+    wp.config.log_level = logging.WARNING
+    wp.config.verbose = False
+
+
+@main.command()
+@click.argument("preset", required=False)
+@click.option("--list", "list_", is_flag=True, help="List the preset bodies and exit.")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), help="Output .glb (rigged) or .obj file.")
+@click.option("--phenotype", multiple=True, metavar="KEY=VALUE",
+              help="Anny phenotype value in [0, 1] (gender, age, muscle, weight, height, proportions); repeatable.")
+@click.option("--local-change", multiple=True, metavar="KEY=VALUE", help="Anny local change in [-1, 1]; repeatable.")
+@click.option("--influences", type=click.Choice(["4", "8"]), default="4", show_default=True,
+              help="Skin influences per vertex in the GLB.")
+@click.option("--png", type=click.Path(dir_okay=False, path_type=Path), help="Also write a front render.")
+def body(preset, list_, out, phenotype, local_change, influences, png):
+    """Make a body from a PRESET (or from --phenotype values) and write it."""
+    from .bodies import PRESETS
+
+    if list_:
+        width = max(len(n) for n in PRESETS)
+        for name, p in PRESETS.items():
+            click.echo(f"{name:<{width}}  {p.description}")
+        return
+    if out is None:
+        raise click.UsageError("give --out FILE.glb (or --list)")
+    if out.suffix.lower() not in (".glb", ".obj"):
+        raise click.UsageError("--out must end in .glb or .obj")
+    from .bodies import make_body, preset as get_preset
+    from .io import write_body_glb, write_body_obj
+
+    pheno = _parse_pairs(phenotype, "--phenotype")
+    changes = _parse_pairs(local_change, "--local-change")
+    if preset:
+        p = get_preset(preset)
+        b = make_body({**p.phenotype, **pheno}, {**p.local_changes, **changes}, name=preset)
+    elif pheno or changes:
+        b = make_body(pheno, changes, name=out.stem)
+    else:
+        raise click.UsageError("give a PRESET (see --list) or --phenotype values")
+    if out.suffix.lower() == ".glb":
+        write_body_glb(out, b, max_influences=int(influences))
+    else:
+        write_body_obj(out, b)
+    if png:
+        from .render import render, save_png
+
+        save_png(png, render([(b.vertices, b.faces, (0.80, 0.62, 0.52))], view="front"))
+    click.echo(f"wrote {out}")
+    click.echo(_summary(b))
+
+
+def _summary(asset) -> str:
+    from .model import Body
+
+    if isinstance(asset, Body):
+        lines = [f"body {asset.name!r}: {asset.vertex_count} vertices, {len(asset.faces)} triangles, "
+                 f"{'closed' if asset.is_closed else 'open'} surface"]
+        if asset.skeleton is not None:
+            lines.append(f"  rig: {asset.skeleton.joint_count} joints, up to {asset.skin_weights.shape[1]} influences")
+        m = dict(asset.measurements)
+        if not m:
+            lo, hi = asset.vertices.min(0), asset.vertices.max(0)
+            m = {"height": float(hi[1] - lo[1])}
+        for key, value in m.items():
+            unit = {"volume": "m³", "mass": "kg", "bmi": "kg/m²"}.get(key, "m")
+            lines.append(f"  {key:<15} {value:8.3f} {unit}")
+        return "\n".join(lines)
+    g = asset
+    lines = [f"garment {g.name!r}: layer {g.layer}, {g.vertex_count} vertices, {len(g.triangles)} triangles, "
+             f"{len(g.panels)} panels, {len(g.seams)} seams, {len(g.seam_groups)} seam groups"]
+    for i, p in enumerate(g.panels):
+        n = int((g.triangle_panel == i).sum())
+        lines.append(f"  panel {p.name!r:<20} {p.label:<10} {p.fabric.name:<16} {n} triangles")
+    return "\n".join(lines)
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def info(file, as_json):
+    """Validate FILE (.glb, .obj body; .bolt.json, .obj garment) and print a summary or the errors."""
+    from .io import load_asset
+    from .model import Body
+
+    asset = load_asset(file)
+    if as_json:
+        if isinstance(asset, Body):
+            d = {"kind": "body", "name": asset.name, "vertices": asset.vertex_count, "faces": len(asset.faces),
+                 "closed": asset.is_closed, "joints": asset.skeleton.joint_count if asset.skeleton else 0,
+                 "measurements": dict(asset.measurements)}
+        else:
+            d = {"kind": "garment", "name": asset.name, "layer": asset.layer, "vertices": asset.vertex_count,
+                 "triangles": len(asset.triangles), "panels": [p.name for p in asset.panels],
+                 "seams": len(asset.seams), "seam_groups": len(asset.seam_groups)}
+        click.echo(json.dumps(d, indent=1))
+    else:
+        click.echo(f"{file}: valid")
+        click.echo(_summary(asset))
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Output: .bolt.json or .obj for a garment; .obj (or .glb for a rigged body) for a body.")
+def convert(file, out):
+    """Validate FILE and write it in another format (nothing is written if FILE is bad)."""
+    from .io import load_asset, write_body_glb, write_body_obj, write_garment, write_garment_obj
+    from .model import Body
+
+    asset = load_asset(file)
+    suffix = out.name.lower()
+    if isinstance(asset, Body):
+        if suffix.endswith(".glb"):
+            write_body_glb(out, asset)
+        elif suffix.endswith(".obj"):
+            write_body_obj(out, asset)
+        else:
+            raise click.UsageError("a body converts to .glb or .obj")
+    else:
+        if suffix.endswith(".json"):
+            write_garment(out, asset)
+        elif suffix.endswith(".obj"):
+            write_garment_obj(out, asset)
+        else:
+            raise click.UsageError("a garment converts to .bolt.json or .obj")
+    click.echo(f"wrote {out}")
+
+
+@main.command()
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("bolt-demo"), show_default=True,
+              help="Output folder.")
+@click.option("--presets", default="female-average,male-average,female-slim,obese-1,obese-2,obese-3,child,elderly",
+              show_default=True, help="Comma-separated preset names.")
+def demo(out, presets):
+    """Build the preset bodies, write their rigged GLBs and a PNG of them side by side.
+
+    (The full outfit pipeline joins this demo as its stages land.)
+    """
+    from tqdm import tqdm
+
+    from .bodies import make_preset, preset as get_preset
+    from .io import write_body_glb, write_text_atomic
+    from .render import render_bodies_side_by_side, save_png
+
+    names = [n.strip() for n in presets.split(",") if n.strip()]
+    for n in names:
+        get_preset(n)  # fail early, before any work, on a typo
+    out.mkdir(parents=True, exist_ok=True)
+    bodies, report = [], {"bodies": {}}
+    for name in tqdm(names, desc="bodies", unit="body"):
+        t0 = time.perf_counter()
+        b = make_preset(name)
+        write_body_glb(out / f"{name}.glb", b)
+        bodies.append(b)
+        report["bodies"][name] = {"file": f"{name}.glb", "measurements": dict(b.measurements),
+                                  "seconds": time.perf_counter() - t0}
+    image = render_bodies_side_by_side(bodies, height=720)
+    save_png(out / "bodies.png", image)
+    report["image"] = "bodies.png"
+    write_text_atomic(out / "report.json", json.dumps(report, indent=1))
+    click.echo(f"{'body':<16} {'height':>7} {'bust':>6} {'waist':>6} {'hips':>6} {'BMI':>5}")
+    for b in bodies:
+        m = b.measurements
+        click.echo(f"{b.name:<16} {m['height']:7.3f} {m['bust']:6.3f} {m['waist']:6.3f} {m['hips']:6.3f} {m['bmi']:5.1f}")
+    click.echo(f"wrote {len(bodies)} rigged GLBs, bodies.png and report.json to {out}/")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,36 @@
+"""Reading and writing Bolt's assets: OBJ, GLB, native garment files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..model import Body, FileFormatError, Garment
+from .atomic import atomic_path, write_bytes_atomic, write_text_atomic
+from .garment_file import garment_from_dict, garment_to_dict, read_garment, write_garment
+from .glb import GlbScene, SkinnedMesh, glb_bytes, read_body_glb, read_glb, write_body_glb, write_glb
+from .obj import read_body_obj, read_garment_obj, read_obj_data, write_body_obj, write_garment_obj, write_obj
+
+
+def load_asset(path: str | Path) -> Body | Garment:
+    """Read any asset Bolt knows, validating it: a body (.glb, .obj) or a garment (.bolt.json, .obj with vt)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileFormatError("no such file", file=str(path), fix="check the path")
+    name = path.name.lower()
+    if name.endswith(".glb"):
+        return read_body_glb(path)
+    if name.endswith(".json"):
+        return read_garment(path)
+    if name.endswith(".obj"):
+        data = read_obj_data(path)
+        return read_garment_obj(path) if data.vt else read_body_obj(path)
+    raise FileFormatError(f"unknown file type {path.suffix!r}", file=str(path),
+                          fix="give a .glb or .obj body, or a .bolt.json or .obj garment")
+
+
+__all__ = [
+    "atomic_path", "write_bytes_atomic", "write_text_atomic", "garment_from_dict", "garment_to_dict",
+    "read_garment", "write_garment", "GlbScene", "SkinnedMesh", "glb_bytes", "read_body_glb", "read_glb",
+    "write_body_glb", "write_glb", "read_body_obj", "read_garment_obj", "read_obj_data", "write_body_obj",
+    "write_garment_obj", "write_obj", "load_asset",
+]

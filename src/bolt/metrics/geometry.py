@@ -1,0 +1,110 @@
+"""Penetration and triangle–triangle intersections, on Warp (CPU or CUDA)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from . import kernels
+
+
+@dataclass(frozen=True)
+class Penetration:
+    """Garment points inside a closed body.
+
+    Attributes:
+        count: points inside (generalized winding number > 0.5).
+        percent: 100 × count / points.
+        max_depth: largest distance of an inside point to the surface [m].
+        inside: per-point flag, shape [N].
+        depth: per-point depth [m] (0 outside), shape [N].
+    """
+
+    count: int
+    percent: float
+    max_depth: float
+    inside: np.ndarray
+    depth: np.ndarray
+
+    def summary(self) -> dict:
+        return {"count": self.count, "percent": self.percent, "max_depth_m": self.max_depth}
+
+
+def _device(device):
+    return wp.get_device(device)
+
+
+def body_penetration(body_vertices: np.ndarray, body_faces: np.ndarray, points: np.ndarray, *,
+                     threshold: float = 0.5, device=None) -> Penetration:
+    """Which ``points`` [N, 3] lie inside the body surface (winding number > ``threshold``)."""
+    device = _device(device)
+    points = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    if len(points) == 0:
+        return Penetration(0, 0.0, 0.0, np.zeros(0, bool), np.zeros(0))
+    mesh = wp.Mesh(
+        points=wp.array(np.asarray(body_vertices, np.float32), dtype=wp.vec3, device=device),
+        indices=wp.array(np.asarray(body_faces, np.int32).reshape(-1), dtype=wp.int32, device=device),
+        support_winding_number=True,
+    )
+    inside = wp.zeros(len(points), dtype=wp.int32, device=device)
+    depth = wp.zeros(len(points), dtype=float, device=device)
+    wp.launch(kernels.inside_depth_kernel, dim=len(points),
+              inputs=[mesh.id, wp.array(points, dtype=wp.vec3, device=device), 1.0e6, threshold],
+              outputs=[inside, depth], device=device)
+    flags = inside.numpy().astype(bool)
+    d = depth.numpy().astype(np.float64)
+    count = int(flags.sum())
+    return Penetration(count, 100.0 * count / len(points), float(d.max()) if count else 0.0, flags, d)
+
+
+def _triangle_pairs(pa, fa, ga, pb, fb, gb, same: bool, device) -> np.ndarray:
+    device = _device(device)
+    pa = np.asarray(pa, np.float64)
+    pb = np.asarray(pb, np.float64)
+    fa = np.asarray(fa, np.int32).reshape(-1, 3)
+    fb = np.asarray(fb, np.int32).reshape(-1, 3)
+    if len(fa) == 0 or len(fb) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    tri_b = pb[fb]
+    pad = 1e-6
+    bvh = wp.Bvh(wp.array((tri_b.min(axis=1) - pad).astype(np.float32), dtype=wp.vec3, device=device),
+                 wp.array((tri_b.max(axis=1) + pad).astype(np.float32), dtype=wp.vec3, device=device))
+    arrays = dict(
+        qp=wp.array(pa, dtype=wp.vec3d, device=device), qt=wp.array(fa, dtype=wp.vec3i, device=device),
+        qg=wp.array(np.asarray(ga, np.int32), dtype=wp.int32, device=device),
+        tp=wp.array(pb, dtype=wp.vec3d, device=device), tt=wp.array(fb, dtype=wp.vec3i, device=device),
+        tg=wp.array(np.asarray(gb, np.int32), dtype=wp.int32, device=device),
+    )
+    capacity = max(1024, len(fa))
+    while True:
+        count = wp.zeros(1, dtype=wp.int32, device=device)
+        pairs = wp.zeros(capacity, dtype=wp.vec2i, device=device)
+        wp.launch(kernels.triangle_pairs_kernel, dim=len(fa),
+                  inputs=[bvh.id, arrays["qp"], arrays["qt"], arrays["qg"], arrays["tp"], arrays["tt"], arrays["tg"],
+                          int(same), capacity],
+                  outputs=[count, pairs], device=device)
+        n = int(count.numpy()[0])
+        if n <= capacity:
+            out = pairs.numpy()[:n].astype(np.int64)
+            return out[np.lexsort((out[:, 1], out[:, 0]))] if n else out.reshape(0, 2)
+        capacity = n
+
+
+def self_intersections(vertices: np.ndarray, faces: np.ndarray, *, vertex_group: np.ndarray | None = None,
+                       device=None) -> np.ndarray:
+    """Intersecting triangle pairs (i < j) within one mesh, shape [n, 2].
+
+    Pairs that share a vertex are skipped, and so are pairs whose vertices are joined by a seam
+    when ``vertex_group`` gives each vertex its seam group (``Garment.seam_group_of``).
+    Coplanar overlapping pairs are not reported (cloth triangles are never exactly coplanar).
+    """
+    group = np.arange(len(vertices)) if vertex_group is None else np.asarray(vertex_group)
+    return _triangle_pairs(vertices, faces, group, vertices, faces, group, True, device)
+
+
+def mesh_intersections(vertices_a, faces_a, vertices_b, faces_b, *, device=None) -> np.ndarray:
+    """Intersecting triangle pairs (face of a, face of b) between two meshes, shape [n, 2]."""
+    return _triangle_pairs(vertices_a, faces_a, np.zeros(len(vertices_a)), vertices_b, faces_b,
+                           np.zeros(len(vertices_b)), False, device)

@@ -1,0 +1,138 @@
+"""Warp kernels of the quality metrics (same code on CPU and CUDA)."""
+
+from __future__ import annotations
+
+import warp as wp
+
+
+@wp.kernel
+def inside_depth_kernel(
+    mesh: wp.uint64,
+    points: wp.array(dtype=wp.vec3),
+    max_dist: float,
+    threshold: float,
+    # outputs
+    inside: wp.array(dtype=wp.int32),
+    depth: wp.array(dtype=float),
+):
+    """inside[i] = winding number of points[i] > threshold; depth = distance to the surface."""
+    i = wp.tid()
+    p = points[i]
+    q = wp.mesh_query_point_sign_winding_number(mesh, p, max_dist, 2.0, threshold)
+    if q.result:
+        closest = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+        d = wp.length(p - closest)
+        if q.sign < 0.0:
+            inside[i] = 1
+            depth[i] = d
+        else:
+            inside[i] = 0
+            depth[i] = 0.0
+
+
+@wp.func
+def orient3d(a: wp.vec3d, b: wp.vec3d, c: wp.vec3d, d: wp.vec3d) -> int:
+    """Sign of the volume of (a, b, c, d); 0 when it is below round-off.
+
+    The filter is relative (1e-12 of the product of the edge lengths), so that exactly flat
+    configurations (a grid of pattern triangles) read as coplanar rather than random signs.
+    """
+    u = b - a
+    v = c - a
+    w = d - a
+    det = wp.dot(wp.cross(u, v), w)
+    scale = wp.length(u) * wp.length(v) * wp.length(w)
+    eps = wp.float64(1.0e-12) * scale
+    if det > eps:
+        return 1
+    if det < -eps:
+        return -1
+    return 0
+
+
+@wp.func
+def segment_crosses_triangle(p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3d) -> bool:
+    """True when segment pq passes through triangle abc (touching counts)."""
+    sp = orient3d(a, b, c, p)
+    sq = orient3d(a, b, c, q)
+    if sp == sq:
+        return False  # same side, or both on the plane (coplanar pairs are not reported)
+    s1 = orient3d(p, q, a, b)
+    s2 = orient3d(p, q, b, c)
+    s3 = orient3d(p, q, c, a)
+    pos = (s1 >= 0) and (s2 >= 0) and (s3 >= 0)
+    neg = (s1 <= 0) and (s2 <= 0) and (s3 <= 0)
+    return pos or neg
+
+
+@wp.func
+def triangles_intersect(
+    a0: wp.vec3d, a1: wp.vec3d, a2: wp.vec3d, b0: wp.vec3d, b1: wp.vec3d, b2: wp.vec3d
+) -> bool:
+    """Non-coplanar triangle-triangle intersection: some edge of one crosses the other."""
+    if segment_crosses_triangle(a0, a1, b0, b1, b2):
+        return True
+    if segment_crosses_triangle(a1, a2, b0, b1, b2):
+        return True
+    if segment_crosses_triangle(a2, a0, b0, b1, b2):
+        return True
+    if segment_crosses_triangle(b0, b1, a0, a1, a2):
+        return True
+    if segment_crosses_triangle(b1, b2, a0, a1, a2):
+        return True
+    if segment_crosses_triangle(b2, b0, a0, a1, a2):
+        return True
+    return False
+
+
+@wp.kernel
+def triangle_pairs_kernel(
+    bvh: wp.uint64,
+    query_points: wp.array(dtype=wp.vec3d),
+    query_tris: wp.array(dtype=wp.vec3i),
+    query_group: wp.array(dtype=wp.int32),
+    tree_points: wp.array(dtype=wp.vec3d),
+    tree_tris: wp.array(dtype=wp.vec3i),
+    tree_group: wp.array(dtype=wp.int32),
+    same_mesh: int,
+    capacity: int,
+    # outputs
+    count: wp.array(dtype=wp.int32),
+    pairs: wp.array(dtype=wp.vec2i),
+):
+    """Intersecting (query, tree) triangle pairs.
+
+    With ``same_mesh`` only pairs j > i are tested and pairs sharing a vertex group (a shared
+    vertex, or vertices joined by a seam) are skipped.
+    """
+    i = wp.tid()
+    t = query_tris[i]
+    a0 = query_points[t[0]]
+    a1 = query_points[t[1]]
+    a2 = query_points[t[2]]
+    lo = wp.vec3(float(wp.min(wp.min(a0[0], a1[0]), a2[0])), float(wp.min(wp.min(a0[1], a1[1]), a2[1])),
+                 float(wp.min(wp.min(a0[2], a1[2]), a2[2])))
+    hi = wp.vec3(float(wp.max(wp.max(a0[0], a1[0]), a2[0])), float(wp.max(wp.max(a0[1], a1[1]), a2[1])),
+                 float(wp.max(wp.max(a0[2], a1[2]), a2[2])))
+    pad = wp.vec3(1.0e-6, 1.0e-6, 1.0e-6)
+    query = wp.bvh_query_aabb(bvh, lo - pad, hi + pad)
+    j = int(0)
+    while wp.bvh_query_next(query, j):
+        if same_mesh != 0 and j <= i:
+            continue
+        s = tree_tris[j]
+        if same_mesh != 0:
+            ga0 = query_group[t[0]]
+            ga1 = query_group[t[1]]
+            ga2 = query_group[t[2]]
+            share = False
+            for k in range(3):
+                g = tree_group[s[k]]
+                if g == ga0 or g == ga1 or g == ga2:
+                    share = True
+            if share:
+                continue
+        if triangles_intersect(a0, a1, a2, tree_points[s[0]], tree_points[s[1]], tree_points[s[2]]):
+            slot = wp.atomic_add(count, 0, 1)
+            if slot < capacity:
+                pairs[slot] = wp.vec2i(i, j)

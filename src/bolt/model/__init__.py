@@ -1,0 +1,42 @@
+"""Bolt's data model: the contract between stages (metres, seconds, +Y up, +Z forward)."""
+
+from .body import (
+    MAX_INFLUENCES,
+    Body,
+    Skeleton,
+    check_same_topology,
+    check_skin_weights,
+    limit_influences,
+    skin_weight_problems,
+)
+from .errors import (
+    BoltError,
+    BoltInputError,
+    DegenerateTriangleError,
+    DuplicateFaceError,
+    EmptyMeshError,
+    FileFormatError,
+    IndexRangeError,
+    MeshError,
+    NonFiniteError,
+    NonManifoldError,
+    PatternError,
+    SeamError,
+    SkeletonError,
+    SkinWeightError,
+    TopologyMismatchError,
+    UnitsError,
+)
+from .garment import DECORATIVE_LABELS, FABRICS, PANEL_LABELS, Fabric, Garment, Panel, Seam
+from .outfit import Character, Outfit
+from .tol import Tolerances, tol
+
+__all__ = [
+    "MAX_INFLUENCES", "Body", "Skeleton", "check_same_topology", "check_skin_weights",
+    "limit_influences", "skin_weight_problems", "BoltError", "BoltInputError",
+    "DegenerateTriangleError", "DuplicateFaceError", "EmptyMeshError", "FileFormatError",
+    "IndexRangeError", "MeshError", "NonFiniteError", "NonManifoldError", "PatternError",
+    "SeamError", "SkeletonError", "SkinWeightError", "TopologyMismatchError", "UnitsError",
+    "DECORATIVE_LABELS", "FABRICS", "PANEL_LABELS", "Fabric", "Garment", "Panel", "Seam",
+    "Character", "Outfit", "Tolerances", "tol",
+]

@@ -1,0 +1,319 @@
+"""Bodies: a closed triangle mesh with an optional skeleton and skin weights."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import mesh
+from .errors import (
+    MeshError,
+    SkeletonError,
+    SkinWeightError,
+    TopologyMismatchError,
+    UnitsError,
+)
+from .tol import tol
+
+MAX_INFLUENCES = 8
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Skeleton:
+    """A joint hierarchy in its bind pose.
+
+    Attributes:
+        joint_names: unique joint names, shape [J].
+        parents: parent joint index per joint, -1 for roots; parents come before children.
+        bind_matrices: world transform of each joint in the bind pose, shape [J, 4, 4], metres,
+            +Y up; the inverse bind matrix of joint j is ``inv(bind_matrices[j])``.
+    """
+
+    joint_names: tuple[str, ...]
+    parents: np.ndarray
+    bind_matrices: np.ndarray
+    file: str | None = None
+
+    def __post_init__(self) -> None:
+        names = tuple(str(n) for n in self.joint_names)
+        object.__setattr__(self, "joint_names", names)
+        count = len(names)
+        if count == 0:
+            raise SkeletonError("skeleton has no joints", file=self.file, fix="export the rig with its bones")
+        if len(set(names)) != count:
+            dup = next(n for n in names if names.count(n) > 1)
+            raise SkeletonError(
+                f"joint name {dup!r} appears twice", file=self.file, element=f"joint {dup!r}",
+                fix="give every joint a unique name",
+            )
+        parents = np.array(self.parents, dtype=np.int64).reshape(-1)
+        if parents.shape != (count,):
+            raise SkeletonError(
+                f"{len(parents)} parent indices for {count} joints", file=self.file,
+                fix="give one parent index per joint (-1 for a root)",
+            )
+        for j, p in enumerate(parents):
+            if p >= j or p < -1:
+                raise SkeletonError(
+                    f"parent index {int(p)} is not an earlier joint",
+                    file=self.file, element=f"joint {j} {names[j]!r}",
+                    fix="order joints so that parents come before children",
+                )
+        bind = np.array(self.bind_matrices, dtype=np.float64)
+        if bind.shape != (count, 4, 4):
+            raise SkeletonError(
+                f"bind matrices have shape {bind.shape}, expected ({count}, 4, 4)", file=self.file,
+                fix="give one 4x4 world matrix per joint",
+            )
+        if not np.isfinite(bind).all():
+            j = int(np.flatnonzero(~np.isfinite(bind).all(axis=(1, 2)))[0])
+            raise SkeletonError(
+                "bind matrix is not finite", file=self.file, element=f"joint {j} {names[j]!r}",
+                fix="re-export the rig",
+            )
+        if np.abs(bind[:, 3] - (0, 0, 0, 1)).max() > 1e-6 or (np.abs(np.linalg.det(bind[:, :3, :3])) < 1e-9).any():
+            raise SkeletonError(
+                "bind matrices must be invertible affine transforms", file=self.file,
+                fix="re-export the rig with proper bone transforms",
+            )
+        object.__setattr__(self, "parents", _readonly(parents))
+        object.__setattr__(self, "bind_matrices", _readonly(bind))
+
+    @property
+    def joint_count(self) -> int:
+        return len(self.joint_names)
+
+    @cached_property
+    def inverse_bind_matrices(self) -> np.ndarray:
+        """Inverse of the bind matrices, shape [J, 4, 4]."""
+        return _readonly(np.linalg.inv(self.bind_matrices))
+
+    @cached_property
+    def local_matrices(self) -> np.ndarray:
+        """Bind transform of each joint relative to its parent, shape [J, 4, 4]."""
+        local = self.bind_matrices.copy()
+        has_parent = self.parents >= 0
+        local[has_parent] = np.linalg.inv(self.bind_matrices[self.parents[has_parent]]) @ self.bind_matrices[has_parent]
+        return _readonly(local)
+
+    @property
+    def joint_positions(self) -> np.ndarray:
+        """Bind-pose joint origins [m], shape [J, 3]."""
+        return self.bind_matrices[:, :3, 3]
+
+    def index(self, name: str) -> int:
+        """Index of the joint called ``name``."""
+        try:
+            return self.joint_names.index(name)
+        except ValueError:
+            raise SkeletonError(
+                f"no joint named {name!r}", file=self.file,
+                fix=f"use one of {', '.join(self.joint_names[:8])}, ...",
+            ) from None
+
+
+def check_skin_weights(joints, weights, *, vertex_count: int, joint_count: int, file: str | None = None):
+    """Validate sparse skin weights and return them as read-only arrays.
+
+    Args:
+        joints: joint index per vertex and influence, shape [V, K], K ≤ 8.
+        weights: weights, shape [V, K]; unused slots have weight 0.
+
+    Raises:
+        SkinWeightError: negative or non-finite weights, sums off one, joint indices out of
+            range, the same joint twice with non-zero weight, or more than 8 influences.
+    """
+    j = np.array(joints)
+    w = np.array(weights, dtype=np.float64)
+    if j.shape != w.shape or j.ndim != 2 or j.shape[0] != vertex_count:
+        raise SkinWeightError(
+            f"joint indices {j.shape} and weights {w.shape} must both be ({vertex_count}, K)",
+            file=file, fix="give K influences (joint, weight) for every vertex",
+        )
+    if j.shape[1] > MAX_INFLUENCES or j.shape[1] == 0:
+        raise SkinWeightError(
+            f"{j.shape[1]} influences per vertex; Bolt accepts 1 to {MAX_INFLUENCES}",
+            file=file, fix=f"keep the {MAX_INFLUENCES} largest weights and renormalize",
+        )
+    j = j.astype(np.int64)
+    problems = skin_weight_problems(j, w, joint_count=joint_count)
+    if problems:
+        vertex, text = problems[0]
+        raise SkinWeightError(
+            f"{text} ({len(problems)} vertices with bad weights)",
+            file=file, element=f"vertex {vertex}",
+            fix="normalize the weights to sum to one, non-negative, one entry per joint",
+        )
+    return _readonly(j), _readonly(w)
+
+
+def skin_weight_problems(joints: np.ndarray, weights: np.ndarray, *, joint_count: int) -> list[tuple[int, str]]:
+    """All vertices whose weights are invalid, as (vertex, reason); empty when valid."""
+    out: list[tuple[int, str]] = []
+    finite = np.isfinite(weights).all(axis=1)
+    negative = (weights < 0).any(axis=1)
+    sums = np.where(finite, weights.sum(axis=1), np.nan)
+    off = ~(np.abs(sums - 1.0) <= tol.weight_sum)
+    used = weights > 0
+    out_of_range = ((joints < 0) | (joints >= joint_count)) & used
+    srt = np.sort(np.where(used, joints, -1 - np.arange(joints.shape[1])), axis=1)
+    duplicate = (srt[:, 1:] == srt[:, :-1]).any(axis=1)
+    for v in np.flatnonzero(~finite | negative | off | out_of_range.any(axis=1) | duplicate):
+        v = int(v)
+        if not finite[v]:
+            reason = "weight is not finite"
+        elif negative[v]:
+            reason = f"negative weight {weights[v].min():.3g}"
+        elif out_of_range[v].any():
+            reason = f"joint index {int(joints[v][out_of_range[v]][0])} outside 0..{joint_count - 1}"
+        elif duplicate[v]:
+            reason = "the same joint appears twice"
+        else:
+            reason = f"weights sum to {sums[v]:.6g}, not 1"
+        out.append((v, reason))
+    return out
+
+
+def limit_influences(joints: np.ndarray, weights: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Keep the ``count`` largest weights per vertex and renormalize to sum one.
+
+    Returns (joints, weights), shapes [V, count], sorted by decreasing weight; empty slots
+    hold joint 0 with weight 0.
+    """
+    if count < 1 or count > MAX_INFLUENCES:
+        raise ValueError(f"influence count must be 1..{MAX_INFLUENCES}, got {count}")
+    order = np.argsort(-weights, axis=1, kind="stable")[:, :count]
+    j = np.take_along_axis(joints, order, axis=1)
+    w = np.take_along_axis(weights, order, axis=1)
+    if w.shape[1] < count:
+        pad = count - w.shape[1]
+        j = np.pad(j, ((0, 0), (0, pad)))
+        w = np.pad(w, ((0, 0), (0, pad)))
+    w = w / w.sum(axis=1, keepdims=True)
+    j = np.where(w > 0, j, 0)
+    return j, w
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A body mesh in Bolt's frame: metres, +Y up, facing +Z, standing on y = 0.
+
+    Attributes:
+        vertices: [m], shape [V, 3].
+        faces: triangles, shape [F, 3], outward (counter-clockwise) orientation.
+        skeleton: the rig's joints in bind pose, or None for an unrigged body.
+        skin_joints, skin_weights: sparse skin weights, shape [V, K] (K ≤ 8), or None.
+        measurements: named measurements [m] (height, girths, ...), see ``bolt.bodies``.
+        landmarks: named 3D points [m].
+        provenance: how the body was made (e.g. body-model parameters), JSON-serialisable.
+        name: a short name for reports.
+        file: the file the body was read from, for messages.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    skeleton: Skeleton | None = None
+    skin_joints: np.ndarray | None = None
+    skin_weights: np.ndarray | None = None
+    measurements: Mapping[str, float] = field(default_factory=dict)
+    landmarks: Mapping[str, np.ndarray] = field(default_factory=dict)
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+    name: str = "body"
+    file: str | None = None
+
+    def __post_init__(self) -> None:
+        v = mesh.as_points(self.vertices, 3, what="vertex", file=self.file)
+        f = mesh.as_triangles(self.faces, len(v), file=self.file)
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "faces", f)
+        height = float(v[:, 1].max() - v[:, 1].min())
+        if height > tol.max_body_height:
+            raise UnitsError(
+                f"body is {height:.1f} units tall; Bolt works in metres",
+                file=self.file, fix="the mesh looks like centimetres: scale it by 0.01",
+            )
+        if height < tol.min_body_height:
+            raise UnitsError(
+                f"body is {height:.3g} units tall along +Y",
+                file=self.file,
+                fix="give the body in metres with +Y up (a Z-up mesh must be rotated; "
+                "millimetre data scaled by 0.001 is too small here)",
+            )
+        mesh.check_areas(v, f, what="3D", file=self.file)
+        mesh.edge_topology(f, file=self.file)
+        if (self.skin_joints is None) != (self.skin_weights is None):
+            raise SkinWeightError(
+                "skin joint indices and weights must be given together", file=self.file,
+                fix="pass both skin_joints and skin_weights, or neither",
+            )
+        if self.skin_joints is not None:
+            if self.skeleton is None:
+                raise SkinWeightError(
+                    "skin weights without a skeleton", file=self.file,
+                    fix="attach the skeleton the weights refer to",
+                )
+            j, w = check_skin_weights(
+                self.skin_joints, self.skin_weights, vertex_count=len(v),
+                joint_count=self.skeleton.joint_count, file=self.file,
+            )
+            object.__setattr__(self, "skin_joints", j)
+            object.__setattr__(self, "skin_weights", w)
+        object.__setattr__(self, "measurements", dict(self.measurements))
+        object.__setattr__(
+            self, "landmarks",
+            {k: _readonly(np.array(p, dtype=np.float64).reshape(3)) for k, p in self.landmarks.items()},
+        )
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.vertices)
+
+    @property
+    def is_rigged(self) -> bool:
+        return self.skeleton is not None and self.skin_joints is not None
+
+    @cached_property
+    def topology(self):
+        """(edges, edge_faces, face_edges), see :func:`bolt.model.mesh.edge_topology`."""
+        return mesh.edge_topology(self.faces, file=self.file)
+
+    @cached_property
+    def is_closed(self) -> bool:
+        """True when every edge borders two triangles (a watertight surface)."""
+        return bool((self.topology[1][:, 1] >= 0).all())
+
+    @cached_property
+    def volume(self) -> float:
+        """Enclosed volume [m³] (meaningful for a closed body)."""
+        return abs(mesh.signed_volume(self.vertices, self.faces))
+
+    @cached_property
+    def vertex_normals(self) -> np.ndarray:
+        return _readonly(mesh.vertex_normals(self.vertices, self.faces))
+
+    def with_vertices(self, vertices: np.ndarray, **changes) -> "Body":
+        """The same body (topology, rig weights) with new vertex positions."""
+        import dataclasses
+
+        return dataclasses.replace(self, vertices=vertices, **changes)
+
+
+def check_same_topology(source: Body, target: Body) -> None:
+    """Raise TopologyMismatchError unless the two bodies share vertex count and faces."""
+    if source.vertex_count != target.vertex_count or source.faces.shape != target.faces.shape or not np.array_equal(source.faces, target.faces):
+        raise TopologyMismatchError(
+            f"source body {source.name!r} ({source.vertex_count} vertices, {len(source.faces)} faces) "
+            f"and target body {target.name!r} ({target.vertex_count} vertices, {len(target.faces)} faces) "
+            "have different topology",
+            file=target.file, element=f"body {target.name!r}",
+            fix="make both bodies with the same body model (e.g. both from Anny); transferring "
+            "between different topologies needs a correspondence, which Bolt does not compute yet",
+        )

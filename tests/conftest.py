@@ -1,0 +1,100 @@
+"""Shared fixtures: small garments built in closed form, and Anny bodies (built once)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bolt.model import FABRICS, Garment, Panel, Seam
+
+
+def grid_panel(width: float, height: float, nu: int, nv: int):
+    """A flat rectangle [0, width] × [0, height] meshed as a regular grid.
+
+    Returns (uv [V,2], triangles [F,3], index(i, j) -> vertex) with i along u, j along v.
+    """
+    us, vs = np.linspace(0, width, nu), np.linspace(0, height, nv)
+    uv = np.array([(u, v) for v in vs for u in us])
+    idx = lambda i, j: j * nu + i  # noqa: E731
+    tris = []
+    for j in range(nv - 1):
+        for i in range(nu - 1):
+            a, b, c, d = idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)
+            tris += [(a, b, c), (a, c, d)]
+    return uv, np.array(tris), idx
+
+
+def tube_garment(radius=0.15, height=0.4, nu=13, nv=9, y0=0.9, name="tube", layer=0) -> Garment:
+    """Two half-cylinder panels (front, back) sewn along both sides into a closed tube around +Y."""
+    w = np.pi * radius
+    uv, tris, idx = grid_panel(w, height, nu, nv)
+    verts, pattern, faces, tri_panel = [], [], [], []
+    for p, phase in enumerate((0.0, np.pi)):
+        theta = phase + uv[:, 0] / radius
+        xyz = np.stack([radius * np.cos(theta), y0 + uv[:, 1], radius * np.sin(theta)], axis=1)
+        offset = len(verts) and sum(len(v) for v in verts)
+        verts.append(xyz)
+        pattern.append(uv)
+        faces.append(tris + offset)
+        tri_panel.append(np.full(len(tris), p))
+    n = nu * nv
+    left = np.array([idx(0, j) for j in range(nv)])
+    right = np.array([idx(nu - 1, j) for j in range(nv)])
+    seams = (Seam(right, left + n, name="side-1"), Seam(right + n, left, name="side-2"))
+    fab = FABRICS["cotton-jersey"]
+    return Garment(
+        name=name, vertices=np.concatenate(verts), pattern=np.concatenate(pattern),
+        triangles=np.concatenate(faces), triangle_panel=np.concatenate(tri_panel),
+        panels=(Panel("front", "front", fab), Panel("back", "back", fab)), seams=seams, layer=layer,
+    )
+
+
+def box_corner_garment() -> Garment:
+    """Three unit-ish squares on the faces of a box corner, sewn pairwise: the corner vertex of
+    each panel lies in two seams, so the three corner vertices form one seam group."""
+    n = 5
+    s = 0.2
+    uv, tris, idx = grid_panel(s, s, n, n)
+    frames = [  # (origin, u axis, v axis) in 3D
+        (np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])),  # A: xy
+        (np.zeros(3), np.array([0, 0, 1.0]), np.array([0, 1.0, 0])),  # B: zy
+        (np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 0, 1.0])),  # C: xz
+    ]
+    verts, faces, tp = [], [], []
+    for p, (o, a, b) in enumerate(frames):
+        verts.append(o + uv[:, :1] * a + uv[:, 1:] * b)
+        faces.append(tris + p * n * n)
+        tp.append(np.full(len(tris), p))
+    edge_u0 = np.array([idx(0, j) for j in range(n)])      # u = 0 edge (along v)
+    edge_v0 = np.array([idx(i, 0) for i in range(n)])      # v = 0 edge (along u)
+    N = n * n
+    seams = (
+        Seam(edge_u0, edge_u0 + N, name="A-B"),            # both along +y from the corner
+        Seam(edge_v0, edge_v0 + 2 * N, name="A-C"),        # both along +x
+        Seam(edge_v0 + N, edge_u0 + 2 * N, name="B-C"),    # both along +z
+    )
+    fab = FABRICS["polyester"]
+    return Garment(
+        name="corner", vertices=np.concatenate(verts), pattern=np.concatenate([uv] * 3),
+        triangles=np.concatenate(faces), triangle_panel=np.concatenate(tp),
+        panels=tuple(Panel(k, "body", fab) for k in "ABC"), seams=seams,
+    )
+
+
+@pytest.fixture
+def tube():
+    return tube_garment()
+
+
+@pytest.fixture(scope="session")
+def female_body():
+    from bolt.bodies import make_preset
+
+    return make_preset("female-average")
+
+
+@pytest.fixture(scope="session")
+def obese_body():
+    from bolt.bodies import make_preset
+
+    return make_preset("obese-2")

@@ -1,0 +1,105 @@
+"""OBJ and the native garment file: exact round trips, strict parsing."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bolt.io import (
+    load_asset,
+    read_body_obj,
+    read_garment,
+    read_garment_obj,
+    write_body_obj,
+    write_garment,
+    write_garment_obj,
+)
+from bolt.model import FileFormatError, NonFiniteError, PatternError
+from tests.conftest import box_corner_garment
+
+
+def assert_same_garment(a, b):
+    assert a.name == b.name and a.layer == b.layer
+    for key in ("vertices", "pattern", "triangles", "triangle_panel"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    assert a.panels == b.panels
+    assert len(a.seams) == len(b.seams)
+    for s, t in zip(a.seams, b.seams):
+        assert np.array_equal(s.side_a, t.side_a) and np.array_equal(s.side_b, t.side_b)
+        assert s.gathering == t.gathering and s.name == t.name
+
+
+def test_native_garment_round_trip_is_bit_exact(tmp_path, tube):
+    rng = np.random.default_rng(1)
+    noisy = tube.with_vertices(tube.vertices + rng.normal(0, 1e-3, tube.vertices.shape) * 1 / 3)
+    path = tmp_path / "tube.bolt.json"
+    write_garment(path, noisy)
+    assert_same_garment(read_garment(path), noisy)
+    corner = box_corner_garment()
+    write_garment(path, corner)
+    back = read_garment(path)
+    assert_same_garment(back, corner)
+    assert sorted(map(len, back.seam_groups)) == sorted(map(len, corner.seam_groups))
+
+
+def test_native_file_rejects_other_versions_and_truncation(tmp_path, tube):
+    path = tmp_path / "g.bolt.json"
+    write_garment(path, tube)
+    text = path.read_text()
+    (tmp_path / "cut.json").write_text(text[: len(text) // 2])
+    with pytest.raises(FileFormatError, match="invalid JSON") as err:
+        read_garment(tmp_path / "cut.json")
+    assert "cut.json" in str(err.value)
+    d = json.loads(text)
+    d["version"] = 99
+    (tmp_path / "v99.json").write_text(json.dumps(d))
+    with pytest.raises(FileFormatError, match="version 99"):
+        read_garment(tmp_path / "v99.json")
+
+
+def test_native_file_with_nan_is_rejected(tmp_path, tube):
+    path = tmp_path / "g.bolt.json"
+    write_garment(path, tube)
+    d = json.loads(path.read_text())
+    d["vertices"][5][1] = float("nan")
+    (tmp_path / "nan.json").write_text(json.dumps(d))  # Python writes NaN as a bare token
+    with pytest.raises(FileFormatError, match="NaN"):
+        read_garment(tmp_path / "nan.json")
+
+
+def test_garment_obj_round_trip_keeps_pattern_and_panels(tmp_path, tube):
+    path = tmp_path / "tube.obj"
+    write_garment_obj(path, tube)
+    back = read_garment_obj(path, name="tube")
+    assert np.array_equal(back.vertices, tube.vertices)
+    assert np.array_equal(back.pattern, tube.pattern)
+    assert [p.name for p in back.panels] == ["front", "back"]
+    assert set(map(tuple, np.sort(back.triangles, 1))) == set(map(tuple, np.sort(tube.triangles, 1)))
+
+
+def test_body_obj_round_trip_is_exact(tmp_path, female_body):
+    path = tmp_path / "b.obj"
+    write_body_obj(path, female_body)
+    back = read_body_obj(path)
+    assert np.array_equal(back.vertices, female_body.vertices)
+    assert np.array_equal(back.faces, female_body.faces)
+
+
+def test_obj_parser_keeps_nan_vertices_for_the_validator(tmp_path):
+    (tmp_path / "nan.obj").write_text("v 0 0 0\nv 1 0 nan\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n")
+    with pytest.raises(NonFiniteError, match="vertex 1"):
+        read_body_obj(tmp_path / "nan.obj")
+
+
+def test_welded_obj_garment_is_refused_not_merged(tmp_path):
+    (tmp_path / "w.obj").write_text(
+        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\nvt 0 0\nvt 0.1 0\nvt 0 0.1\nvt 0.1 0.1\nvt 0.5 0.5\n"
+        "f 1/1 2/2 3/3\nf 2/5 4/4 3/3\n")
+    with pytest.raises(PatternError, match="several pattern coordinates"):
+        read_garment_obj(tmp_path / "w.obj")
+
+
+def test_quads_are_refused_rather_than_triangulated(tmp_path):
+    (tmp_path / "q.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    with pytest.raises(FileFormatError, match="triangles only"):
+        load_asset(tmp_path / "q.obj")

@@ -1,0 +1,113 @@
+"""Penetration and intersections on Warp, checked against libigl's exact predicates."""
+
+import igl
+import igl.predicates
+import numpy as np
+import pytest
+import trimesh
+
+from bolt.metrics import body_penetration, mesh_intersections, self_intersections
+from tests.conftest import tube_garment
+
+
+def igl_pairs(found, *, coplanar_ok=False):
+    """libigl's intersecting pairs, sorted; coplanar pairs (which Bolt does not report) dropped."""
+    _, pairs, coplanar = found
+    assert coplanar_ok or not coplanar.any()
+    pairs = np.asarray(pairs).reshape(-1, 2)[~np.asarray(coplanar, bool).reshape(-1)]
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def soup(rng, n, size):
+    v = rng.random((3 * n, 3)) * size + np.repeat(rng.random((n, 3)), 3, axis=0)
+    return v, np.arange(3 * n).reshape(-1, 3)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_self_intersections_match_libigl_on_random_triangles(seed):
+    rng = np.random.default_rng(seed)
+    v, f = soup(rng, 250, 0.5)
+    ours = self_intersections(v, f)
+    ref = np.sort(igl_pairs(igl.predicates.find_self_intersections(v, f)), axis=1)
+    ref = ref[np.lexsort((ref[:, 1], ref[:, 0]))]
+    assert len(ours) > 50
+    assert np.array_equal(ours, ref)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_mesh_intersections_match_libigl_on_random_triangles(seed):
+    rng = np.random.default_rng(seed)
+    va, fa = soup(rng, 200, 0.4)
+    vb, fb = soup(rng, 150, 0.4)
+    ours = mesh_intersections(va, fa, vb, fb)
+    ref = igl_pairs(igl.predicates.find_intersections(va, fa, vb, fb))
+    assert len(ours) > 20
+    assert np.array_equal(ours, ref)
+
+
+def test_constructed_crossing_touching_and_separate_pairs():
+    a = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    crossing = np.array([[0.2, 0.2, -0.5], [0.2, 0.2, 0.5], [0.6, 0.6, 0.5]])
+    above = a + [0, 0, 0.01]
+    f = np.array([[0, 1, 2]])
+    assert len(mesh_intersections(a, f, crossing, f)) == 1
+    assert len(mesh_intersections(a, f, above, f)) == 0
+    # sharing a vertex is not an intersection within one mesh
+    fan = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 1.0], [0.3, 0.3, -1.0]])
+    assert len(self_intersections(fan, np.array([[0, 1, 2], [0, 3, 4]]))) == 0
+    # ... but two disjoint-index triangles that pierce each other are
+    v = np.vstack([a, crossing])
+    assert self_intersections(v, np.array([[0, 1, 2], [3, 4, 5]])).tolist() == [[0, 1]]
+
+
+def test_triangles_joined_by_a_seam_are_not_counted_but_others_are():
+    tube = tube_garment()
+    assert len(self_intersections(tube.vertices, tube.triangles, vertex_group=tube.seam_group_of)) == 0
+    # fold the back panel forward and shift it sideways so that it cuts through the front one
+    squashed = tube.vertices.copy()
+    back = tube.vertex_panel == 1
+    squashed[back, 2] *= -0.7
+    squashed[back, 0] += 0.06
+    hits = self_intersections(squashed, tube.triangles, vertex_group=tube.seam_group_of)
+    assert len(hits) > 0
+    ref = igl_pairs(igl.predicates.find_self_intersections(squashed, tube.triangles), coplanar_ok=True)
+    # libigl does not know the seams: our set is its set minus the seam-adjacent pairs
+    group = tube.seam_group_of
+    tri_groups = [set(group[t]) for t in tube.triangles]
+    expected = [tuple(p) for p in ref if not (tri_groups[p[0]] & tri_groups[p[1]])]
+    assert sorted(map(tuple, hits)) == sorted(expected)
+
+
+def test_penetration_matches_the_winding_number_oracle():
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.5)
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-0.7, 0.7, (3000, 3))
+    pen = body_penetration(sphere.vertices, sphere.faces, pts)
+    w = igl.winding_number(np.asarray(sphere.vertices, float), np.asarray(sphere.faces), pts)
+    assert np.array_equal(pen.inside, w > 0.5)
+    assert pen.count == int((w > 0.5).sum())
+    assert pen.percent == pytest.approx(100 * pen.count / 3000)
+    distance = np.abs(igl.signed_distance(pts, np.asarray(sphere.vertices, float), np.asarray(sphere.faces))[0])
+    assert pen.max_depth == pytest.approx(distance[pen.inside].max(), rel=1e-5)
+    assert np.allclose(pen.depth[pen.inside], distance[pen.inside], atol=1e-6)
+
+
+def test_no_penetration_for_a_shell_outside_the_torso_and_limbs(female_body):
+    b = female_body
+    # Anny's head holds eyes and a mouth inside its surface and the toes touch, so offset
+    # shells of those parts are legitimately inside: test on the torso, arms and legs.
+    dominant = b.skin_joints[np.arange(b.vertex_count), np.argmax(b.skin_weights, axis=1)]
+    names = np.array(b.skeleton.joint_names)[dominant]
+    keep = np.array([n.startswith(("spine", "pelvis", "upperleg", "lowerleg", "upperarm", "lowerarm", "clavicle",
+                                   "shoulder", "root")) for n in names])
+    assert keep.sum() > 3000
+    shell = (b.vertices + 0.01 * b.vertex_normals)[keep]
+    pen = body_penetration(b.vertices, b.faces, shell)
+    # a few shell points of the armpit fold enter the torso: the oracle must agree on which
+    oracle = igl.winding_number(b.vertices, b.faces, shell) > 0.5
+    assert np.array_equal(pen.inside, oracle)
+    assert pen.percent < 0.1 and pen.max_depth < 0.001
+    inner = (b.vertices - 0.003 * b.vertex_normals)[keep]
+    pen = body_penetration(b.vertices, b.faces, inner)
+    assert pen.percent > 99
+    assert 0.002 < pen.max_depth < 0.0031

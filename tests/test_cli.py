@@ -1,0 +1,97 @@
+"""The `bolt` command end to end (in process, through click)."""
+
+import json
+
+from click.testing import CliRunner
+
+from bolt.bodies import PRESETS
+from bolt.cli import EXIT_INPUT, EXIT_USAGE, main
+from bolt.io import read_body_glb, write_garment
+from tests.validators import assert_gltf_clean
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args))
+
+
+def test_help_lists_the_commands_and_exit_codes():
+    r = run("--help")
+    assert r.exit_code == 0
+    for word in ("body", "info", "demo", "convert", "Exit codes"):
+        assert word in r.output
+
+
+def test_body_list_names_every_preset():
+    r = run("body", "--list")
+    assert r.exit_code == 0
+    for name in PRESETS:
+        assert name in r.output
+    for name in ("female-average", "male-average", "obese-1", "obese-2", "obese-3", "child", "elderly", "pregnant"):
+        assert name in PRESETS
+
+
+def test_body_writes_a_valid_rigged_glb_and_png(tmp_path):
+    out, png = tmp_path / "x.glb", tmp_path / "x.png"
+    r = run("body", "obese-2", "--out", str(out), "--png", str(png))
+    assert r.exit_code == 0, r.output
+    assert "bmi" in r.output
+    assert_gltf_clean(out)
+    b = read_body_glb(out)
+    assert b.skeleton.joint_count == 104
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_body_from_phenotype_values(tmp_path):
+    out = tmp_path / "p.obj"
+    r = run("body", "--phenotype", "gender=0", "--phenotype", "weight=0.9", "--out", str(out))
+    assert r.exit_code == 0, r.output
+    assert out.exists()
+
+
+def test_bad_preset_or_value_is_exit_3_and_writes_nothing(tmp_path):
+    out = tmp_path / "x.glb"
+    r = run("body", "obese-9", "--out", str(out))
+    assert r.exit_code == EXIT_INPUT and "obese-1" in r.output
+    r = run("body", "child", "--phenotype", "weight=3", "--out", str(out))
+    assert r.exit_code == EXIT_INPUT and "outside [0, 1]" in r.output
+    r = run("body", "child", "--phenotype", "weight", "--out", str(out))
+    assert r.exit_code == EXIT_USAGE
+    assert not out.exists()
+
+
+def test_info_summarizes_a_garment_and_a_body(tmp_path, tube):
+    path = tmp_path / "tube.bolt.json"
+    write_garment(path, tube)
+    r = run("info", str(path))
+    assert r.exit_code == 0 and "valid" in r.output and "2 seams" in r.output
+    r = run("info", str(path), "--json")
+    d = json.loads(r.output)
+    assert d["kind"] == "garment" and d["seam_groups"] == 18
+    glb = tmp_path / "b.glb"
+    run("body", "child", "--out", str(glb))
+    r = run("info", str(glb), "--json")
+    assert json.loads(r.output)["joints"] == 104
+
+
+def test_info_on_a_missing_file_is_an_input_error(tmp_path):
+    r = run("info", str(tmp_path / "nope.glb"))
+    assert r.exit_code == EXIT_INPUT and "no such file" in r.output
+
+
+def test_convert_garment_between_formats(tmp_path, tube):
+    src = tmp_path / "t.bolt.json"
+    write_garment(src, tube)
+    r = run("convert", str(src), "--out", str(tmp_path / "t.obj"))
+    assert r.exit_code == 0, r.output
+    r = run("info", str(tmp_path / "t.obj"))
+    assert r.exit_code == 0
+
+
+def test_demo_writes_bodies_glbs_png_and_report(tmp_path):
+    r = run("demo", "--out", str(tmp_path / "demo"), "--presets", "child,obese-1")
+    assert r.exit_code == 0, r.output
+    d = tmp_path / "demo"
+    assert (d / "bodies.png").exists() and (d / "child.glb").exists() and (d / "obese-1.glb").exists()
+    report = json.loads((d / "report.json").read_text())
+    assert 30 <= report["bodies"]["obese-1"]["measurements"]["bmi"] < 35
+    assert_gltf_clean(d / "child.glb")
