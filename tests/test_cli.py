@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 from click.testing import CliRunner
 
 from bolt.bodies import PRESETS
@@ -39,6 +41,15 @@ def test_body_writes_a_valid_rigged_glb_and_png(tmp_path):
     b = read_body_glb(out)
     assert b.skeleton.joint_count == 104
     assert png.read_bytes()[:4] == b"\x89PNG"
+    # the GLB read back renders as the same body as the one it was made from
+    from PIL import Image
+
+    again = tmp_path / "again.png"
+    assert run("info", str(out), "--png", str(again)).exit_code == 0
+    a = np.asarray(Image.open(png)).astype(int)
+    b2 = np.asarray(Image.open(again)).astype(int)
+    assert a.shape == b2.shape and np.abs(a - b2).max() <= 2
+    assert (a.sum(axis=2) < 700).mean() > 0.1  # the body covers a good part of the frame
 
 
 def test_body_from_phenotype_values(tmp_path):

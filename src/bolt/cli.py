@@ -145,12 +145,19 @@ def _summary(asset) -> str:
 @main.command()
 @click.argument("file", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def info(file, as_json):
+@click.option("--png", type=click.Path(dir_okay=False, path_type=Path), help="Also render the asset (front view).")
+def info(file, as_json, png):
     """Validate FILE (.glb, .obj body; .bolt.json, .obj garment) and print a summary or the errors."""
     from .io import load_asset
     from .model import Body
 
     asset = load_asset(file)
+    if png:
+        from .render import render, save_png
+
+        faces = asset.faces if isinstance(asset, Body) else asset.triangles
+        color = (0.80, 0.62, 0.52) if isinstance(asset, Body) else (0.25, 0.45, 0.75)
+        save_png(png, render([(asset.vertices, faces, color)], view="front"))
     if as_json:
         if isinstance(asset, Body):
             d = {"kind": "body", "name": asset.name, "vertices": asset.vertex_count, "faces": len(asset.faces),

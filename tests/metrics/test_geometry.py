@@ -111,3 +111,21 @@ def test_no_penetration_for_a_shell_outside_the_torso_and_limbs(female_body):
     pen = body_penetration(b.vertices, b.faces, inner)
     assert pen.percent > 99
     assert 0.002 < pen.max_depth < 0.0031
+
+
+def test_a_wavy_shell_crossing_the_body_matches_libigl_pair_for_pair(obese_body):
+    """Near-coplanar configurations (a shell vertex right over its body vertex) included."""
+    b = obese_body
+    rng = np.random.default_rng(0)
+    offset = 0.003 + 0.006 * np.sin(b.vertices[:, 1] * 40.0)[:, None] + rng.normal(0, 0.0005, b.vertices.shape)
+    shell = b.vertices + offset * b.vertex_normals
+    ours = mesh_intersections(shell, b.faces, b.vertices, b.faces)
+    ref = igl_pairs(igl.predicates.find_intersections(shell, b.faces, b.vertices, b.faces))
+    assert len(ours) > 1000
+    assert np.array_equal(ours, ref)
+    # within the body, libigl also reports folds between triangles that share a vertex; Bolt skips
+    # every vertex-sharing pair by definition, so its set must be libigl's minus those
+    mine = set(map(tuple, self_intersections(b.vertices, b.faces)))
+    _, pairs, _ = igl.predicates.find_self_intersections(b.vertices, b.faces)
+    theirs = {tuple(sorted(p)) for p in pairs if not set(b.faces[p[0]]) & set(b.faces[p[1]])}
+    assert mine == theirs

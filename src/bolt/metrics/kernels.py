@@ -31,18 +31,19 @@ def inside_depth_kernel(
 
 
 @wp.func
-def orient3d(a: wp.vec3d, b: wp.vec3d, c: wp.vec3d, d: wp.vec3d) -> int:
-    """Sign of the volume of (a, b, c, d); 0 when it is below round-off.
+def orient3d(a: wp.vec3d, b: wp.vec3d, c: wp.vec3d, d: wp.vec3d, rel_eps: wp.float64) -> int:
+    """Sign of the volume of (a, b, c, d); 0 when below ``rel_eps`` × the edge-length product.
 
-    The filter is relative (1e-12 of the product of the edge lengths), so that exactly flat
-    configurations (a grid of pattern triangles) read as coplanar rather than random signs.
+    The plane-side test uses a relative filter (1e-12) so that exactly flat configurations (a
+    grid of pattern triangles) read as coplanar rather than as random round-off signs; the
+    edge-side tests use the raw sign (0), so that near-coplanar edges are not taken as touching.
     """
     u = b - a
     v = c - a
     w = d - a
     det = wp.dot(wp.cross(u, v), w)
     scale = wp.length(u) * wp.length(v) * wp.length(w)
-    eps = wp.float64(1.0e-12) * scale
+    eps = rel_eps * scale
     if det > eps:
         return 1
     if det < -eps:
@@ -53,13 +54,15 @@ def orient3d(a: wp.vec3d, b: wp.vec3d, c: wp.vec3d, d: wp.vec3d) -> int:
 @wp.func
 def segment_crosses_triangle(p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3d) -> bool:
     """True when segment pq passes through triangle abc (touching counts)."""
-    sp = orient3d(a, b, c, p)
-    sq = orient3d(a, b, c, q)
+    plane_eps = wp.float64(1.0e-12)
+    sp = orient3d(a, b, c, p, plane_eps)
+    sq = orient3d(a, b, c, q, plane_eps)
     if sp == sq:
         return False  # same side, or both on the plane (coplanar pairs are not reported)
-    s1 = orient3d(p, q, a, b)
-    s2 = orient3d(p, q, b, c)
-    s3 = orient3d(p, q, c, a)
+    zero = wp.float64(0.0)
+    s1 = orient3d(p, q, a, b, zero)
+    s2 = orient3d(p, q, b, c, zero)
+    s3 = orient3d(p, q, c, a, zero)
     pos = (s1 >= 0) and (s2 >= 0) and (s3 >= 0)
     neg = (s1 <= 0) and (s2 <= 0) and (s3 <= 0)
     return pos or neg
