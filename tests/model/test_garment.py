@@ -5,8 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bolt.model import FABRICS, Fabric, Garment, Panel, PatternError, Seam, SeamError, UnitsError
-from tests.conftest import box_corner_garment, tube_garment
+from bolt.model import FABRICS, Fabric, Panel, PatternError, Seam, SeamError, UnitsError
+from tests.conftest import box_corner_garment
 
 
 def replace(g, **kw):

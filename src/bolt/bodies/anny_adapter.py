@@ -144,15 +144,10 @@ def make_body(
         "local_changes": local_changes,
         "frame": "metres, +Y up, facing +Z, feet on y=0, root joint on x=z=0",
     }
-    body = Body(
-        vertices=vertices, faces=faces, skeleton=skeleton, skin_joints=joints, skin_weights=weights,
-        landmarks=landmarks, provenance=provenance, name=name,
-    )
-    measurements, extra = measure_body(body)
+    measurements, extra = measure_body(vertices, faces, landmarks)
     return Body(
-        vertices=body.vertices, faces=body.faces, skeleton=skeleton, skin_joints=body.skin_joints,
-        skin_weights=body.skin_weights, landmarks={**body.landmarks, **extra},
-        measurements=measurements, provenance=provenance, name=name,
+        vertices=vertices, faces=faces, skeleton=skeleton, skin_joints=joints, skin_weights=weights,
+        landmarks={**landmarks, **extra}, measurements=measurements, provenance=provenance, name=name,
     )
 
 

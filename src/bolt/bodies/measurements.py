@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from ..model.mesh import signed_volume
+
 #: Average density of the human body [kg/m³], for mass and BMI from the mesh volume.
 BODY_DENSITY = 985.0
 
@@ -86,18 +88,20 @@ def _extreme_girth(vertices, faces, low, high, centre_xz, mode, step=0.005):
     return float(values[i]), float(heights[i])
 
 
-def measure_body(body) -> tuple[dict[str, float], dict[str, np.ndarray]]:
-    """Tailoring measurements [m] and BMI of a body with Bolt landmarks.
+def measure_body(vertices: np.ndarray, faces: np.ndarray, landmarks) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Tailoring measurements [m] and BMI of a closed body mesh in Bolt's frame.
 
-    Needs the landmarks made by :func:`bolt.bodies.make_body` (joint origins: pelvis, chest,
-    neck, shoulders, elbows, wrists, hips, knees).
+    Args:
+        vertices: [V, 3] m, +Y up, feet on y = 0.  faces: [F, 3], outward.
+        landmarks: the joint origins named by :data:`bolt.bodies.anny_adapter.LANDMARK_JOINTS`
+            (pelvis, chest, spine-mid, shoulders, elbows, wrists, knees).
 
     Returns:
         measurements: height, bust, waist, hip girths, shoulder width, arm length, inseam
             [m]; volume [m³], mass [kg] and BMI [kg/m²] (mass = volume × 985 kg/m³).
         landmarks: the heights found, as points: ``crotch``, ``bust``, ``waist``, ``hips``.
     """
-    v, f, lm = body.vertices, body.faces, body.landmarks
+    v, f, lm = vertices, faces, landmarks
     height = float(v[:, 1].max() - v[:, 1].min())
     centre = lambda key: lm[key][[0, 2]]  # noqa: E731
 
@@ -116,7 +120,7 @@ def measure_body(body) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     arm = lambda s: float(  # noqa: E731
         np.linalg.norm(lm[f"elbow.{s}"] - lm[f"shoulder.{s}"]) + np.linalg.norm(lm[f"wrist.{s}"] - lm[f"elbow.{s}"])
     )
-    volume = body.volume
+    volume = abs(signed_volume(v, f))
     mass = volume * BODY_DENSITY
     measurements = {
         "height": height,

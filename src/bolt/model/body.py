@@ -10,7 +10,6 @@ import numpy as np
 
 from . import mesh
 from .errors import (
-    MeshError,
     SkeletonError,
     SkinWeightError,
     TopologyMismatchError,
