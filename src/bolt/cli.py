@@ -110,9 +110,9 @@ def body(preset, list_, out, phenotype, local_change, influences, png):
     else:
         write_body_obj(out, b)
     if png:
-        from .render import render, save_png
+        from .render import BODY_COLOR, render, save_png
 
-        save_png(png, render([(b.vertices, b.faces, (0.80, 0.62, 0.52))], view="front"))
+        save_png(png, render([(b.vertices, b.faces, BODY_COLOR)], view="front"))
     click.echo(f"wrote {out}")
     click.echo(_summary(b))
 
@@ -153,10 +153,10 @@ def info(file, as_json, png):
 
     asset = load_asset(file)
     if png:
-        from .render import render, save_png
+        from .render import BODY_COLOR, GARMENT_COLOR, render, save_png
 
         faces = asset.faces if isinstance(asset, Body) else asset.triangles
-        color = (0.80, 0.62, 0.52) if isinstance(asset, Body) else (0.25, 0.45, 0.75)
+        color = BODY_COLOR if isinstance(asset, Body) else GARMENT_COLOR
         save_png(png, render([(asset.vertices, faces, color)], view="front"))
     if as_json:
         if isinstance(asset, Body):

@@ -47,6 +47,11 @@ def raycast_kernel(
     image[tid] = color
 
 
+#: Default colours (linear RGB in [0, 1]): skin for bodies, a blue for garments.
+BODY_COLOR = (0.80, 0.62, 0.52)
+GARMENT_COLOR = (0.25, 0.45, 0.75)
+
+
 @dataclass(frozen=True)
 class View:
     """Camera direction: ``forward`` is where the camera looks, ``up`` the screen's up."""
@@ -110,7 +115,7 @@ def save_png(path, image: np.ndarray) -> None:
 
 
 def render_bodies_side_by_side(bodies, *, height: int = 640, gap: float = 0.15, view: str = "front",
-                               color=(0.80, 0.62, 0.52)) -> np.ndarray:
+                               color=BODY_COLOR) -> np.ndarray:
     """The bodies in a row along +X (left to right on screen in the front view), one common scale."""
     meshes, x = [], 0.0
     for b in bodies:
