@@ -161,3 +161,14 @@ def test_with_vertices_keeps_topology_and_revalidates(tube):
     bad[0] = np.nan
     with pytest.raises(ValueError):
         tube.with_vertices(bad)
+
+
+def test_a_piece_may_be_sewn_onto_the_inside_of_a_panel(tube):
+    """Side b of a seam may run through a panel's interior (a pocket sewn on a front)."""
+    s = tube.seams[0]
+    n = 13 * 9
+    column = n + 13 * np.arange(9) + 6  # the back panel's middle column, same length as side a
+    g = replace(tube, seams=(Seam(s.side_a, column, name="sewn-on"), tube.seams[1]))
+    assert (g.seam_group_of[column] == np.minimum(column, s.side_a)).all()
+    with pytest.raises(SeamError, match="inside its panel"):  # but side a is an outline
+        replace(tube, seams=(Seam(column, s.side_a, name="reversed"),))

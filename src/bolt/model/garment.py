@@ -113,7 +113,11 @@ class Panel:
 
 @dataclass(frozen=True, eq=False)
 class Seam:
-    """Two sewn boundary polylines, vertex ``side_a[i]`` sewn to ``side_b[i]``.
+    """Two sewn polylines, vertex ``side_a[i]`` sewn to ``side_b[i]``.
+
+    Side a runs along a panel outline. Side b runs along an outline too (an edge-to-edge seam),
+    or inside a panel, for a piece sewn on top of another (a pocket sewn onto a shirt front: the
+    drape keeps the pocket at its seam offset from the front).
 
     Attributes:
         side_a, side_b: garment vertex indices, ordered along each edge, equal counts.
@@ -303,12 +307,14 @@ class Garment:
                 if len(np.unique(side)) != len(side):
                     raise SeamError(f"side {side_name} repeats a vertex", file=file, element=label,
                                     fix="list each vertex of a seam side once")
+                # side a is an outline edge; side b may run inside its panel, for a piece sewn on
+                # top of another (a pocket or a strap on a vest front: the paper's Fig. 6)
                 interior = ~boundary[side]
-                if interior.any():
+                if side_name == "a" and interior.any():
                     raise SeamError(
                         f"side {side_name} uses vertex {int(side[interior][0])}, which is inside its panel, "
                         "not on its boundary",
-                        file=file, element=label, fix="sew only boundary vertices of the panels",
+                        file=file, element=label, fix="side a of a seam must run along a panel outline (only side b may lie inside a panel, for a piece sewn on top of another); list the outline side first",
                     )
                 panels = np.unique(self._vertex_panel[side])
                 if len(panels) != 1:
