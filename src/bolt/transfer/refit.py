@@ -106,7 +106,8 @@ class RefitResult:
 
     Attributes:
         pattern: new 2D pattern coordinates [m], shape [V, 2], same vertex order and panels.
-        garment: the refit garment: target 3D positions with the new pattern.
+        source: the source garment.
+        target_positions: the target 3D positions [m], [V, 3].
         pattern_quadratic: the minimizer of eq. (5) alone [m], [V, 2] (ADMM's start).
         pattern_admm: after ADMM, before the tidy-up [m], [V, 2].
         objective: ADMM objective E(x) + Σ W_i(D x) per iteration, starting at the quadratic
@@ -118,7 +119,8 @@ class RefitResult:
     """
 
     pattern: np.ndarray
-    garment: Garment
+    source: Garment
+    target_positions: np.ndarray
     pattern_quadratic: np.ndarray
     pattern_admm: np.ndarray
     objective: np.ndarray
@@ -129,6 +131,16 @@ class RefitResult:
     @property
     def iterations(self) -> int:
         return len(self.primal_residual)
+
+    @cached_property
+    def garment(self) -> Garment:
+        """The refit garment: the target 3D positions with the new pattern.
+
+        Built (and validated) on first use. Raises SeamError when the refit left a seam's sides
+        more than the model's tolerance apart, which the default configuration does not do
+        (ties the scales across seams) but a quadratic-only or untied refit may.
+        """
+        return self.source.with_vertices(self.target_positions).with_pattern(self.pattern)
 
 
 # -- pure array functions -------------------------------------------------------------------
@@ -486,10 +498,10 @@ class PatternRefitter:
         t0 = time.perf_counter()
         quality = pattern_quality(g, target, x, self.segments)
         timings["quality"] = time.perf_counter() - t0
-        refit_garment = g.with_vertices(target).with_pattern(x)
+        x.setflags(write=False)
         timings["total"] = time.perf_counter() - t_start
         return RefitResult(
-            pattern=refit_garment.pattern, garment=refit_garment, pattern_quadratic=x_quad, pattern_admm=x_admm,
+            pattern=x, source=g, target_positions=target, pattern_quadratic=x_quad, pattern_admm=x_admm,
             objective=np.array(objective), primal_residual=np.array(residual), timings=timings, quality=quality,
         )
 

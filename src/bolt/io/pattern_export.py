@@ -1,0 +1,371 @@
+"""Sewing patterns out, as CAD users take them: JSON, SVG, DXF-AAMA and a PNG preview.
+
+Every writer takes a garment (its ``pattern`` is the pattern written, metres) and optionally a
+``source_pattern`` [V, 2] of the same garment before a refit, drawn underneath (SVG, PNG) or
+stored beside it (JSON).  Panels are laid out side by side (their pattern coordinates may
+overlap: a tube's front and back share theirs); one offset per panel moves both outlines.
+
+DXF follows AAMA/ASTM D6673 conventions in DXF R12: one BLOCK per pattern piece inserted in
+model space, millimetres; layer 1 the piece boundary (closed polyline) and its ``Piece Name:``
+text, 4 notches (slits at the ends of every seam), 7 the grain line, 8 internal lines (a seam
+side that runs inside a panel), 11 internal cut-outs (holes), 15 annotation text.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import Garment, PatternError
+from .atomic import write_text_atomic
+
+MM = 1000.0  # pattern metres → millimetres
+NOTCH_LENGTH = 0.006  # [m]
+PANEL_GAP = 0.05  # [m] between panels in the layout
+
+
+@dataclass(frozen=True)
+class PanelOutline:
+    """One panel's outline loops in garment vertex indices.
+
+    Attributes:
+        index: panel index in the garment.
+        loops: vertex index loops, the outer boundary first (largest area), then holes.
+    """
+
+    index: int
+    loops: tuple[np.ndarray, ...]
+
+
+def loop_area(points: np.ndarray) -> float:
+    """Signed area of a closed polygon [m²] (positive = counter-clockwise)."""
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def panel_outlines(garment: Garment, pattern: np.ndarray | None = None) -> list[PanelOutline]:
+    """Outline loops of every panel, outer loop first."""
+    uv = garment.pattern if pattern is None else pattern
+    loops: dict[int, list[np.ndarray]] = {i: [] for i in range(len(garment.panels))}
+    for loop in garment.boundary_loops:
+        loops[int(garment.vertex_panel[loop[0]])].append(loop)
+    out = []
+    for i, ls in loops.items():
+        ls.sort(key=lambda lp: -abs(loop_area(uv[lp])))
+        out.append(PanelOutline(i, tuple(ls)))
+    return out
+
+
+def panel_offsets(garment: Garment, patterns: list[np.ndarray], *, gap: float = PANEL_GAP,
+                  row_width: float = 2.0) -> np.ndarray:
+    """Layout offsets [m], shape [panels, 2]: panels in rows, left to right, no overlaps.
+
+    The box of a panel covers it in every given pattern (source and refit).
+    """
+    vp = garment.vertex_panel
+    offsets = np.zeros((len(garment.panels), 2))
+    x = y = row_h = 0.0
+    for i in range(len(garment.panels)):
+        pts = np.concatenate([p[vp == i] for p in patterns])
+        lo, hi = pts.min(0), pts.max(0)
+        w, h = hi - lo
+        if x > 0 and x + w > row_width:
+            x, y, row_h = 0.0, y - row_h - gap, 0.0
+        offsets[i] = (x - lo[0], y - hi[1])  # rows grow downwards
+        x += w + gap
+        row_h = max(row_h, h)
+    return offsets
+
+
+def grain_line(garment: Garment, pattern: np.ndarray, panel: int) -> np.ndarray:
+    """Grain line of a panel [m], shape [2, 2]: through its centroid along the warp, 60 % of
+    the panel's extent in that direction."""
+    pts = pattern[garment.vertex_panel == panel]
+    a = garment.panels[panel].grain_angle
+    d = np.array([np.cos(a), np.sin(a)])
+    c = pts.mean(0)
+    t = (pts - c) @ d
+    half = 0.3 * (t.max() - t.min())
+    return np.stack([c - half * d, c + half * d])
+
+
+def notches(garment: Garment, pattern: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    """Slit notches at both ends of every seam side on an outline: (panel, [2, 2] segment [m])
+    from the outline point inwards, perpendicular to the outline."""
+    uv = pattern
+    where: dict[int, tuple[int, int, int]] = {}  # vertex → (prev, next, orientation sign)
+    for outline in panel_outlines(garment, uv):
+        for loop in outline.loops:
+            sign = 1 if loop_area(uv[loop]) > 0 else -1
+            for k, v in enumerate(loop):
+                where.setdefault(int(v), (int(loop[k - 1]), int(loop[(k + 1) % len(loop)]), sign))
+    out, seen = [], set()
+    for seam in garment.seams:
+        for side in (seam.side_a, seam.side_b):
+            for v in (int(side[0]), int(side[-1])):
+                if v in seen or v not in where:
+                    continue
+                seen.add(v)
+                prev, nxt, sign = where[v]
+                tangent = uv[nxt] - uv[prev]
+                tangent /= max(np.linalg.norm(tangent), 1e-12)
+                inward = sign * np.array([-tangent[1], tangent[0]])  # interior on the left of a CCW loop
+                out.append((int(garment.vertex_panel[v]), np.stack([uv[v], uv[v] + NOTCH_LENGTH * inward])))
+    return out
+
+
+def interior_seam_lines(garment: Garment) -> list[tuple[int, np.ndarray]]:
+    """Seam sides that run inside a panel (placement lines): (panel, vertex indices)."""
+    edges, edge_faces = garment.edge_adjacency
+    boundary = np.zeros(garment.vertex_count, dtype=bool)
+    boundary[edges[edge_faces[:, 1] < 0].reshape(-1)] = True
+    return [(int(garment.vertex_panel[s.side_b[0]]), s.side_b) for s in garment.seams if not boundary[s.side_b].all()]
+
+
+def _check_source(garment: Garment, source_pattern) -> np.ndarray | None:
+    if source_pattern is None:
+        return None
+    sp = np.asarray(source_pattern, dtype=np.float64)
+    if sp.shape != garment.pattern.shape or not np.isfinite(sp).all():
+        raise PatternError(f"source pattern has shape {sp.shape} (finite: {bool(np.isfinite(sp).all())}), "
+                           f"expected finite {garment.pattern.shape}", element=f"garment {garment.name!r}",
+                           fix="pass the pattern of the same garment before the refit")
+    return sp
+
+
+# -- JSON -----------------------------------------------------------------------------------
+
+
+def pattern_to_dict(garment: Garment, source_pattern: np.ndarray | None = None) -> dict:
+    """The pattern as a JSON-ready dict (format ``bolt-pattern`` version 1, metres)."""
+    sp = _check_source(garment, source_pattern)
+    uv = garment.pattern
+    panels = []
+    for outline in panel_outlines(garment):
+        p = garment.panels[outline.index]
+        entry = {
+            "name": p.name, "label": p.label, "fabric": p.fabric.name, "grain_angle": p.grain_angle,
+            "outline": uv[outline.loops[0]].tolist(), "holes": [uv[lp].tolist() for lp in outline.loops[1:]],
+            "outline_vertices": outline.loops[0].tolist(),
+            "grain_line": grain_line(garment, uv, outline.index).tolist(),
+            "area": abs(loop_area(uv[outline.loops[0]])) - sum(abs(loop_area(uv[lp])) for lp in outline.loops[1:]),
+        }
+        if sp is not None:
+            entry["source_outline"] = sp[outline.loops[0]].tolist()
+        panels.append(entry)
+    d = {
+        "format": "bolt-pattern", "version": 1, "units": "m", "garment": garment.name,
+        "panels": panels,
+        "seams": [{"name": s.name, "side_a": s.side_a.tolist(), "side_b": s.side_b.tolist(),
+                   "gathering": s.gathering} for s in garment.seams],
+        "notches": [{"panel": garment.panels[p].name, "segment": seg.tolist()} for p, seg in notches(garment, uv)],
+        "pattern": uv.tolist(),
+    }
+    if sp is not None:
+        d["source_pattern"] = sp.tolist()
+    return d
+
+
+def write_pattern_json(path: str | Path, garment: Garment, source_pattern: np.ndarray | None = None) -> None:
+    write_text_atomic(path, json.dumps(pattern_to_dict(garment, source_pattern)))
+
+
+# -- SVG ------------------------------------------------------------------------------------
+
+
+def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None) -> str:
+    """SVG in millimetres: refit outlines (solid), source outlines (dashed), grain lines with an
+    arrow head, seam notches, panel labels.  +v of the pattern points up in the picture."""
+    from xml.sax.saxutils import escape
+
+    sp = _check_source(garment, source_pattern)
+    uv = garment.pattern
+    patterns = [uv] if sp is None else [uv, sp]
+    off = panel_offsets(garment, patterns)
+    vp = garment.vertex_panel
+
+    def xy(p, panel):
+        q = (p + off[panel]) * MM
+        return q[..., 0], -q[..., 1]
+
+    def path(points, panel):
+        x, y = xy(points, panel)
+        return "M " + " L ".join(f"{a:.3f},{b:.3f}" for a, b in zip(x, y)) + " Z"
+
+    all_pts = np.concatenate([p + off[vp] for p in patterns]) * MM
+    lo, hi = all_pts.min(0) - 20, all_pts.max(0) + 20
+    w, h = hi - lo
+    body = []
+    for outline in panel_outlines(garment):
+        i = outline.index
+        name = escape(garment.panels[i].name)
+        body.append(f'<g id="panel-{i}" class="panel"><title>{name}</title>')
+        if sp is not None:
+            for loop in outline.loops:
+                body.append(f'<path class="source" d="{path(sp[loop], i)}"/>')
+        for loop in outline.loops:
+            body.append(f'<path class="refit" d="{path(uv[loop], i)}"/>')
+        g = grain_line(garment, uv, i)
+        (x0, x1), (y0, y1) = xy(g, i)
+        body.append(f'<line class="grain" x1="{x0:.3f}" y1="{y0:.3f}" x2="{x1:.3f}" y2="{y1:.3f}" '
+                    'marker-end="url(#arrow)"/>')
+        cx, cy = xy(uv[vp == i].mean(0), i)
+        body.append(f'<text class="label" x="{float(cx):.3f}" y="{float(cy) - 8:.3f}">{name}</text>')
+        body.append("</g>")
+    for panel, seg in notches(garment, uv):
+        (x0, x1), (y0, y1) = xy(seg, panel)
+        body.append(f'<line class="notch" x1="{x0:.3f}" y1="{y0:.3f}" x2="{x1:.3f}" y2="{y1:.3f}"/>')
+    for panel, side in interior_seam_lines(garment):
+        x, y = xy(uv[side], panel)
+        body.append('<polyline class="internal" points="' + " ".join(f"{a:.3f},{b:.3f}" for a, b in zip(x, y)) + '"/>')
+    style = (".source{fill:none;stroke:#999;stroke-width:0.8;stroke-dasharray:4 3}"
+             ".refit{fill:#dfe8f5;fill-opacity:0.5;stroke:#1f4e9c;stroke-width:1}"
+             ".grain{stroke:#b03030;stroke-width:0.8}.notch{stroke:#000;stroke-width:1}"
+             ".internal{fill:none;stroke:#2a8a2a;stroke-width:0.8;stroke-dasharray:2 2}"
+             ".label{font-family:sans-serif;font-size:12px;text-anchor:middle;fill:#222}")
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.1f}mm" height="{h:.1f}mm" '
+        f'viewBox="{lo[0]:.3f} {-hi[1]:.3f} {w:.3f} {h:.3f}">\n'
+        f'<title>{escape(garment.name)} pattern (mm)</title>\n<style>{style}</style>\n'
+        '<defs><marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="6" markerHeight="6" '
+        'orient="auto"><path d="M0,0 L10,5 L0,10 z" fill="#b03030"/></marker></defs>\n'
+        + "\n".join(body) + "\n</svg>\n"
+    )
+
+
+def write_pattern_svg(path: str | Path, garment: Garment, source_pattern: np.ndarray | None = None) -> None:
+    write_text_atomic(path, pattern_svg(garment, source_pattern))
+
+
+# -- DXF-AAMA -------------------------------------------------------------------------------
+
+AAMA_LAYERS = {"1": "boundary", "4": "notches", "7": "grain line", "8": "internal lines",
+               "11": "internal cut-outs", "15": "annotation text"}
+
+
+def pattern_dxf(garment: Garment):
+    """The pattern as an ezdxf document (DXF R12, AAMA layers, millimetres)."""
+    import ezdxf
+
+    uv = garment.pattern
+    # R12 has no $INSUNITS (ezdxf warns that it drops it); units=4 (mm) still sets $MEASUREMENT
+    # to metric, which R12 keeps
+    log = logging.getLogger("ezdxf")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        doc = ezdxf.new("R12", units=4)
+    finally:
+        log.setLevel(level)
+    for name in AAMA_LAYERS:
+        doc.layers.add(name)
+    msp = doc.modelspace()
+    off = panel_offsets(garment, [uv])
+    by_panel: dict[int, list[np.ndarray]] = {}
+    for panel, seg in notches(garment, uv):
+        by_panel.setdefault(panel, []).append(seg)
+    internal: dict[int, list[np.ndarray]] = {}
+    for panel, side in interior_seam_lines(garment):
+        internal.setdefault(panel, []).append(side)
+    used = set()
+    for outline in panel_outlines(garment):
+        i = outline.index
+        p = garment.panels[i]
+        block_name = _block_name(p.name, used)
+        blk = doc.blocks.new(block_name)
+        mm = lambda pts: [tuple(map(float, q)) for q in np.asarray(pts) * MM]
+        blk.add_polyline2d(mm(uv[outline.loops[0]]), close=True, dxfattribs={"layer": "1"})
+        for loop in outline.loops[1:]:
+            blk.add_polyline2d(mm(uv[loop]), close=True, dxfattribs={"layer": "11"})
+        g = mm(grain_line(garment, uv, i))
+        blk.add_line(g[0], g[1], dxfattribs={"layer": "7"})
+        for seg in by_panel.get(i, []):
+            s = mm(seg)
+            blk.add_line(s[0], s[1], dxfattribs={"layer": "4"})
+        for side in internal.get(i, []):
+            blk.add_polyline2d(mm(uv[side]), dxfattribs={"layer": "8"})
+        c = mm(uv[garment.vertex_panel == i].mean(0, keepdims=True))[0]
+        for k, text in enumerate((f"Piece Name: {p.name}", f"Category: {p.label}", f"Material: {p.fabric.name}",
+                                  "Quantity: 1")):
+            layer = "1" if k == 0 else "15"
+            blk.add_text(text, dxfattribs={"layer": layer, "height": 8.0, "insert": (c[0], c[1] - 12.0 * k)})
+        msp.add_blockref(block_name, tuple(map(float, off[i] * MM)))
+    msp.add_text(f"Style Name: {garment.name}", dxfattribs={"layer": "15", "height": 10.0, "insert": (0.0, 40.0)})
+    msp.add_text("Units: METRIC", dxfattribs={"layer": "15", "height": 10.0, "insert": (0.0, 25.0)})
+    return doc
+
+
+def _block_name(name: str, used: set[str]) -> str:
+    base = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name) or "piece"
+    out, k = base, 1
+    while out in used:
+        k += 1
+        out = f"{base}_{k}"
+    used.add(out)
+    return out
+
+
+def write_pattern_dxf(path: str | Path, garment: Garment) -> None:
+    stream = io.StringIO()
+    pattern_dxf(garment).write(stream)
+    write_text_atomic(path, stream.getvalue())
+
+
+# -- PNG ------------------------------------------------------------------------------------
+
+
+def render_pattern(garment: Garment, source_pattern: np.ndarray | None = None, *, width: int = 1200):
+    """A PIL image of the pattern: refit mesh (light), source outline (grey), refit outline
+    (blue), grain lines (red), notches (black), labels."""
+    from PIL import Image, ImageDraw
+
+    sp = _check_source(garment, source_pattern)
+    uv = garment.pattern
+    patterns = [uv] if sp is None else [uv, sp]
+    off = panel_offsets(garment, patterns)
+    vp = garment.vertex_panel
+    pts = np.concatenate([p + off[vp] for p in patterns])
+    lo, hi = pts.min(0), pts.max(0)
+    margin = 30
+    scale = (width - 2 * margin) / max(hi[0] - lo[0], 1e-9)
+    height = int((hi[1] - lo[1]) * scale) + 2 * margin
+    img = Image.new("RGB", (width, height), "white")
+    draw = ImageDraw.Draw(img)
+
+    def px(p, panel):
+        q = p + off[panel]
+        return [(float(margin + (a - lo[0]) * scale), float(margin + (hi[1] - b) * scale)) for a, b in np.atleast_2d(q)]
+
+    tri_panel = garment.triangle_panel
+    for t, tri in enumerate(garment.triangles):
+        draw.polygon(px(uv[tri], tri_panel[t]), fill=(225, 234, 248), outline=(190, 200, 220))
+    for outline in panel_outlines(garment):
+        i = outline.index
+        for loop in outline.loops:
+            closed = np.append(loop, loop[0])
+            if sp is not None:
+                draw.line(px(sp[closed], i), fill=(150, 150, 150), width=3)
+            draw.line(px(uv[closed], i), fill=(31, 78, 156), width=2)
+        g = px(grain_line(garment, uv, i), i)
+        draw.line(g, fill=(176, 48, 48), width=2)
+        draw.ellipse([g[1][0] - 4, g[1][1] - 4, g[1][0] + 4, g[1][1] + 4], fill=(176, 48, 48))
+        c = px(uv[vp == i].mean(0), i)[0]
+        draw.text((c[0] + 6, c[1] - 14), garment.panels[i].name, fill=(20, 20, 20))
+    for panel, seg in notches(garment, uv):
+        draw.line(px(seg, panel), fill=(0, 0, 0), width=3)
+    return img
+
+
+def write_pattern_png(path: str | Path, garment: Garment, source_pattern: np.ndarray | None = None,
+                      *, width: int = 1200) -> None:
+    from .atomic import write_bytes_atomic
+
+    buf = io.BytesIO()
+    render_pattern(garment, source_pattern, width=width).save(buf, format="PNG")
+    write_bytes_atomic(path, buf.getvalue())

@@ -1,0 +1,67 @@
+"""Garments and 3D deformations for the refit tests and benchmark (closed-form shapes)."""
+
+from __future__ import annotations
+
+import numpy as np
+import triangle
+
+from bolt.model import FABRICS, Garment, Panel, Seam
+
+
+def bulge(x: np.ndarray, *, waist=0.15, front=0.10, stretch_y=1.1, y0=0.9, height=0.4) -> np.ndarray:
+    """A smooth, non-uniform 3D deformation of a tube around +Y [m]: the radius grows by up to
+    ``waist`` in the middle of the height and by ``front`` towards +Z, and the height stretches
+    by ``stretch_y``. Points that coincide stay coincident, so seams stay closed."""
+    theta = np.arctan2(x[:, 2], x[:, 0])
+    r = np.hypot(x[:, 0], x[:, 2])
+    f = 1 + waist * np.sin(np.pi * (x[:, 1] - y0) / height) + front * np.sin(theta)
+    return np.stack([r * f * np.cos(theta), y0 + (x[:, 1] - y0) * stretch_y, r * f * np.sin(theta)], axis=1)
+
+
+def arched_panel(width: float, height: float, sag: float, n_u: int, n_v: int, max_area: float):
+    """A rectangle [0, w] × [0, h] whose top edge is a circular-ish arc dipping by ``sag`` (a
+    neckline), meshed by Triangle without Steiner points on the outline.
+
+    Returns (uv [V, 2], triangles [F, 3], left side indices bottom→top, right side bottom→top);
+    the outline points come first, in counter-clockwise order.
+    """
+    u = np.linspace(0, width, n_u)
+    v = np.linspace(0, height, n_v)
+    bottom = np.stack([u, np.zeros_like(u)], 1)
+    right = np.stack([np.full(n_v - 2, width), v[1:-1]], 1)
+    top_u = u[::-1]
+    top = np.stack([top_u, height - sag * np.sin(np.pi * top_u / width)], 1)
+    left = np.stack([np.zeros(n_v - 2), v[1:-1][::-1]], 1)
+    outline = np.concatenate([bottom, right, top, left])
+    n = len(outline)
+    seg = np.stack([np.arange(n), (np.arange(n) + 1) % n], 1)
+    mesh = triangle.triangulate({"vertices": outline, "segments": seg}, f"pq30a{max_area:.10f}Y")
+    uv, tris = mesh["vertices"], mesh["triangles"]
+    if not np.allclose(uv[:n], outline):
+        raise RuntimeError("Triangle reordered the outline points")
+    # orient counter-clockwise
+    a, b, c = uv[tris[:, 0]], uv[tris[:, 1]], uv[tris[:, 2]]
+    cw = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0] < 0
+    tris[cw] = tris[cw][:, ::-1]
+    right_idx = np.concatenate([[n_u - 1], n_u + np.arange(n_v - 2), [n_u + n_v - 2]])
+    left_idx = np.concatenate([[0], (n - np.arange(1, n_v - 1)), [n_u + n_v - 2 + n_u - 1]])
+    return uv, tris, left_idx, right_idx
+
+
+def arched_tube_garment(radius=0.15, height=0.4, sag=0.05, n_u=17, n_v=11, max_area=4e-4) -> Garment:
+    """Front and back panels with a curved top edge, sewn along both sides into a tube around +Y."""
+    w = np.pi * radius
+    uv, tris, left, right = arched_panel(w, height, sag, n_u, n_v, max_area)
+    n = len(uv)
+    verts, faces = [], []
+    for p, phase in enumerate((0.0, np.pi)):
+        theta = phase + uv[:, 0] / radius
+        verts.append(np.stack([radius * np.cos(theta), 0.9 + uv[:, 1], radius * np.sin(theta)], 1))
+        faces.append(tris + p * n)
+    seams = (Seam(right, left + n, name="side-1"), Seam(right + n, left, name="side-2"))
+    fab = FABRICS["cotton-jersey"]
+    return Garment(
+        name="arched-tube", vertices=np.concatenate(verts), pattern=np.concatenate([uv, uv]),
+        triangles=np.concatenate(faces), triangle_panel=np.repeat([0, 1], len(tris)),
+        panels=(Panel("front", "front", fab), Panel("back", "back", fab)), seams=seams,
+    )
