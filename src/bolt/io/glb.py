@@ -15,7 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import MAX_INFLUENCES, Body, FileFormatError, Skeleton, limit_influences
+from ..model import (
+    MAX_INFLUENCES,
+    Body,
+    FileFormatError,
+    Garment,
+    Skeleton,
+    limit_influences,
+)
 from ..model.mesh import vertex_normals
 from .atomic import write_bytes_atomic
 
@@ -38,7 +45,10 @@ class SkinnedMesh:
         faces: triangles, shape [F, 3].
         joints, weights: skin influences, shape [V, K]; rows sum to one.
         uv: optional TEXCOORD_0, shape [V, 2] (Bolt stores pattern coordinates in metres).
-        color: base colour RGBA in [0, 1].
+        color: base colour RGBA in [0, 1] (of the one material when there are no face groups).
+        face_groups: optional group index per face, shape [F]; each group becomes its own
+            primitive (sharing the vertex data) with its own material, e.g. one per panel.
+        group_names, group_colors: material name and RGBA colour of each face group.
     """
 
     name: str
@@ -48,6 +58,26 @@ class SkinnedMesh:
     weights: np.ndarray
     uv: np.ndarray | None = None
     color: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
+    face_groups: np.ndarray | None = None
+    group_names: tuple[str, ...] = ()
+    group_colors: tuple[tuple[float, float, float, float], ...] = ()
+
+    def groups(self) -> list[tuple[str, tuple, np.ndarray]]:
+        """(material name, RGBA, faces [n, 3]) of each primitive to write."""
+        faces = np.asarray(self.faces)
+        if self.face_groups is None:
+            return [(self.name, tuple(self.color), faces)]
+        groups = np.asarray(self.face_groups).reshape(-1)
+        count = len(self.group_names)
+        if groups.shape != (len(faces),) or len(self.group_colors) != count or count == 0:
+            raise FileFormatError(
+                f"{groups.size} face groups for {len(faces)} faces, {count} group names and "
+                f"{len(self.group_colors)} colours", element=f"mesh {self.name!r}",
+                fix="give one group index per face and one name and colour per group")
+        if groups.min() < 0 or groups.max() >= count or len(np.unique(groups)) != count:
+            raise FileFormatError("face groups must use every index 0..n-1 of the group names",
+                                  element=f"mesh {self.name!r}", fix="drop empty groups and renumber them")
+        return [(self.group_names[g], tuple(self.group_colors[g]), faces[groups == g]) for g in range(count)]
 
 
 @dataclass
@@ -191,15 +221,17 @@ def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: 
             cols = slice(4 * set_index, 4 * set_index + 4)
             attrs[f"JOINTS_{set_index}"] = buf.add(joints[:, cols], joint_type, "VEC4", _ARRAY_BUFFER)
             attrs[f"WEIGHTS_{set_index}"] = buf.add(weights[:, cols], _FLOAT, "VEC4", _ARRAY_BUFFER)
-        indices = buf.add(np.asarray(m.faces).reshape(-1), _UINT, "SCALAR", _ELEMENT_ARRAY_BUFFER)
-        materials.append({
-            "name": m.name,
-            "pbrMetallicRoughness": {"baseColorFactor": [float(c) for c in m.color], "metallicFactor": 0.0,
-                                     "roughnessFactor": 0.8},
-            "doubleSided": True,
-        })
-        gltf_meshes.append({"name": m.name, "primitives": [
-            {"attributes": attrs, "indices": indices, "material": len(materials) - 1, "mode": 4}]})
+        primitives = []
+        for material_name, color, faces in m.groups():
+            indices = buf.add(faces.reshape(-1), _UINT, "SCALAR", _ELEMENT_ARRAY_BUFFER)
+            materials.append({
+                "name": material_name,
+                "pbrMetallicRoughness": {"baseColorFactor": [float(c) for c in color], "metallicFactor": 0.0,
+                                         "roughnessFactor": 0.8},
+                "doubleSided": True,
+            })
+            primitives.append({"attributes": attrs, "indices": indices, "material": len(materials) - 1, "mode": 4})
+        gltf_meshes.append({"name": m.name, "primitives": primitives})
         nodes.append({"name": m.name, "mesh": len(gltf_meshes) - 1, "skin": 0})
         mesh_nodes.append(len(nodes) - 1)
     while len(buf.data) % 4:
@@ -239,6 +271,73 @@ def write_body_glb(path: str | Path, body: Body, *, max_influences: int = 4,
                               element=f"body {body.name!r}", fix="make the body with bolt.bodies or read a rigged GLB")
     write_glb(path, body.skeleton, [SkinnedMesh(body.name, body.vertices, body.faces, body.skin_joints,
                                                 body.skin_weights, color=color)], max_influences=max_influences)
+
+
+#: garment colours (RGBA) in outfit order, and a body colour
+GARMENT_COLORS = ((0.25, 0.45, 0.75, 1.0), (0.80, 0.35, 0.25, 1.0), (0.30, 0.62, 0.38, 1.0),
+                  (0.85, 0.70, 0.25, 1.0), (0.55, 0.35, 0.70, 1.0), (0.30, 0.65, 0.70, 1.0))
+BODY_COLOR = (0.82, 0.66, 0.56, 1.0)
+
+
+def _panel_colors(base, count: int) -> tuple:
+    """``count`` distinguishable shades around the garment colour ``base`` (RGBA)."""
+    if count == 1:
+        return (tuple(base),)
+    out = []
+    for k in range(count):
+        t = k / (count - 1)
+        shade = 0.65 + 0.6 * t
+        out.append(tuple(float(min(1.0, c * shade)) for c in base[:3]) + (float(base[3]),))
+    return tuple(out)
+
+
+def _rig_arrays(rig):
+    return (rig.joints, rig.weights) if hasattr(rig, "joints") else tuple(rig)
+
+
+def character_meshes(body: Body, garments: list[Garment], rigs: list, *, panel_colors: bool = False,
+                     garment_colors=None) -> list[SkinnedMesh]:
+    """The body and every garment as skinned meshes on the body's skeleton.
+
+    Args:
+        rigs: per garment, a ``bolt.rig.RigResult`` or a (joints, weights) pair, shapes [V, k].
+        panel_colors: one material per panel (named ``garment/panel``) instead of one per garment.
+        garment_colors: RGBA per garment; defaults to :data:`GARMENT_COLORS` in order.
+
+    Garments carry their pattern coordinates [m] as TEXCOORD_0.
+    """
+    from ..model import check_skin_weights
+
+    if not body.is_rigged:
+        raise FileFormatError("the body has no rig; a rigged character needs skeleton and weights",
+                              element=f"body {body.name!r}", fix="make the body with bolt.bodies or read a rigged GLB")
+    if len(rigs) != len(garments):
+        raise FileFormatError(f"{len(rigs)} rigs for {len(garments)} garments", fix="give one rig per garment")
+    colors = list(garment_colors) if garment_colors is not None else [
+        GARMENT_COLORS[k % len(GARMENT_COLORS)] for k in range(len(garments))]
+    meshes = [SkinnedMesh(body.name, body.vertices, body.faces, body.skin_joints, body.skin_weights, color=BODY_COLOR)]
+    for g, rig, color in zip(garments, rigs, colors):
+        joints, weights = check_skin_weights(*_rig_arrays(rig), vertex_count=g.vertex_count,
+                                             joint_count=body.skeleton.joint_count, file=g.file)
+        color = tuple(float(c) for c in color) + ((1.0,) if len(color) == 3 else ())
+        mesh = SkinnedMesh(g.name, g.vertices, g.triangles, joints, weights, uv=g.pattern, color=color)
+        if panel_colors:
+            mesh.face_groups = g.triangle_panel
+            mesh.group_names = tuple(f"{g.name}/{p.name}" for p in g.panels)
+            mesh.group_colors = _panel_colors(color, len(g.panels))
+        meshes.append(mesh)
+    return meshes
+
+
+def write_character_glb(path: str | Path, body: Body, garments: list[Garment], rigs: list, *,
+                        max_influences: int = 4, panel_colors: bool = False, garment_colors=None) -> None:
+    """Write a rigged character atomically: body + garments skinned to one skeleton.
+
+    One material per garment (per panel with ``panel_colors``), pattern coordinates as
+    TEXCOORD_0, 4 or 8 influences. See :func:`character_meshes` for the arguments.
+    """
+    meshes = character_meshes(body, garments, rigs, panel_colors=panel_colors, garment_colors=garment_colors)
+    write_glb(path, body.skeleton, meshes, max_influences=max_influences)
 
 
 # -- reading ------------------------------------------------------------------------------------
@@ -356,6 +455,7 @@ def read_glb(path: str | Path) -> GlbScene:
         if "mesh" not in node:
             continue
         gmesh = doc["meshes"][node["mesh"]]
+        first = len(meshes)
         for prim in gmesh["primitives"]:
             if prim.get("mode", 4) != 4:
                 raise FileFormatError("only triangle primitives are supported", file=file,
@@ -380,8 +480,25 @@ def read_glb(path: str | Path) -> GlbScene:
             uv = _accessor(doc, binary, attrs["TEXCOORD_0"], file).astype(np.float64) if "TEXCOORD_0" in attrs else None
             color = tuple(doc.get("materials", [{}])[prim["material"]].get("pbrMetallicRoughness", {}).get(
                 "baseColorFactor", [0.8, 0.8, 0.8, 1.0])) if "material" in prim else (0.8, 0.8, 0.8, 1.0)
-            meshes.append(SkinnedMesh(node.get("name", gmesh.get("name", "mesh")), pos, faces, joints, weights, uv, color))
+            material = doc.get("materials", [{}])[prim["material"]].get("name", "") if "material" in prim else ""
+            meshes.append(SkinnedMesh(node.get("name", gmesh.get("name", "mesh")), pos, faces, joints, weights, uv, color,
+                                      group_names=(material,)))
+        prims = gmesh["primitives"]
+        if len(prims) > 1 and all(p["attributes"] == prims[0]["attributes"] for p in prims):
+            meshes[first:] = [_merge_primitives(meshes[first:])]
+        else:
+            for m in meshes[first:]:
+                m.group_names = ()
     return GlbScene(skeleton=skeleton, meshes=meshes)
+
+
+def _merge_primitives(parts: list[SkinnedMesh]) -> SkinnedMesh:
+    """Primitives sharing one vertex set (e.g. a garment's panels) as one mesh with face groups."""
+    base = parts[0]
+    groups = np.concatenate([np.full(len(p.faces), k) for k, p in enumerate(parts)])
+    return SkinnedMesh(base.name, base.vertices, np.concatenate([p.faces for p in parts]), base.joints, base.weights,
+                       base.uv, base.color, face_groups=groups, group_names=tuple(p.group_names[0] for p in parts),
+                       group_colors=tuple(tuple(p.color) for p in parts))
 
 
 def read_body_glb(path: str | Path, *, name: str | None = None) -> Body:
