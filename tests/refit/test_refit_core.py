@@ -133,9 +133,12 @@ def test_straight_edges_stay_straight_and_curves_keep_their_shape(deformed):
     g, _, r, quad = deformed
     assert r.quality["straight_deviation_max"] <= 1e-3
     assert r.quality["straight_deviation_max"] < 0.25 * quad.quality["straight_deviation_max"]
+    # every outline vertex keeps its turning angle (direction and curvature of the outline)
+    assert r.quality["turn_change_max"] < np.radians(0.5)
+    assert r.quality["turn_change_max"] < 0.1 * quad.quality["turn_change_max"]
     if g.name == "arched-tube":
-        # the neckline arc (~0.5 m): similar to its rest shape within 1 % of its length, and
-        # closer than the quadratic-only layout
+        # the neckline arc (~0.5 m) also keeps its overall shape up to a similarity within 1 %
+        # of its length (the target grows more at the front), closer than the quadratic layout
         assert 0 < r.quality["curved_deviation_max"] < 0.005
         assert r.quality["curved_deviation_max"] < quad.quality["curved_deviation_max"]
 

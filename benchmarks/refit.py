@@ -1,0 +1,120 @@
+"""Pattern-refit benchmark (§4.2): Bolt's refit beside the quadratic-only refit and a plain ARAP
+flattening (libigl) of the target, on the same input.
+
+    .venv/bin/python benchmarks/refit.py [--repeat 3] [--sizes 5000,20000] [--png DIR]
+
+Input: two panels with a curved neckline, meshed by Triangle (unstructured), sewn into a tube
+around +Y; target = the tube deformed non-uniformly (``bulge``: +15 % girth at mid-height, more
+towards the front, +10 % height). Prints problem sizes, the median time per step over
+``--repeat`` runs (after one warm-up run that compiles the kernels) and the quality of each
+method: seam length mismatch, straight-edge deviation from the chord, curved-edge deviation from
+its rest shape (up to similarity), strain error against the source (principal stretches).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def garment_with(vertex_count: int):
+    from tests.refit.refit_garments import arched_tube_garment
+
+    # edge length h for V vertices over two 0.47 × 0.4 m panels; Triangle's area bound is a maximum
+    h = np.sqrt(2 * 0.47 * 0.38 / vertex_count * 2 / np.sqrt(3)) * 1.1
+    return arched_tube_garment(n_u=int(0.47 / h) + 1, n_v=int(0.4 / h) + 1, max_area=0.55 * h * h)
+
+
+def arap_flatten(garment, target: np.ndarray) -> np.ndarray:
+    """libigl ARAP parametrization of each target panel (10 iterations, one vertex pinned),
+    started from the source pattern."""
+    import igl
+
+    out = np.zeros_like(garment.pattern)
+    for p in range(len(garment.panels)):
+        tris = garment.triangles[garment.triangle_panel == p]
+        verts = np.unique(tris)
+        local = np.searchsorted(verts, tris)
+        data = igl.ARAPData()
+        data.max_iter = 10
+        pin = np.zeros(1, np.int32)  # one pinned vertex fixes the translation
+        igl.arap_precomputation(target[verts], local.astype(np.int64), 2, pin, data)
+        uv = igl.arap_solve(garment.pattern[verts[pin]], data, garment.pattern[verts])
+        out[verts] = uv
+    return out
+
+
+def median(fn, repeat):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--sizes", default="5000,20000")
+    ap.add_argument("--device", default=None)
+    ap.add_argument("--png", type=Path, default=None, help="write before/after pattern PNGs here")
+    args = ap.parse_args()
+
+    import logging
+
+    import warp as wp
+
+    wp.config.log_level = logging.WARNING
+    from bolt.transfer import RefitConfig, refit_pattern
+    from bolt.transfer.refit import pattern_quality
+    from tests.refit.refit_garments import bulge
+
+    print(f"device {wp.get_device(args.device)}, median of {args.repeat} runs after a warm-up")
+    warm = garment_with(500)
+    t0 = time.perf_counter()
+    refit_pattern(warm, bulge(warm.vertices), RefitConfig(device=args.device))
+    print(f"warm-up (kernel load/compile) {time.perf_counter() - t0:.2f} s")
+    rows = []
+    for n in (int(s) for s in args.sizes.split(",")):
+        g = garment_with(n)
+        target = bulge(g.vertices)
+        print(f"\n== {g.vertex_count} vertices, {len(g.triangles)} triangles, "
+              f"{sum(len(lp) for lp in g.boundary_loops)} outline vertices, {len(g.seams)} seams")
+        full_cfg = RefitConfig(device=args.device)
+        quad_cfg = RefitConfig(edge_weight=0.0, tidy_up=False, device=args.device)
+        t_full, full = median(lambda: refit_pattern(g, target, full_cfg), args.repeat)  # noqa: B023
+        t_quad, quad = median(lambda: refit_pattern(g, target, quad_cfg), args.repeat)  # noqa: B023
+        t_arap, arap = median(lambda: arap_flatten(g, target), args.repeat)  # noqa: B023
+        steps = ", ".join(f"{k} {v:.3f}" for k, v in full.timings.items())
+        print(f"bolt refit steps [s] (last run): {steps}; {full.iterations} ADMM iterations, "
+              f"objective {full.objective[0]:.4g} -> {full.objective[-1]:.4g}")
+        for name, t, q in (
+            ("bolt refit (eq. 5 + 6 ADMM + tidy-up)", t_full, full.quality),
+            ("quadratic only (eq. 5)", t_quad, quad.quality),
+            ("libigl ARAP flattening", t_arap, pattern_quality(g, target, arap)),
+        ):
+            rows.append((g.vertex_count, name, t, q))
+        if args.png:
+            from bolt.io.pattern_export import write_pattern_png
+
+            args.png.mkdir(parents=True, exist_ok=True)
+            write_pattern_png(args.png / f"refit-{g.vertex_count}.png", full.garment, g.pattern)
+    print("\n| vertices | method | time [s] | seam mismatch | straight dev [mm] | curve dev [mm] | "
+          "turn change [deg] | strain err mean | strain err max | inverted |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for v, name, t, q in rows:
+        print(f"| {v} | {name} | {t:.3f} | {q['seam_mismatch_max']:.3%} | {q['straight_deviation_max'] * 1e3:.2f} | "
+              f"{q['curved_deviation_max'] * 1e3:.2f} | {np.degrees(q['turn_change_max']):.2f} | {q['strain_error_mean']:.4f} | {q['strain_error_max']:.4f} | "
+              f"{q['inverted_triangles']} |")
+
+
+if __name__ == "__main__":
+    main()
