@@ -6,6 +6,10 @@ import numpy as np
 import warp as wp
 
 from bolt.model import FABRICS, Garment, Panel, Seam
+from bolt.rig import JointRotation, Pose
+
+#: upper arms turned 20° toward the body from Anny's A-pose: a pinched armpit (1-2 cm between arm and torso)
+PINCH = Pose("arms-in-20", (JointRotation("upperarm01.L", (0, 0, 1), -20), JointRotation("upperarm01.R", (0, 0, 1), 20)))
 
 
 @wp.kernel
