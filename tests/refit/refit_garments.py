@@ -65,3 +65,36 @@ def arched_tube_garment(radius=0.15, height=0.4, sag=0.05, n_u=17, n_v=11, max_a
         triangles=np.concatenate(faces), triangle_panel=np.repeat([0, 1], len(tris)),
         panels=(Panel("front", "front", fab), Panel("back", "back", fab)), seams=seams,
     )
+
+
+def pocket_garment(radius=0.15, height=0.4, nu=25, nv=17, offset=0.004) -> Garment:
+    """A half-cylinder front panel with a patch pocket sewn on its inside along a U (left side,
+    bottom, right side): side b of the seam runs through interior vertices of the front; the
+    pocket floats ``offset`` [m] outside the front."""
+    from tests.conftest import grid_panel
+
+    w = np.pi * radius
+    uv, tris, idx = grid_panel(w, height, nu, nv)
+    du, dv = w / (nu - 1), height / (nv - 1)
+    pu, pv = 7, 6  # pocket grid, same spacing as the front
+    i0, j0 = 9, 4  # pocket's lower-left corner on the front grid
+    puv, ptris, pidx = grid_panel((pu - 1) * du, (pv - 1) * dv, pu, pv)
+    puv = puv + [i0 * du, j0 * dv]
+    n = len(uv)
+
+    def on_cylinder(q, r):
+        theta = q[:, 0] / radius
+        return np.stack([r * np.cos(theta), 0.9 + q[:, 1], r * np.sin(theta)], 1)
+
+    u_chain = ([pidx(0, j) for j in range(pv - 1, 0, -1)] + [pidx(i, 0) for i in range(pu - 1)]
+               + [pidx(pu - 1, j) for j in range(pv)])
+    f_chain = ([idx(i0, j0 + j) for j in range(pv - 1, 0, -1)] + [idx(i0 + i, j0) for i in range(pu - 1)]
+               + [idx(i0 + pu - 1, j0 + j) for j in range(pv)])
+    fab = FABRICS["cotton-poplin"]
+    return Garment(
+        name="pocket-front", vertices=np.concatenate([on_cylinder(uv, radius), on_cylinder(puv, radius + offset)]),
+        pattern=np.concatenate([uv, puv]), triangles=np.concatenate([tris, ptris + n]),
+        triangle_panel=np.repeat([0, 1], [len(tris), len(ptris)]),
+        panels=(Panel("front", "front", fab), Panel("pocket", "pocket", fab)),
+        seams=(Seam(np.array(u_chain) + n, np.array(f_chain), name="pocket"),),
+    )

@@ -12,7 +12,7 @@ from bolt.model import FABRICS, Garment, Panel
 from bolt.transfer import RefitConfig, refit_pattern
 from bolt.transfer.refit import PatternRefitter, cotan_laplacian, signed_areas
 from tests.conftest import box_corner_garment, grid_panel, tube_garment
-from tests.refit.refit_garments import arched_tube_garment, bulge
+from tests.refit.refit_garments import arched_tube_garment, bulge, pocket_garment
 
 QUADRATIC_ONLY = RefitConfig(edge_weight=0.0, tidy_up=False)
 
@@ -187,3 +187,15 @@ def test_refitter_reuses_its_precomputation_for_several_targets():
     assert a.quality["area_ratio"] == pytest.approx(1.21, rel=1e-6)
     assert np.array_equal(b.pattern, c.pattern)  # deterministic
     assert set(b.timings) >= {"frames", "assemble", "factorize", "quadratic", "admm", "tidy_up", "total"}
+
+
+def test_pocket_sewn_inside_a_panel_keeps_its_seam_length():
+    """Side b of the pocket seam runs through the front's interior: its chain gets edge terms
+    tied to the pocket outline, and the tidy-up keeps it pinned."""
+    g = pocket_garment()
+    r = refit_pattern(g, bulge(g.vertices, y0=0.9, height=0.4))
+    assert r.quality["seam_mismatch_max"] < 0.01
+    assert r.quality["inverted_triangles"] == 0
+    assert r.garment.seams[0].name == "pocket"  # validates: seam sides within tolerance
+    ident = refit_pattern(g, g.vertices)
+    assert np.abs(ident.pattern - g.pattern).max() < 1e-6

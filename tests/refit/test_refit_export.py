@@ -103,3 +103,19 @@ def test_png_before_after_is_written(refit, tmp_path):
     assert im.size[0] == 600
     colours = np.asarray(im.convert("RGB")).reshape(-1, 3)
     assert (colours == (31, 78, 156)).all(1).any() and (colours == (150, 150, 150)).all(1).any()
+
+
+def test_pocket_placement_line_is_exported_as_an_internal_line(tmp_path):
+    from tests.refit.refit_garments import pocket_garment
+
+    g = pocket_garment()
+    write_pattern_dxf(tmp_path / "p.dxf", g)
+    doc = ezdxf.readfile(tmp_path / "p.dxf")
+    assert not doc.audit().has_errors
+    front = doc.blocks["front"]
+    internal = [e for e in front if e.dxftype() == "POLYLINE" and e.dxf.layer == "8"]
+    assert len(internal) == 1 and not internal[0].is_closed
+    assert len(list(internal[0].vertices)) == len(g.seams[0].side_b)
+    write_pattern_svg(tmp_path / "p.svg", g)
+    root = ET.parse(tmp_path / "p.svg").getroot()
+    assert len([e for e in root.iter(f"{SVG}polyline") if e.get("class") == "internal"]) == 1

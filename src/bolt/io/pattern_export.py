@@ -322,7 +322,8 @@ def write_pattern_dxf(path: str | Path, garment: Garment) -> None:
 
 def render_pattern(garment: Garment, source_pattern: np.ndarray | None = None, *, width: int = 1200):
     """A PIL image of the pattern: refit mesh (light), source outline (grey), refit outline
-    (blue), grain lines (red), notches (black), labels."""
+    (blue), grain lines (red, dot at the head), placement lines of pieces sewn inside a panel
+    (green), notches (black), labels."""
     from PIL import Image, ImageDraw
 
     sp = _check_source(garment, source_pattern)
@@ -357,6 +358,8 @@ def render_pattern(garment: Garment, source_pattern: np.ndarray | None = None, *
         draw.ellipse([g[1][0] - 4, g[1][1] - 4, g[1][0] + 4, g[1][1] + 4], fill=(176, 48, 48))
         c = px(uv[vp == i].mean(0), i)[0]
         draw.text((c[0] + 6, c[1] - 14), garment.panels[i].name, fill=(20, 20, 20))
+    for panel, side in interior_seam_lines(garment):
+        draw.line(px(uv[side], panel), fill=(42, 138, 42), width=2)
     for panel, seg in notches(garment, uv):
         draw.line(px(seg, panel), fill=(0, 0, 0), width=3)
     return img

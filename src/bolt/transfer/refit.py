@@ -365,6 +365,19 @@ class PatternRefitter:
             verts.append(loop)
             prev.append(np.roll(loop, 1))
             nxt.append(np.roll(loop, -1))
+        # a seam side inside its panel (a pocket's placement line) gets edge terms along the
+        # chain too, so that its scale can be tied to the outline it is sewn to; a chain end
+        # uses its one neighbour for both vectors
+        edges, edge_faces = g.edge_adjacency
+        on_outline = np.zeros(g.vertex_count, dtype=bool)
+        on_outline[edges[edge_faces[:, 1] < 0].reshape(-1)] = True
+        for seam in g.seams:
+            chain = seam.side_b
+            if on_outline[chain].all():
+                continue
+            verts.append(chain)
+            prev.append(np.concatenate([chain[1:2], chain[:-1]]))
+            nxt.append(np.concatenate([chain[1:], chain[-2:-1]]))
         self.term_vertex = np.concatenate(verts) if verts else np.zeros(0, np.int64)
         self.term_prev = np.concatenate(prev) if prev else np.zeros(0, np.int64)
         self.term_next = np.concatenate(nxt) if nxt else np.zeros(0, np.int64)
@@ -372,8 +385,7 @@ class PatternRefitter:
         self.rest0 = p0[self.term_prev] - p0[self.term_vertex]
         self.rest1 = p0[self.term_next] - p0[self.term_vertex]
         lengths = 0.5 * (np.linalg.norm(self.rest0, axis=1) + np.linalg.norm(self.rest1, axis=1))
-        edge_len = np.linalg.norm(self.rest1, axis=1)
-        self.mean_edge = float(edge_len.mean()) if t else 1.0
+        self.mean_edge = float(lengths.mean()) if t else 1.0
         self.stiffness = self.config.edge_weight * lengths / self.mean_edge**2
         # groups of terms that share a scale: the terms of vertices sewn together
         pairs = []
