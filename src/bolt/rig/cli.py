@@ -32,8 +32,10 @@ def load_body(spec: str):
 def load_garment(path: Path):
     """A garment from a native garment file (.bolt.json) or a garment OBJ (with vt = pattern)."""
     from ..io import load_asset, read_garment
-    from ..model import Garment
+    from ..model import FileFormatError, Garment
 
+    if not path.is_file():
+        raise FileFormatError("no such garment file", file=str(path), fix="check the path given to --garment")
     if path.name.lower().endswith(".json"):
         return read_garment(path)
     garment = load_asset(path)
