@@ -1,0 +1,51 @@
+"""Sewing patterns: representation, meshing, the garment library, placement, file formats."""
+
+from .garmentcode import read_garmentcode
+from .library import GARMENTS, build_pattern, garment_names, list_garments
+from .meshing import MeshInfo, mesh_pattern
+from .pattern import (
+    Edge,
+    Pattern,
+    PatternPanel,
+    PatternSeam,
+    Placement,
+    SeamSide,
+    arc,
+    cubic,
+    line,
+    quadratic,
+)
+from .pattern_file import (
+    pattern_from_dict,
+    pattern_to_dict,
+    read_pattern,
+    write_pattern,
+)
+from .placement import PlacementConfig, body_envelope, place
+
+__all__ = [
+    "GARMENTS",
+    "Edge",
+    "MeshInfo",
+    "Pattern",
+    "PatternPanel",
+    "PatternSeam",
+    "Placement",
+    "PlacementConfig",
+    "SeamSide",
+    "arc",
+    "body_envelope",
+    "build_pattern",
+    "cubic",
+    "garment_names",
+    "line",
+    "list_garments",
+    "mesh_pattern",
+    "pattern_from_dict",
+    "pattern_to_dict",
+    "place",
+    "quadratic",
+    "read_garmentcode",
+    "read_pattern",
+    "write_pattern",
+]

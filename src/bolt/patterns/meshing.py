@@ -1,0 +1,209 @@
+"""Pattern → triangle mesh, with exact seam vertex pairs.
+
+Each panel is triangulated by Shewchuk's ``triangle`` (quality ``q30``, area bound from the
+target edge length, no Steiner points on segments: ``YY``).  Before that, every sewn edge is
+sampled at the same arc-length fractions k/n on both sides of its seam (n from the longer
+side), so seam vertex i of side a is sewn to vertex i of side b exactly.  Interior attachment
+paths (a pocket sewn onto a front) are inserted as constrained segments, so the host panel has
+vertices along them.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model import Garment, Panel, PatternError, Seam
+from .pattern import Edge, Pattern, PatternPanel, SeamSide
+
+#: Ratio of the mean edge length triangle produces to the edge of an equilateral triangle of
+#: the area bound (MEASURED.md: ~20 % shorter), used to pick the area bound.
+EDGE_SHRINK = 0.8
+#: Gap between panels in the garment's 2D layout [m].
+LAYOUT_GAP = 0.05
+
+
+@dataclass
+class MeshInfo:
+    """What meshing did, for placement, sewing and tests.
+
+    Attributes:
+        edge_length: target edge length [m].
+        panel_vertices: per panel name, the garment vertex indices of the panel [n].
+        panel_offset: per panel name, the 2D translation [m] from the panel's own frame to the
+            garment's pattern layout (pattern = local + offset).
+        edge_vertices: per (panel, edge) the vertex indices along the edge, start to end.
+        path_vertices: per seam index, the host vertex indices along an interior path.
+        seam_fractions: per seam index, the arc-length fractions of its vertex pairs, [n].
+        seam_index: garment seam index per pattern seam index.
+    """
+
+    edge_length: float
+    panel_vertices: dict[str, np.ndarray] = field(default_factory=dict)
+    panel_offset: dict[str, np.ndarray] = field(default_factory=dict)
+    edge_vertices: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    path_vertices: dict[int, np.ndarray] = field(default_factory=dict)
+    seam_fractions: dict[int, np.ndarray] = field(default_factory=dict)
+
+    def local_pattern(self, garment: Garment, panel: str) -> np.ndarray:
+        """The panel's vertices in its own 2D frame [m], shape [n, 2]."""
+        idx = self.panel_vertices[panel]
+        return garment.pattern[idx] - self.panel_offset[panel]
+
+
+def _segment_counts(pattern: Pattern, edge_length: float) -> tuple[dict, dict]:
+    """Segments per edge (sewn edges: the same on both sides) and per interior path."""
+    counts: dict[tuple[str, str], int] = {}
+    path_counts: dict[int, int] = {}
+    for p in pattern.panels:
+        for e in p.edges:
+            counts[(p.name, e.name)] = max(1, int(np.ceil(e.length / edge_length - 1e-9)))
+    for i, s in enumerate(pattern.seams):
+        la, lb = pattern.side_length(s.a), pattern.side_length(s.b)
+        n = max(1, int(np.ceil(max(la, lb) / edge_length - 1e-9)))
+        if s.b.is_interior:
+            n = max(n, 2)
+        counts[(s.a.panel, s.a.edge)] = n
+        if s.b.is_interior:
+            path_counts[i] = n
+        else:
+            counts[(s.b.panel, s.b.edge)] = n
+    return counts, path_counts
+
+
+def path_points(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    """Points at arc-length ``fractions`` of a polyline [n, 2]."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.asarray(fractions) * cum[-1]
+    return np.stack([np.interp(s, cum, path[:, k]) for k in range(2)], axis=1)
+
+
+def _side_fractions(n: int, reverse: bool) -> np.ndarray:
+    f = np.arange(n + 1) / n
+    return f[::-1] if reverse else f
+
+
+def _triangulate_panel(panel: PatternPanel, counts, paths, area: float):
+    """Triangulate one panel.  Returns (points [V,2], triangles [F,3], per edge its vertex ids,
+    per seam index its path vertex ids)."""
+    import triangle
+
+    points, segments, edge_ids = [], [], {}
+    for e in panel.edges:
+        n = counts[(panel.name, e.name)]
+        pts = e.points_at_fractions(np.arange(n) / n)
+        start = len(points)
+        points.extend(pts)
+        edge_ids[e.name] = np.append(np.arange(start, start + n), -1)  # -1: next edge's start
+    total = len(points)
+    names = [e.name for e in panel.edges]
+    for k, name in enumerate(names):
+        nxt = edge_ids[names[(k + 1) % len(names)]][0]
+        edge_ids[name][-1] = nxt
+    for i in range(total):
+        segments.append((i, (i + 1) % total))
+    path_ids = {}
+    for seam_index, (path, n) in paths.items():
+        pts = path_points(path, np.arange(n + 1) / n)
+        start = len(points)
+        points.extend(pts)
+        ids = np.arange(start, start + n + 1)
+        segments.extend(itertools.pairwise(ids))
+        path_ids[seam_index] = ids
+    pts = np.array(points)
+    out = triangle.triangulate({"vertices": pts, "segments": np.array(segments, dtype=np.int32)},
+                               f"pq30a{area:.10f}YYQ")
+    verts = out["vertices"]
+    if len(verts) < len(pts) or np.abs(verts[: len(pts)] - pts).max() > 1e-12:
+        raise PatternError("triangle changed the panel's boundary points", element=f"panel {panel.name!r}",
+                           fix="check the outline for duplicate points or attachment paths touching it")
+    tris = out["triangles"].astype(np.int64)
+    # keep counter-clockwise triangles
+    a, b, c = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
+    cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+    tris[cross < 0] = tris[cross < 0][:, [0, 2, 1]]
+    return verts, tris, edge_ids, path_ids
+
+
+def mesh_pattern(pattern: Pattern, *, edge_length: float = 0.015, body=None, placement=None):
+    """Mesh a pattern into a :class:`bolt.model.Garment`.
+
+    Args:
+        pattern: the sewing pattern.
+        edge_length: target triangle edge length [m] (default 1.5 cm).
+        body: a :class:`bolt.model.Body`; when given, the garment's 3D positions come from
+            :func:`bolt.patterns.place` around it.  Without a body the panels lie flat in the
+            plane z = 0 at their 2D layout.
+        placement: a :class:`bolt.patterns.PlacementConfig` (defaults if None).
+
+    Returns:
+        (garment, info): the garment (pattern coordinates in metres, panels laid out side by side
+        along +u with :data:`LAYOUT_GAP` between them) and a :class:`MeshInfo`.
+    """
+    if not (np.isfinite(edge_length) and 0.001 <= edge_length <= 0.5):
+        raise PatternError(f"edge length {edge_length!r} m is out of range", element="meshing",
+                           fix="give a target edge length between 0.001 and 0.5 metres (default 0.015)")
+    counts, path_counts = _segment_counts(pattern, edge_length)
+    paths_of: dict[str, dict[int, tuple[np.ndarray, int]]] = {p.name: {} for p in pattern.panels}
+    for i, s in enumerate(pattern.seams):
+        if s.b.is_interior:
+            # sampled in path order; the seam's pairing reverses it if asked
+            paths_of[s.b.panel][i] = (s.b.path, path_counts[i])
+    area = np.sqrt(3.0) / 4.0 * (edge_length / EDGE_SHRINK) ** 2
+    info = MeshInfo(edge_length=edge_length)
+    all_uv, all_tris, tri_panel, panels = [], [], [], []
+    offset_u, base = 0.0, 0
+    for pi, panel in enumerate(pattern.panels):
+        verts, tris, edge_ids, path_ids = _triangulate_panel(panel, counts, paths_of[panel.name], area)
+        lo, hi = verts.min(0), verts.max(0)
+        offset = np.array([offset_u - lo[0], -lo[1]])
+        offset_u += hi[0] - lo[0] + LAYOUT_GAP
+        info.panel_offset[panel.name] = offset
+        info.panel_vertices[panel.name] = np.arange(base, base + len(verts))
+        for name, ids in edge_ids.items():
+            info.edge_vertices[(panel.name, name)] = ids + base
+        for si, ids in path_ids.items():
+            info.path_vertices[si] = ids + base
+        all_uv.append(verts + offset)
+        all_tris.append(tris + base)
+        tri_panel.append(np.full(len(tris), pi))
+        panels.append(Panel(panel.name, panel.label, pattern.panel_fabric(panel), float(panel.grain_angle)))
+        base += len(verts)
+    seams = []
+    for i, s in enumerate(pattern.seams):
+        n = counts[(s.a.panel, s.a.edge)]
+        a = _side_ids(info, s.a, i)
+        b = _side_ids(info, s.b, i)
+        if len(a) != len(b) or len(a) != n + 1:
+            raise PatternError(f"seam sides got {len(a)} and {len(b)} vertices", element=s.label,
+                               fix="report this as a bug in bolt.patterns.meshing")
+        frac = np.arange(n + 1) / n
+        if a[0] == b[0] or a[-1] == b[-1]:
+            # a dart: both sides share their apex; the apex is not sewn to itself
+            keep = (a != b)
+            a, b, frac = a[keep], b[keep], frac[keep]
+        info.seam_fractions[i] = frac
+        seams.append(Seam(a, b, gathering=float(s.gathering), name=s.name or f"seam-{i}"))
+    uv = np.concatenate(all_uv)
+    flat = np.concatenate([uv, np.zeros((len(uv), 1))], axis=1)
+    garment = Garment(
+        name=pattern.name, vertices=flat, pattern=uv, triangles=np.concatenate(all_tris),
+        triangle_panel=np.concatenate(tri_panel), panels=tuple(panels), seams=tuple(seams), layer=int(pattern.layer),
+    )
+    if body is not None:
+        from .placement import place
+
+        garment = place(garment, pattern, info, body, config=placement)
+    return garment, info
+
+
+def _side_ids(info: MeshInfo, side: SeamSide, seam_index: int) -> np.ndarray:
+    ids = info.path_vertices[seam_index] if side.is_interior else info.edge_vertices[(side.panel, side.edge)]
+    return ids[::-1].copy() if side.reverse else ids.copy()
+
+
+def edge_of(pattern: Pattern, panel: str, edge: str) -> Edge:
+    return pattern.panel(panel).edge(edge)

@@ -1,0 +1,480 @@
+"""Placement: panels put in 3D around a body, from its skeleton joints and cross-sections.
+
+Each panel is wrapped on a generalised cylinder around a body axis, as a tailor would hold it
+up to the body before sewing:
+
+- ``torso`` / ``neck``: a vertical elliptic cylinder around the body.  At each height the
+  ellipse clears the body's cross-section there (the loop around the trunk above the crotch, the
+  hull of both legs below it) by ``clearance``, and grows where the panel is wider than its
+  share of the girth.  Pattern u runs along the ellipse by arc length (the wrap is an isometry
+  where the ellipse is not grown), pattern v is the height above the floor.
+- ``arm.*`` / ``leg.*``: a circular tube around the limb's joint chain (wrist → elbow →
+  shoulder, ankle → knee → hip), smoothed so that frames turn gently at the elbow; for
+  trousers the tube blends into the torso ellipse above the crotch.
+- ``on-panel``: a piece sewn onto the face of another (pocket, strap) sits at
+  ``attach_offset`` outside its host, at its host-frame position.
+- ``rigid``: a given 4×4 transform (GarmentCode's panel translation and rotation).
+
+Then every vertex is pushed out along its wrap direction until it is ``clearance`` outside the
+body (a Warp ray walk per vertex), and the radii are smoothed (an upper envelope) so the panel
+does not kink around what it clears.  Positions are checked with the winding-number test; a
+vertex still inside is pushed further.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from ..model import Body, Garment, PatternError
+from . import kernels
+from .pattern import Pattern, PatternPanel
+
+#: Bolt's forward direction (+Z).
+_FORWARD = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class PlacementConfig:
+    """Placement options.
+
+    Attributes:
+        clearance: smallest distance [m] between a placed vertex and the skin, along its wrap
+            direction (default 2.5 cm: sewing closes quickly, nothing starts inside).
+        attach_offset: how far [m] a piece sewn onto a panel's face sits outside it (its seam
+            offset; default 4 mm).
+        smoothing_iterations: Jacobi sweeps of the radius envelope (default 12).
+        torso_gap: a body part met more than this [m] past the trunk along a torso ray is
+            ignored (a hand beside the hips; default 6 cm).
+        crotch_band: half-height [m] of the band where trouser legs blend into the torso
+            (default 6 cm).
+        device: Warp device for the ray walks; None = the default device.
+    """
+
+    clearance: float = 0.025
+    attach_offset: float = 0.004
+    smoothing_iterations: int = 12
+    torso_gap: float = 0.06
+    crotch_band: float = 0.06
+    device: str | None = None
+
+
+# -- body geometry ---------------------------------------------------------------------------
+
+
+def _section_loops(vertices, faces, height):
+    """Cross-section points at y = height grouped by loop: list of [n, 2] (x, z) arrays."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from ..bodies import cross_section
+
+    seg = cross_section(vertices, faces, height)
+    if len(seg) == 0:
+        return []
+    ends = np.round(seg.reshape(-1, 2) / 1e-7).astype(np.int64)
+    _, node = np.unique(ends, axis=0, return_inverse=True)
+    node = node.reshape(-1, 2)
+    n = node.max() + 1
+    _, labels = connected_components(coo_matrix((np.ones(len(node)), (node[:, 0], node[:, 1])), shape=(n, n)),
+                                     directed=False)
+    lab = labels[node[:, 0]]
+    return [seg[lab == k].reshape(-1, 2) for k in np.unique(lab)]
+
+
+@dataclass(frozen=True)
+class BodyEnvelope:
+    """Per-height ellipse around the trunk (legs below the crotch, without arms and hands).
+
+    Attributes:
+        heights: sample heights [m], shape [n].
+        half_width: half extent along x [m], shape [n].
+        half_depth: half extent along z [m], shape [n].
+        centre_z: ellipse centre z [m], shape [n].
+    """
+
+    heights: np.ndarray
+    half_width: np.ndarray
+    half_depth: np.ndarray
+    centre_z: np.ndarray
+
+    def at(self, y):
+        y = np.asarray(y, dtype=np.float64)
+        return (np.interp(y, self.heights, self.half_width), np.interp(y, self.heights, self.half_depth),
+                np.interp(y, self.heights, self.centre_z))
+
+
+@functools.lru_cache(maxsize=16)
+def body_envelope(body: Body, step: float = 0.01, window: float = 0.04) -> BodyEnvelope:
+    """The trunk envelope of ``body``: at each height, the loop around the spine above the
+    crotch, or the loops of the legs below it; max-filtered over ±``window`` [m]."""
+    lm = body.landmarks
+    v, f = body.vertices, body.faces
+    crotch = float(lm["crotch"][1])
+    x_lim = 2.2 * abs(float(lm["hip.L"][0]))
+    top = float(v[:, 1].max())
+    heights = np.arange(0.02, top - 0.01, step)
+    hw, hd, cz = np.zeros_like(heights), np.zeros_like(heights), np.zeros_like(heights)
+    spine = np.array([lm[k] for k in ("pelvis", "spine-mid", "chest", "neck", "head")])
+    for i, h in enumerate(heights):
+        loops = _section_loops(v, f, h)
+        centre = np.array([np.interp(h, spine[:, 1], spine[:, 0]), np.interp(h, spine[:, 1], spine[:, 2])])
+        chosen = []
+        for pts in loops:
+            if h > crotch:
+                # order-free even-odd test on the loop's hull is enough to find the trunk
+                from scipy.spatial import ConvexHull
+
+                from .pattern import point_in_polygon
+
+                if len(pts) >= 3:
+                    hull = pts[ConvexHull(pts).vertices]
+                    if point_in_polygon(centre[None], hull)[0]:
+                        chosen.append(pts)
+            elif abs(pts[:, 0].mean()) < x_lim:
+                chosen.append(pts)
+        if not chosen:
+            continue
+        pts = np.concatenate(chosen)
+        hw[i] = np.abs(pts[:, 0]).max()
+        lo, hi = pts[:, 1].min(), pts[:, 1].max()
+        hd[i], cz[i] = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    ok = hw > 0
+    heights, hw, hd, cz = heights[ok], hw[ok], hd[ok], cz[ok]
+    k = max(1, round(window / step))
+    pad = lambda a: np.pad(a, k, mode="edge")
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    hw = sliding_window_view(pad(hw), 2 * k + 1).max(axis=1)
+    hd = sliding_window_view(pad(hd), 2 * k + 1).max(axis=1)
+    cz = sliding_window_view(pad(cz), 2 * k + 1).mean(axis=1)
+    return BodyEnvelope(heights, hw, hd, cz)
+
+
+def _smooth_chain(points: np.ndarray, rounds: int = 3) -> np.ndarray:
+    """Chaikin corner cutting of an open polyline, end points kept."""
+    p = np.asarray(points, dtype=np.float64)
+    for _ in range(rounds):
+        q = 0.75 * p[:-1] + 0.25 * p[1:]
+        r = 0.25 * p[:-1] + 0.75 * p[1:]
+        mid = np.stack([q, r], axis=1).reshape(-1, 3)
+        p = np.concatenate([p[:1], mid[1:-1], p[-1:]])
+    return p
+
+
+def limb_axis(body: Body, part: str) -> np.ndarray:
+    """The smoothed joint chain of a limb from its distal end, extended 25 cm past the proximal
+    joint, as a dense polyline [n, 3] [m]."""
+    side = part.split(".")[1]
+    lm = body.landmarks
+    if part.startswith("arm"):
+        chain = [lm[f"wrist.{side}"], lm[f"elbow.{side}"], lm[f"shoulder.{side}"]]
+    else:
+        chain = [lm[f"ankle.{side}"], lm[f"knee.{side}"], lm[f"hip.{side}"]]
+    chain = np.array(chain, dtype=np.float64)
+    ext = chain[-1] + 0.25 * (chain[-1] - chain[-2]) / np.linalg.norm(chain[-1] - chain[-2])
+    # extend distally too, so that a cuff below the wrist has an axis
+    pre = chain[0] + 0.15 * (chain[0] - chain[1]) / np.linalg.norm(chain[0] - chain[1])
+    dense = _smooth_chain(np.concatenate([pre[None], chain, ext[None]]), rounds=4)
+    return dense
+
+
+def _arc_param(polyline: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))])
+
+
+def limb_distal_offset(body: Body, part: str) -> float:
+    """Arc length [m] of the limb axis from its start to the distal joint (wrist or ankle)."""
+    axis = limb_axis(body, part)
+    side = part.split(".")[1]
+    joint = body.landmarks[f"wrist.{side}" if part.startswith("arm") else f"ankle.{side}"]
+    s = _arc_param(axis)
+    return float(s[np.argmin(np.linalg.norm(axis - joint, axis=1))])
+
+
+def limb_proximal_length(body: Body, part: str) -> float:
+    """Arc length [m] of the limb axis from the distal joint to the proximal one."""
+    axis = limb_axis(body, part)
+    side = part.split(".")[1]
+    joint = body.landmarks[f"shoulder.{side}" if part.startswith("arm") else f"hip.{side}"]
+    s = _arc_param(axis)
+    return float(s[np.argmin(np.linalg.norm(axis - joint, axis=1))]) - limb_distal_offset(body, part)
+
+
+# -- panel geometry -------------------------------------------------------------------------
+
+
+def _width_profile(panel: PatternPanel, v: np.ndarray):
+    """(u_min, u_max) of the panel's outline at heights v [m] (horizontal chords)."""
+    poly = panel.outline
+    levels = np.linspace(poly[:, 1].min(), poly[:, 1].max(), 200)
+    a, b = poly, np.roll(poly, -1, axis=0)
+    lo, hi = np.full(len(levels), np.nan), np.full(len(levels), np.nan)
+    for k, y in enumerate(levels):
+        cross = (a[:, 1] - y) * (b[:, 1] - y) <= 0
+        cross &= a[:, 1] != b[:, 1]
+        if not cross.any():
+            continue
+        t = (y - a[cross, 1]) / (b[cross, 1] - a[cross, 1])
+        x = a[cross, 0] + t * (b[cross, 0] - a[cross, 0])
+        lo[k], hi[k] = x.min(), x.max()
+    ok = np.isfinite(lo)
+    return np.interp(v, levels[ok], lo[ok]), np.interp(v, levels[ok], hi[ok])
+
+
+def _ellipse_wrap(a, b, theta_c, s):
+    """Angles θ on ellipses (a cos θ, b sin θ) reached from θ_c by arc length -s (clockwise
+    for s > 0), vectorised over rows; a, b, theta_c, s shape [n]."""
+    tau = np.linspace(-np.pi, np.pi, 721)
+    th = theta_c[:, None] - tau[None]
+    speed = np.sqrt((a[:, None] * np.sin(th)) ** 2 + (b[:, None] * np.cos(th)) ** 2)
+    dt = tau[1] - tau[0]
+    cum = np.concatenate([np.zeros((len(a), 1)), np.cumsum(0.5 * (speed[:, 1:] + speed[:, :-1]) * dt, axis=1)],
+                         axis=1)
+    mid = cum[:, 360:361]
+    arc = cum - mid  # arc length from θ_c, increasing with τ (clockwise)
+    idx = np.clip((arc < s[:, None]).sum(axis=1), 1, len(tau) - 1)
+    rows = np.arange(len(a))
+    s0, s1 = arc[rows, idx - 1], arc[rows, idx]
+    w = np.clip((s - s0) / np.maximum(s1 - s0, 1e-12), 0.0, 1.0)
+    t = tau[idx - 1] + w * dt
+    return theta_c - t
+
+
+def _perimeter(a, b):
+    h = ((a - b) / (a + b)) ** 2
+    return np.pi * (a + b) * (1 + 3 * h / (10 + np.sqrt(4 - 3 * h)))
+
+
+def _torso_frame(panel, uv, body, env, cfg, share):
+    pl = panel.placement
+    y = pl.v0 + uv[:, 1]
+    a, b, cz = env.at(y)
+    a, b = a + cfg.clearance + pl.clearance, b + cfg.clearance + pl.clearance
+    lo, hi = _width_profile(panel, uv[:, 1])
+    scale = np.maximum(1.0, (hi - lo) / (share * _perimeter(a, b) * 0.96))
+    a, b = a * scale, b * scale
+    theta = _ellipse_wrap(a, b, np.full(len(uv), np.radians(pl.angle)), uv[:, 0] - pl.u0)
+    origin = np.stack([np.zeros_like(y), y, cz], axis=1)
+    p = np.stack([a * np.cos(theta), np.zeros_like(y), b * np.sin(theta)], axis=1)
+    return origin, p
+
+
+def _limb_frames(body, part, s):
+    """Axis points and (e1, e2) frames at arc lengths s along the limb axis."""
+    axis = limb_axis(body, part)
+    arc = _arc_param(axis)
+    s = np.clip(s, 0.0, arc[-1])
+    pts = np.stack([np.interp(s, arc, axis[:, k]) for k in range(3)], axis=1)
+    tangent = np.gradient(axis, arc, axis=0)
+    tan = np.stack([np.interp(s, arc, tangent[:, k]) for k in range(3)], axis=1)
+    tan /= np.linalg.norm(tan, axis=1, keepdims=True)
+    e2 = _FORWARD[None] - (tan @ _FORWARD)[:, None] * tan
+    e2 /= np.linalg.norm(e2, axis=1, keepdims=True)
+    e1 = np.cross(tan, e2)
+    return pts, e1, e2, tan
+
+
+def _limb_frame(panel, uv, body, cfg, share):
+    pl = panel.placement
+    s = limb_distal_offset(body, pl.part) + pl.v0 + uv[:, 1]
+    pts, e1, e2, _ = _limb_frames(body, pl.part, s)
+    lo, hi = _width_profile(panel, uv[:, 1])
+    radius = np.maximum((hi - lo) / (2 * np.pi * share), 0.03) + pl.clearance
+    theta = np.radians(pl.angle) - (uv[:, 0] - pl.u0) / radius
+    p = radius[:, None] * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
+    return pts, p
+
+
+def _leg_frame(panel, uv, body, env, cfg, share):
+    """Trouser panels: a tube around the leg below the crotch, the torso ellipse above it.
+
+    Below the crotch, the fraction f ∈ [0, 1] of the panel's width at each height maps to the
+    angle π(1 − f) (front) or −πf (back) around the leg; above it, u wraps the torso ellipse by
+    arc length from the centre line u = ``placement.u0`` (front or back centre).
+    """
+    pl = panel.placement
+    front = np.sin(np.radians(pl.angle)) > 0
+    y = pl.v0 + uv[:, 1]
+    lo, hi = _width_profile(panel, uv[:, 1])
+    f = np.clip((uv[:, 0] - lo) / np.maximum(hi - lo, 1e-9), 0.0, 1.0)
+    # leg: axis point at height y
+    axis = limb_axis(body, pl.part)
+    order = np.argsort(axis[:, 1])
+    c = np.stack([np.interp(y, axis[order, 1], axis[order, k]) for k in range(3)], axis=1)
+    radius = (hi - lo) / (2 * np.pi * share) + pl.clearance
+    theta = np.pi * (1 - f) if front else -np.pi * f
+    _, e1, e2, _ = _limb_frames(body, pl.part, np.full(len(y), limb_distal_offset(body, pl.part)))
+    leg_p = radius[:, None] * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
+    # above the crotch: the torso ellipse by arc length from the centre line (u = u0)
+    a, b, cz = env.at(y)
+    a, b = a + cfg.clearance + pl.clearance, b + cfg.clearance + pl.clearance
+    scale = np.maximum(1.0, (hi - lo) / (0.25 * _perimeter(a, b) * 0.96))
+    a, b = a * scale, b * scale
+    phi = _ellipse_wrap(a, b, np.full(len(y), np.pi / 2 if front else -np.pi / 2), uv[:, 0] - pl.u0)
+    torso_o = np.stack([np.zeros_like(y), y, cz], axis=1)
+    torso_p = np.stack([a * np.cos(phi), np.zeros_like(y), b * np.sin(phi)], axis=1)
+    crotch = float(body.landmarks["crotch"][1])
+    w = np.clip((y - (crotch - cfg.crotch_band)) / (2 * cfg.crotch_band), 0.0, 1.0)
+    w = w * w * (3 - 2 * w)
+    origin = (1 - w)[:, None] * c + w[:, None] * torso_o
+    point = (1 - w)[:, None] * (c + leg_p) + w[:, None] * (torso_o + torso_p)
+    return origin, point - origin, cfg.torso_gap * w
+
+
+def _rigid_frame(panel, uv, body, env):
+    m = np.asarray(panel.placement.matrix, dtype=np.float64)
+    p = np.concatenate([uv, np.zeros((len(uv), 1)), np.ones((len(uv), 1))], axis=1) @ m.T
+    p = p[:, :3]
+    _, _, cz = env.at(p[:, 1])
+    origin = np.stack([np.zeros(len(p)), p[:, 1], cz], axis=1)
+    return origin, p - origin
+
+
+# -- the placement --------------------------------------------------------------------------
+
+
+def _vertex_neighbours(garment: Garment):
+    from scipy.sparse import coo_matrix
+
+    edges = garment.topology[0]
+    n = garment.vertex_count
+    adj = coo_matrix((np.ones(2 * len(edges)), (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
+                     shape=(n, n)).tocsr()
+    deg = np.asarray(adj.sum(axis=1)).reshape(-1)
+    return adj, np.maximum(deg, 1)
+
+
+def _body_mesh(body: Body, device):
+    return wp.Mesh(points=wp.array(body.vertices.astype(np.float32), dtype=wp.vec3, device=device),
+                   indices=wp.array(body.faces.astype(np.int32).reshape(-1), dtype=wp.int32, device=device),
+                   support_winding_number=True)
+
+
+def _clear_radius(mesh, origins, dirs, gaps, device) -> np.ndarray:
+    out = wp.zeros(len(origins), dtype=float, device=device)
+    wp.launch(kernels.clear_radius_kernel, dim=len(origins),
+              inputs=[mesh.id, wp.array(origins.astype(np.float32), dtype=wp.vec3, device=device),
+                      wp.array(dirs.astype(np.float32), dtype=wp.vec3, device=device),
+                      wp.array(gaps.astype(np.float32), dtype=float, device=device), 2.0],
+              outputs=[out], device=device)
+    return out.numpy().astype(np.float64)
+
+
+def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: PlacementConfig | None = None) -> Garment:
+    """Put the garment's panels in 3D around ``body`` (see the module docstring).
+
+    Args:
+        garment: the meshed pattern (from :func:`bolt.patterns.mesh_pattern`).
+        pattern: the pattern it was meshed from (its panels carry their :class:`Placement`).
+        info: the :class:`bolt.patterns.MeshInfo` of the meshing.
+        body: the body to dress; needs the landmarks of :mod:`bolt.bodies` (crotch, hips,
+            shoulders, elbows, wrists, knees, ankles, spine).
+        config: placement options.
+
+    Returns:
+        The same garment with vertices [m] around the body: every vertex at least
+        ``config.clearance`` outside the skin along its wrap direction.
+    """
+    cfg = config or PlacementConfig()
+    device = wp.get_device(cfg.device)
+    need = ("crotch", "pelvis", "chest", "neck", "hip.L", "hip.R")
+    missing = [k for k in need if k not in body.landmarks]
+    if missing:
+        raise PatternError(f"body has no landmark {missing[0]!r}", element=f"body {body.name!r}",
+                           fix="build the body with bolt.bodies (make_body / make_preset), which adds landmarks")
+    env = body_envelope(body)
+    n = garment.vertex_count
+    origin = np.zeros((n, 3))
+    radial = np.zeros((n, 3))
+    gaps = np.zeros(n)
+    wrapped = np.zeros(n, dtype=bool)
+    attached = []
+    for panel in pattern.panels:
+        pl = panel.placement
+        idx = info.panel_vertices[panel.name]
+        uv = info.local_pattern(garment, panel.name)
+        if pl is None:
+            raise PatternError("panel has no placement", element=f"panel {panel.name!r}",
+                               fix="give the panel a Placement (part, angle, v0) to put it around a body")
+        share = pl.girth_share
+        if pl.part in ("torso", "neck"):
+            o, p = _torso_frame(panel, uv, body, env, cfg, share)
+            g = cfg.torso_gap
+        elif pl.part.startswith("arm"):
+            o, p = _limb_frame(panel, uv, body, cfg, share)
+            g = 0.0
+        elif pl.part.startswith("leg"):
+            o, p, g = _leg_frame(panel, uv, body, env, cfg, share)
+        elif pl.part == "rigid":
+            o, p = _rigid_frame(panel, uv, body, env)
+            g = cfg.torso_gap
+        else:
+            attached.append(panel)
+            continue
+        origin[idx], radial[idx], gaps[idx], wrapped[idx] = o, p, g, True
+    r0 = np.linalg.norm(radial, axis=1)
+    dirs = np.where(wrapped[:, None], radial / np.maximum(r0, 1e-12)[:, None], 0.0)
+    mesh = _body_mesh(body, device)
+    clear = np.zeros(n)
+    w = np.flatnonzero(wrapped)
+    clear[w] = _clear_radius(mesh, origin[w], dirs[w], gaps[w], device)
+    floor = np.maximum(r0, np.where(clear > 0, clear + cfg.clearance, 0.0))
+    adj, deg = _vertex_neighbours(garment)
+    radius = floor.copy()
+    for _ in range(cfg.smoothing_iterations):
+        radius = np.maximum(floor, 0.5 * radius + 0.5 * (adj @ radius) / deg)
+    positions = origin + radius[:, None] * dirs
+    positions = _push_out(positions, w, mesh, cfg, device)
+    for panel in attached:
+        positions = _place_attached(panel, pattern, info, garment, positions, origin, dirs, radius, cfg)
+    return garment.with_vertices(positions)
+
+
+def _push_out(positions, idx, mesh, cfg, device):
+    """Vertices still inside the body (between two limbs, say) go to their closest skin point
+    plus the clearance, along its normal; repeated until none is inside (at most 5 rounds)."""
+    for _ in range(5):
+        pts = wp.array(positions[idx].astype(np.float32), dtype=wp.vec3, device=device)
+        out = wp.zeros_like(pts)
+        moved = wp.zeros(len(idx), dtype=wp.int32, device=device)
+        wp.launch(kernels.push_out_kernel, dim=len(idx), inputs=[mesh.id, pts, cfg.clearance], outputs=[out, moved],
+                  device=device)
+        flags = moved.numpy().astype(bool)
+        if not flags.any():
+            break
+        positions[idx[flags]] = out.numpy()[flags]
+    return positions
+
+
+def _place_attached(panel, pattern, info, garment, positions, origin, dirs, radius, cfg):
+    """A piece sewn onto its host's face: at the host's surface point under it, offset outward."""
+    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+
+    pl = panel.placement
+    host = pattern.panel(pl.host)
+    if host.placement is None or host.placement.part == "on-panel":
+        raise PatternError(f"host panel {host.name!r} is not placed around the body", element=f"panel {panel.name!r}",
+                           fix="sew pieces onto panels that are themselves placed around the body")
+    hidx = info.panel_vertices[host.name]
+    huv = info.local_pattern(garment, host.name)
+    du, dv, ang = pl.host_offset
+    c, s = np.cos(np.radians(ang)), np.sin(np.radians(ang))
+    uv = info.local_pattern(garment, panel.name)
+    in_host = uv @ np.array([[c, s], [-s, c]]) + np.array([du, dv])
+    values = np.concatenate([origin[hidx], dirs[hidx] * radius[hidx, None]], axis=1)
+    interp = LinearNDInterpolator(huv, values)
+    got = interp(in_host)
+    missing = ~np.isfinite(got).all(axis=1)
+    if missing.any():
+        got[missing] = NearestNDInterpolator(huv, values)(in_host[missing])
+    o, p = got[:, :3], got[:, 3:]
+    r = np.linalg.norm(p, axis=1)
+    d = p / r[:, None]
+    idx = info.panel_vertices[panel.name]
+    positions = positions.copy()
+    positions[idx] = o + (r + cfg.attach_offset + pl.clearance)[:, None] * d
+    return positions
