@@ -190,3 +190,23 @@ def test_bad_config_is_rejected(change):
     with pytest.raises(BoltInputError, match="RigConfig") as err:
         RigConfig(**change)
     assert "Fix:" in str(err.value)
+
+
+def _roughness(garment, result, joint_count):
+    d = result.dense(joint_count)
+    e = garment.topology[0]
+    return float(((d[e[:, 0]] - d[e[:, 1]]) ** 2).sum())
+
+
+def test_inpainting_smooths_a_loose_skirt_where_the_normal_search_misses(female_body):
+    # normals at the skirt's front and back pass between the legs: there the fallback picks one leg or
+    # the other (a hard edge), inpainting blends across
+    skirt = tube_garment(radius=0.2, height=0.3, nu=31, nv=13, y0=0.45, name="skirt")
+    fallback = transfer_weights(skirt, female_body)
+    inpainted = transfer_weights(skirt, female_body, RigConfig(inpaint=True))
+    assert fallback.fallback_count > 0.2 * skirt.vertex_count and fallback.normal_count > 0.2 * skirt.vertex_count
+    assert inpainted.inpainted_count == fallback.fallback_count and inpainted.fallback_count == 0
+    J = female_body.skeleton.joint_count
+    rough_fallback, rough_inpaint = _roughness(skirt, fallback, J), _roughness(skirt, inpainted, J)
+    print(f"weight roughness over skirt edges: fallback {rough_fallback:.2f}, inpainted {rough_inpaint:.2f}")
+    assert rough_inpaint < 0.5 * rough_fallback

@@ -254,7 +254,9 @@ def _inpaint(dense: np.ndarray, known: np.ndarray, graph: GarmentGraph) -> tuple
     lap = sp.diags(np.asarray(adj.sum(axis=1)).ravel()) - adj
     lu = splu(sp.csc_matrix(lap[unknown][:, unknown]))
     out = dense.copy()
-    out[unknown] = lu.solve(np.asarray(adj[unknown][:, known] @ dense[known]))
+    cols = np.flatnonzero(dense[known].any(axis=0))  # joints that can reach the unknowns; the rest stay 0
+    out[np.ix_(unknown, np.arange(dense.shape[1]))] = 0.0
+    out[np.ix_(unknown, cols)] = lu.solve(np.asarray(adj[unknown][:, known] @ dense[np.ix_(known, cols)]))
     return out, unknown
 
 
