@@ -3,9 +3,11 @@ flattening (libigl) of the target, on the same input.
 
     .venv/bin/python benchmarks/refit.py [--repeat 3] [--sizes 5000,20000] [--png DIR]
 
-Input: two panels with a curved neckline, meshed by Triangle (unstructured), sewn into a tube
-around +Y; target = the tube deformed non-uniformly (``bulge``: +15 % girth at mid-height, more
-towards the front, +10 % height). Prints problem sizes, the median time per step over
+Inputs: (1) two panels with a curved neckline, meshed by Triangle (unstructured), sewn into a
+tube around +Y; target = the tube deformed non-uniformly (``bulge``: +15 % girth at mid-height,
+more towards the front, +10 % height). (2) a tube with shaped sides fitted around the torso of
+the Anny ``female-average`` body, moved to ``obese-2`` by the displacement of the nearest body
+vertices (a crude stand-in for the §4.1 transfer: a strained source, a crumpled target). Prints problem sizes, the median time per step over
 ``--repeat`` runs (after one warm-up run that compiles the kernels) and the quality of each
 method: seam length mismatch, straight-edge deviation from the chord, curved-edge deviation from
 its rest shape (up to similarity), strain error against the source (principal stretches).
@@ -66,6 +68,7 @@ def main() -> None:
     ap.add_argument("--sizes", default="5000,20000")
     ap.add_argument("--device", default=None)
     ap.add_argument("--png", type=Path, default=None, help="write before/after pattern PNGs here")
+    ap.add_argument("--no-anny", action="store_true", help="skip the Anny-body input")
     args = ap.parse_args()
 
     import logging
@@ -75,46 +78,57 @@ def main() -> None:
     wp.config.log_level = logging.WARNING
     from bolt.transfer import RefitConfig, refit_pattern
     from bolt.transfer.refit import pattern_quality
-    from tests.refit.refit_garments import bulge
+    from tests.refit.refit_garments import body_tube, bulge
 
     print(f"device {wp.get_device(args.device)}, median of {args.repeat} runs after a warm-up")
     warm = garment_with(500)
     t0 = time.perf_counter()
     refit_pattern(warm, bulge(warm.vertices), RefitConfig(device=args.device))
     print(f"warm-up (kernel load/compile) {time.perf_counter() - t0:.2f} s")
-    rows = []
+    cases = []
     for n in (int(s) for s in args.sizes.split(",")):
         g = garment_with(n)
-        target = bulge(g.vertices)
-        print(f"\n== {g.vertex_count} vertices, {len(g.triangles)} triangles, "
+        cases.append(("arched tube, bulge", g, bulge(g.vertices)))
+    if not args.no_anny:
+        from bolt.bodies import make_preset
+
+        src_body, tgt_body = make_preset("female-average"), make_preset("obese-2")
+        for n in (int(s) for s in args.sizes.split(",")):
+            cases.append(("Anny torso tube, female-average -> obese-2", *body_tube(src_body, tgt_body, n)))
+    rows = []
+    for label, g, target in cases:
+        print(f"\n== {label}: {g.vertex_count} vertices, {len(g.triangles)} triangles, "
               f"{sum(len(lp) for lp in g.boundary_loops)} outline vertices, {len(g.seams)} seams")
-        full_cfg = RefitConfig(device=args.device)
-        quad_cfg = RefitConfig(edge_weight=0.0, tidy_up=False, device=args.device)
-        t_full, full = median(lambda: refit_pattern(g, target, full_cfg), args.repeat)  # noqa: B023
-        t_quad, quad = median(lambda: refit_pattern(g, target, quad_cfg), args.repeat)  # noqa: B023
+        configs = {
+            "bolt refit (eq. 5 + 6 by ADMM + tidy-up)": RefitConfig(device=args.device),
+            "bolt refit without tidy-up": RefitConfig(tidy_up=False, device=args.device),
+            "quadratic only (eq. 5)": RefitConfig(edge_weight=0.0, tidy_up=False, device=args.device),
+        }
+        results = {}
+        for name, cfg in configs.items():
+            t, res = median(lambda: refit_pattern(g, target, cfg), args.repeat)  # noqa: B023
+            results[name] = res
+            rows.append((label, g.vertex_count, name, t, res.quality))
         t_arap, arap = median(lambda: arap_flatten(g, target), args.repeat)  # noqa: B023
+        rows.append((label, g.vertex_count, "libigl ARAP flattening", t_arap, pattern_quality(g, target, arap)))
+        full = results["bolt refit (eq. 5 + 6 by ADMM + tidy-up)"]
         steps = ", ".join(f"{k} {v:.3f}" for k, v in full.timings.items())
         print(f"bolt refit steps [s] (last run): {steps}; {full.iterations} ADMM iterations, "
               f"objective {full.objective[0]:.4g} -> {full.objective[-1]:.4g}")
-        for name, t, q in (
-            ("bolt refit (eq. 5 + 6 ADMM + tidy-up)", t_full, full.quality),
-            ("quadratic only (eq. 5)", t_quad, quad.quality),
-            ("libigl ARAP flattening", t_arap, pattern_quality(g, target, arap)),
-        ):
-            rows.append((g.vertex_count, name, t, q))
         if args.png:
             from bolt.io.pattern_export import write_pattern_png
 
             args.png.mkdir(parents=True, exist_ok=True)
-            write_pattern_png(args.png / f"refit-{g.vertex_count}.png", full.garment, g.pattern)
-    print("\n| vertices | method | time [s] | seam mismatch | straight dev [mm] | curve dev [mm] | "
-          "turn change [deg] | strain err mean | strain err max | inverted |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for v, name, t, q in rows:
-        print(f"| {v} | {name} | {t:.3f} | {q['seam_mismatch_max']:.3%} | {q['straight_deviation_max'] * 1e3:.2f} | "
-              f"{q['curved_deviation_max'] * 1e3:.2f} | {np.degrees(q['turn_change_max']):.2f} | {q['strain_error_mean']:.4f} | {q['strain_error_max']:.4f} | "
-              f"{q['inverted_triangles']} |")
-
+            stem = "anny" if label.startswith("Anny") else "tube"
+            write_pattern_png(args.png / f"refit-{stem}-{g.vertex_count}.png", full.garment, g.pattern)
+    print("\n| input | vertices | method | time [s] | seam mismatch | straight dev [mm] | curve dev [mm] | "
+          "turn change [deg] | strain err mean | strain err max | shape distortion | inverted |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for label, v, name, t, q in rows:
+        print(f"| {label} | {v} | {name} | {t:.3f} | {q['seam_mismatch_max']:.3%} | "
+              f"{q['straight_deviation_max'] * 1e3:.2f} | {q['curved_deviation_max'] * 1e3:.2f} | "
+              f"{np.degrees(q['turn_change_max']):.2f} | {q['strain_error_mean']:.4f} | {q['strain_error_max']:.3f} | "
+              f"{q['shape_distortion_mean']:.4f} | {q['inverted_triangles']} |")
 
 if __name__ == "__main__":
     main()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import triangle
 
@@ -98,3 +100,62 @@ def pocket_garment(radius=0.15, height=0.4, nu=25, nv=17, offset=0.004) -> Garme
         panels=(Panel("front", "front", fab), Panel("pocket", "pocket", fab)),
         seams=(Seam(np.array(u_chain) + n, np.array(f_chain), name="pocket"),),
     )
+
+
+def body_tube(source_body, target_body, vertex_count: int = 5000, *, y_lo=0.86, y_hi=1.16, ease=0.015):
+    """A tube fitted around the torso of ``source_body`` and its transfer onto ``target_body``.
+
+    Two half-tubes: the 3D shape follows the torso's smoothed radius per (height, angle) plus
+    ``ease`` [m]; each panel is as wide as half the girth at its height, so the panels have shaped
+    sides and the source drape is nearly unstrained (stretched where the girth is uneven).
+    The "transfer" moves each garment vertex by the mean
+    displacement of its 8 nearest body vertices (bodies of one body model share topology), a
+    crude stand-in for §4.1 that gives a realistic, non-uniform target.
+
+    Returns (garment on the source, target positions [V, 3]).
+    """
+    from scipy.ndimage import gaussian_filter, map_coordinates
+    from scipy.spatial import cKDTree
+
+    from tests.conftest import tube_garment
+
+    bv = source_body.vertices
+    torso = bv[(bv[:, 1] > y_lo - 0.04) & (bv[:, 1] < y_hi + 0.04) & (np.abs(bv[:, 0]) < 0.2)]
+    cz = 0.5 * (torso[:, 2].min() + torso[:, 2].max())
+    ny, nt = 24, 64
+    ys = np.linspace(y_lo - 0.04, y_hi + 0.04, ny)
+    t_theta = np.arctan2(torso[:, 2] - cz, torso[:, 0])
+    t_r = np.hypot(torso[:, 0], torso[:, 2] - cz)
+    iy = np.clip(np.round((torso[:, 1] - ys[0]) / (ys[1] - ys[0])).astype(int), 0, ny - 1)
+    it = np.round((t_theta + np.pi) / (2 * np.pi) * nt).astype(int) % nt
+    grid = np.zeros((ny, nt))
+    np.maximum.at(grid, (iy, it), t_r)
+    for _ in range(nt):  # fill empty cells from their neighbours along the angle
+        empty = grid == 0
+        if not empty.any():
+            break
+        grid[empty] = np.maximum(np.roll(grid, 1, 1), np.roll(grid, -1, 1))[empty]
+    grid = gaussian_filter(grid, sigma=(1.5, 2.0), mode=("nearest", "wrap"))
+    height = y_hi - y_lo
+    n_side = int(np.sqrt(vertex_count / 2 * np.pi * 0.16 / height))
+    g = tube_garment(radius=0.16, height=height, nu=n_side, nv=max(3, int(vertex_count / 2 / n_side)), y0=y_lo,
+                     name="body-tube")
+    x = g.vertices
+
+    def radius(y, th):
+        coords = np.stack([(y - ys[0]) / (ys[1] - ys[0]), (th + np.pi) / (2 * np.pi) * nt])
+        return map_coordinates(grid, coords.reshape(2, -1), order=1, mode="grid-wrap").reshape(y.shape) + ease
+
+    theta = np.arctan2(x[:, 2], x[:, 0])
+    src = np.stack([radius(x[:, 1], theta) * np.cos(theta), x[:, 1], cz + radius(x[:, 1], theta) * np.sin(theta)], 1)
+    # the pattern: each panel as wide as half the girth at its height, spread evenly in angle,
+    # so both panels get the same shaped sides (a fitted garment's pattern) and seams match
+    w = g.pattern[:, 0] / 0.16 - 0.5 * np.pi  # angle from the panel's centre line, [-pi/2, pi/2]
+    ring = np.linspace(-np.pi, np.pi, 129)
+    girth = 2 * np.pi * radius(np.repeat(x[:, 1:2], len(ring), 1), np.broadcast_to(ring, (len(x), len(ring)))).mean(1)
+    u = girth / 4 * w / (0.5 * np.pi) + 0.5 * np.pi * 0.16
+    pattern = np.stack([u, x[:, 1] - y_lo], 1)
+    garment = dataclasses.replace(g, vertices=src, pattern=pattern)
+    _, near = cKDTree(bv).query(src, k=8)
+    target = src + (target_body.vertices[near] - bv[near]).mean(axis=1)
+    return garment, target

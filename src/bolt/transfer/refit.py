@@ -254,7 +254,14 @@ def pattern_quality(source: Garment, target_positions: np.ndarray, pattern: np.n
         strain_error_mean, strain_error_max: area-weighted mean / max over triangles of the
             largest |σ_refit − σ_source| of the principal stretches of the 2D → 3D map, the
             refit pattern on the target against the source pattern on the source [-].
+        shape_distortion_mean: area-weighted mean over triangles of σ_max/σ_min − 1 of the 2D
+            map source pattern → refit pattern (0 = every triangle a scaled, rotated copy of its
+            original shape, what the tidy-up of §4.2.5 aims at) [-].
         area_ratio: total pattern area over the source's [-].
+
+    The strain error compares each triangle with itself; the tidy-up deliberately trades it
+    for smooth interiors (a cut piece of homogeneous cloth has no per-triangle rest strain), so
+    read it next to ``shape_distortion_mean``.
     """
     from ..metrics.cloth import seam_length_mismatch
 
@@ -266,6 +273,7 @@ def pattern_quality(source: Garment, target_positions: np.ndarray, pattern: np.n
     s_src = principal_stretches(source.vertices, source.pattern, tris)
     s_new = principal_stretches(target_positions, pattern, tris)
     err = np.abs(s_new - s_src).max(axis=1)
+    s_shape = principal_stretches(np.column_stack([pattern, np.zeros(len(pattern))]), source.pattern, tris)
     area = triangle_areas(source.pattern, tris)
     mismatch = seam_length_mismatch(source, pattern)
     flipped = np.sign(signed_areas(pattern, tris)) != np.sign(signed_areas(source.pattern, tris))
@@ -278,6 +286,7 @@ def pattern_quality(source: Garment, target_positions: np.ndarray, pattern: np.n
         "inverted_triangles": int(flipped.sum()),
         "strain_error_mean": float(area @ err / area.sum()),
         "strain_error_max": float(err.max()),
+        "shape_distortion_mean": float(area @ (s_shape[:, 0] / s_shape[:, 1] - 1.0) / area.sum()),
         "area_ratio": float(np.abs(signed_areas(pattern, tris)).sum() / area.sum()),
     }
 
