@@ -144,8 +144,9 @@ def posed_report(body: Body, garments: list[Garment], rigs: list, poses=(ARMS_DO
                  device=None) -> dict:
     """Penetration and intersections of the skinned outfit in the bind pose and every pose.
 
-    For each pose: per garment, the body penetration (points inside the posed body, winding
-    number > 0.5) and self-intersecting triangle pairs (seam neighbours excepted); per pair of
+    For each pose: the body's self-intersecting triangle pairs; per garment, the body
+    penetration (points inside the posed body, winding number > 0.5) and self-intersecting
+    triangle pairs (seam neighbours excepted); per pair of
     garments, intersecting triangle pairs between them ("inner/outer"). A rig that tears layers
     apart shows up as intersections that the bind pose does not have. A pose naming joints the
     skeleton lacks is reported as skipped.
@@ -160,7 +161,10 @@ def posed_report(body: Body, garments: list[Garment], rigs: list, poses=(ARMS_DO
         except SkeletonError as err:
             out[name] = {"skipped": str(err)}
             continue
-        entry = {"garments": {}, "layer_intersections": {}}
+        # the body's own skinning may fold it into itself (an arm pressed into the torso): its
+        # self-intersections put the garment numbers in context (Anny's bind mesh has some already)
+        entry = {"body_self_intersections": len(self_intersections(body_v, body.faces, device=device)),
+                 "garments": {}, "layer_intersections": {}}
         for g, v in zip(garments, posed):
             entry["garments"][g.name] = {
                 "body_penetration": body_penetration(body_v, body.faces, v, device=device).summary(),
