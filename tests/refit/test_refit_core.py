@@ -199,3 +199,32 @@ def test_pocket_sewn_inside_a_panel_keeps_its_seam_length():
     assert r.garment.seams[0].name == "pocket"  # validates: seam sides within tolerance
     ident = refit_pattern(g, g.vertices)
     assert np.abs(ident.pattern - g.pattern).max() < 1e-6
+
+
+def test_gathered_seam_keeps_its_gathering_ratio():
+    """Side a is 1.2 × side b in the pattern (gathering 1.2), gathered onto it in 3D (panel a
+    compressed along the seam, sewn vertices coincide); tied scales keep the ratio."""
+    from bolt.model import Seam
+
+    ua, ta, ia = grid_panel(0.2, 0.3, 5, 7)
+    ub, tb, ib = grid_panel(0.2, 0.25, 5, 7)
+    ub = ub + [0.25, 0.0]
+    pattern = np.concatenate([ua, ub])
+    n = len(ua)
+    xyz = np.column_stack([pattern[:, 0], 1.0 + pattern[:, 1], np.zeros(len(pattern))])
+    xyz[:n, 1] = 1.0 + ua[:, 1] / 1.2
+    xyz[n:, 0] -= 0.05
+    seam = Seam(np.array([ia(4, j) for j in range(7)]), np.array([ib(0, j) for j in range(7)]) + n,
+                gathering=1.2, name="gathered")
+    g = Garment(name="gather", vertices=xyz, pattern=pattern, triangles=np.concatenate([ta, tb + n]),
+                triangle_panel=np.repeat([0, 1], [len(ta), len(tb)]),
+                panels=(Panel("a", "body", FABRICS["polyester"]), Panel("b", "body", FABRICS["polyester"])),
+                seams=(seam,))
+    x = g.vertices
+    target = np.column_stack([x[:, 0] + 0.4 * x[:, 0] ** 2, 1.0 + (x[:, 1] - 1.0) * (1 + 0.5 * x[:, 0]),
+                              0.05 * np.sin(6 * x[:, 0])])
+    r = refit_pattern(g, target)
+    quad = refit_pattern(g, target, QUADRATIC_ONLY)
+    assert r.quality["seam_mismatch_max"] < 0.01
+    assert r.quality["seam_mismatch_max"] < quad.quality["seam_mismatch_max"]
+    assert r.garment.seams[0].gathering == 1.2  # the refit garment validates with its gathering

@@ -64,7 +64,7 @@ def test_transferred_garment_of_another_mesh_is_rejected(tube):
 
 @pytest.mark.parametrize("field,value", [("epsilon", 0.0), ("epsilon", float("nan")), ("edge_weight", -1.0),
                                          ("admm_rho", 0.0), ("admm_iterations", -1), ("admm_iterations", 2.5),
-                                         ("admm_tolerance", -1e-3)])
+                                         ("admm_tolerance", -1e-3), ("seam_weight", 0.0)])
 def test_bad_config_values_are_rejected(field, value):
     with pytest.raises(BoltInputError, match=field):
         dataclasses.replace(RefitConfig(), **{field: value})

@@ -70,6 +70,9 @@ class RefitConfig:
             |D x − z| (relative to h̄) are both below this [-].
         tie_seam_scales: share the scale S_i of eq. (6) across sewn vertices (§4.2.4, last
             paragraph), which makes the two sides of a seam the same length.
+        seam_weight: multiplier [-] of the edge terms of sewn vertices (not in the paper). The
+            tie is soft: the seam-length mismatch left falls as 1/(κ · seam_weight); with 4 a
+            gathered seam between panels of different strain stays well inside 1 %.
         tidy_up: run the Dirichlet tidy-up of interior vertices (§4.2.5).
         device: Warp device of the kernels; None = ``wp.get_device()``.
     """
@@ -80,6 +83,7 @@ class RefitConfig:
     admm_iterations: int = 300
     admm_tolerance: float = 1e-7
     tie_seam_scales: bool = True
+    seam_weight: float = 4.0
     tidy_up: bool = True
     device: str | None = None
 
@@ -89,6 +93,7 @@ class RefitConfig:
             "edge_weight": self.edge_weight >= 0,
             "admm_rho": self.admm_rho > 0,
             "admm_tolerance": self.admm_tolerance >= 0,
+            "seam_weight": self.seam_weight > 0,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -395,7 +400,9 @@ class PatternRefitter:
         self.rest1 = p0[self.term_next] - p0[self.term_vertex]
         lengths = 0.5 * (np.linalg.norm(self.rest0, axis=1) + np.linalg.norm(self.rest1, axis=1))
         self.mean_edge = float(lengths.mean()) if t else 1.0
-        self.stiffness = self.config.edge_weight * lengths / self.mean_edge**2
+        sewn = np.isin(self.term_vertex, g.seam_pairs.reshape(-1))
+        self.stiffness = (self.config.edge_weight * lengths / self.mean_edge**2
+                          * np.where(sewn, self.config.seam_weight, 1.0))
         # groups of terms that share a scale: the terms of vertices sewn together
         pairs = []
         if self.config.tie_seam_scales and t:
