@@ -1,6 +1,6 @@
 """Sewing patterns: representation, meshing, the garment library, placement, file formats."""
 
-from .garmentcode import read_garmentcode
+from .garmentcode import GarmentCodeImport, garmentcode_to_pattern, read_garmentcode
 from .library import GARMENTS, build_pattern, garment_names, list_garments
 from .meshing import MeshInfo, mesh_pattern
 from .pattern import (
@@ -26,6 +26,7 @@ from .placement import PlacementConfig, body_envelope, place
 __all__ = [
     "GARMENTS",
     "Edge",
+    "GarmentCodeImport",
     "MeshInfo",
     "Pattern",
     "PatternPanel",
@@ -38,6 +39,7 @@ __all__ = [
     "build_pattern",
     "cubic",
     "garment_names",
+    "garmentcode_to_pattern",
     "line",
     "list_garments",
     "mesh_pattern",

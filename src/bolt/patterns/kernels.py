@@ -25,11 +25,11 @@ def clear_radius_kernel(
     o = origins[i]
     d = directions[i]
     q0 = wp.mesh_query_point_sign_winding_number(mesh, o, 1.0e6, 2.0, 0.5)
-    inside = False
+    inside = bool(False)  # noqa: UP018
     if q0.result:
         inside = q0.sign < 0.0
-    t = 0.0
-    last_exit = 0.0
+    t = float(0.0)  # noqa: UP018  (a dynamic Warp variable)
+    last_exit = float(0.0)  # noqa: UP018
     for _k in range(24):
         q = wp.mesh_query_ray(mesh, o + t * d, d, reach - t)
         if not q.result:

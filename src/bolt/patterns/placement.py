@@ -325,13 +325,16 @@ def _leg_frame(panel, uv, body, env, cfg, share):
     return origin, point - origin, cfg.torso_gap * w
 
 
-def _rigid_frame(panel, uv, body, env):
+def _rigid_frame(panel, uv, reach: float = 0.5):
+    """A flat panel at its given 3D transform; it is pushed along its outward normal
+    n = sign(det A)·A·e_z (A the transform's linear part), from ``reach`` behind it."""
     m = np.asarray(panel.placement.matrix, dtype=np.float64)
-    p = np.concatenate([uv, np.zeros((len(uv), 1)), np.ones((len(uv), 1))], axis=1) @ m.T
-    p = p[:, :3]
-    _, _, cz = env.at(p[:, 1])
-    origin = np.stack([np.zeros(len(p)), p[:, 1], cz], axis=1)
-    return origin, p - origin
+    p = (np.concatenate([uv, np.zeros((len(uv), 1)), np.ones((len(uv), 1))], axis=1) @ m.T)[:, :3]
+    a = m[:3, :3]
+    n = np.sign(np.linalg.det(a)) * a[:, 2]
+    n = n / np.linalg.norm(n)
+    origin = p - reach * n
+    return origin, np.tile(reach * n, (len(p), 1))
 
 
 # -- the placement --------------------------------------------------------------------------
@@ -410,8 +413,8 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
         elif pl.part.startswith("leg"):
             o, p, g = _leg_frame(panel, uv, body, env, cfg, share)
         elif pl.part == "rigid":
-            o, p = _rigid_frame(panel, uv, body, env)
-            g = cfg.torso_gap
+            o, p = _rigid_frame(panel, uv)
+            g = 2.0  # a flat panel clears every body part its rays meet (a hand in front of a sleeve)
         else:
             attached.append(panel)
             continue
@@ -422,11 +425,15 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     clear = np.zeros(n)
     w = np.flatnonzero(wrapped)
     clear[w] = _clear_radius(mesh, origin[w], dirs[w], gaps[w], device)
-    floor = np.maximum(r0, np.where(clear > 0, clear + cfg.clearance, 0.0))
+    # the push needed beyond the wrap, smoothed as an upper envelope so the panel does not kink
+    need = np.maximum(0.0, np.where(clear > 0, clear + cfg.clearance, 0.0) - r0)
     adj, deg = _vertex_neighbours(garment)
-    radius = floor.copy()
+    for _ in range(2):  # dilate by two rings: a triangle beside a hit must clear it too
+        need = np.maximum(need, np.asarray(adj.multiply(need[None, :]).max(axis=1).todense()).reshape(-1))
+    push = need.copy()
     for _ in range(cfg.smoothing_iterations):
-        radius = np.maximum(floor, 0.5 * radius + 0.5 * (adj @ radius) / deg)
+        push = np.maximum(need, 0.5 * push + 0.5 * (adj @ push) / deg)
+    radius = r0 + push
     positions = origin + radius[:, None] * dirs
     positions = _push_out(positions, w, mesh, cfg, device)
     for panel in attached:
