@@ -11,17 +11,21 @@ the target:
    strain swap F' = R_tgt S_ref keeps the source fit; F' is rebound to the target edges by the
    pseudo-inverse, B = (Eᵀ E)⁻¹ Eᵀ F'.
 3. §4.2.3 eq. (5): E(x) = ½ Σ_t A_t |F_t(x) − I|² + ½ ε Σ_v |p_v − p0_v|², F_t(x) = P_t B_t the
-   2D frame of the layout (in the grain basis, so the warp keeps its direction); a sparse
-   quadratic, the same N×N matrix for the u and v coordinates.
+   2D frame of the layout (in the grain basis, so the warp keeps its direction), A_t the
+   triangle's area in the source pattern; a sparse quadratic, the same N×N matrix for the u and
+   v coordinates. Its minimizer (one factorization) is ADMM's starting point.
 4. §4.2.4 eq. (6): edge terms W_i on every outline vertex (its two outline neighbours must be a
-   scaled copy of their rest layout), scales tied across sewn vertices, minimized with E by
-   ADMM (Overby et al. 2017): the global step solves one sparse system factorized once, the
-   local steps run per seam group in a Warp kernel.
+   scaled copy of their rest layout) and along seam sides that run inside a panel, scales tied
+   across sewn vertices, minimized with E by ADMM (Overby et al. 2017): the global step solves
+   one sparse system factorized once for all iterations, the local steps run per group of tied
+   terms in a Warp kernel. Two choices the paper leaves open: W_i is weighted by κ / h̄² (see
+   ``RefitConfig.edge_weight``) and sewn vertices' terms by ``seam_weight``.
 5. §4.2.5 tidy-up: outline and seam vertices pinned, the interior is the minimizer of the
-   Dirichlet energy with the cotangent Laplacian of the original pattern.
+   Dirichlet energy with the cotangent Laplacian of the original pattern (factorized once per
+   source garment).
 
-Sparse factorizations use SciPy's SuperLU (``scipy.sparse.linalg.splu``); the systems are
-symmetric positive definite, a Cholesky (CHOLMOD) would do the same work about twice as fast.
+Sparse factorizations use SciPy's SuperLU (``scipy.sparse.linalg.splu``) in symmetric mode; the
+systems are symmetric positive definite, so a Cholesky (CHOLMOD, not a dependency) would also do.
 
 ADMM sign convention: the paper prints ``|D x − z − u|²`` with ``u ← u + D x − z``, which is
 inconsistent; we use Overby's scaled form ``|D x − z + u|²`` with the same u-update.
@@ -46,7 +50,7 @@ from ..model import (
     NonFiniteError,
     TopologyMismatchError,
 )
-from ..model.mesh import triangle_areas
+from ..model.mesh import connected_groups, triangle_areas
 from ..model.tol import tol
 
 #: Turning angle [rad] above which an outline vertex is a corner (it splits outline segments).
@@ -413,8 +417,6 @@ class PatternRefitter:
                 ta, tb = terms_of.get(int(a)), terms_of.get(int(b))
                 if ta and tb:
                     pairs += [(ta[0], x) for x in ta[1:] + tb]
-        from ..model.mesh import connected_groups
-
         labels = connected_groups(np.array(pairs, dtype=np.int64).reshape(-1, 2), t)
         order = np.argsort(labels, kind="stable")
         _, starts = np.unique(labels[order], return_index=True)
@@ -580,13 +582,14 @@ class PatternRefitter:
         f_floor = 1e-12 * float(triangle_areas(self.source.pattern, self.source.triangles).sum())
         zu = np.empty((2 * t, 2))
         for _ in range(cfg.admm_iterations):
-            z0n, z1n, u0n, u1n = z0.numpy(), z1.numpy(), u0.numpy(), u1.numpy()
+            z0n, z1n, u0n, u1n = z0.numpy(), z1.numpy(), u0.numpy().copy(), u1.numpy().copy()
             zu[0::2], zu[1::2] = z0n - u0n, z1n - u1n
             x = lu.solve(b_e + dtw @ zu)
-            dx = self.D @ x
-            residual.append(float(np.sqrt(((dx[0::2] - z0n) ** 2).sum() + ((dx[1::2] - z1n) ** 2).sum())))
             x_wp.assign(wp.array(x, dtype=wp.vec2d, device=dev))
             local_step()
+            # primal residual |D x − z| after the z-update: the change of u
+            du = np.concatenate([u0.numpy() - u0n, u1.numpy() - u1n])
+            residual.append(float(np.sqrt((du * du).sum())))
             objective.append(energy_e(x) + float(energy.numpy().sum()))
             change = abs(objective[-2] - objective[-1]) / max(abs(objective[-1]), f_floor)
             if change < cfg.admm_tolerance and residual[-1] / np.sqrt(t) < cfg.admm_tolerance * self.mean_edge:
