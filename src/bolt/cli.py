@@ -240,5 +240,14 @@ def demo(out, presets):
     click.echo(f"wrote {len(bodies)} rigged GLBs, bodies.png and report.json to {out}/")
 
 
+def _register_stage_commands() -> None:
+    """Stage commands live beside their packages; the group only lists them."""
+    from .rig.cli import command as rig_command
+
+    main.add_command(rig_command, "rig")
+
+
+_register_stage_commands()
+
 if __name__ == "__main__":
     main()
