@@ -105,7 +105,7 @@ class TransferConfig:
     outer_iterations: int = 3
     outer_tol: float = 2e-3
     outer_quantile: float = 0.95
-    cg_tol: float = 1e-4
+    cg_tol: float = 1e-5
     cg_max_iterations: int = 400
     preconditioner: str = "multigrid"
     coarse_node_count: int = 1200
@@ -246,11 +246,6 @@ def transfer_garment(source_body: Body, target_body: Body, garment: Garment | Se
     converged = False
     for _ in range(config.outer_iterations):
         displacement = target - body
-        if float(np.abs(displacement).max()) == 0.0:  # nothing left to move
-            converged = True
-            if not solves:
-                solves.append(_empty_solve())
-            break
         u_points, u_body, solve = _solve_field(body, faces, displacement, points, config, device)
         body = body + u_body
         points = points + u_points
@@ -324,12 +319,6 @@ def _check_band(body, faces, points, garments, counts, config, device) -> None:
             fix="check that the garment was fitted on this source body (same position and units), "
                 "or raise TransferConfig.band_max",
         )
-
-
-def _empty_solve() -> FieldSolve:
-    return FieldSolve(discrepancy=0.0, discrepancy_max=0.0, discrepancy_mean=0.0, band_outside=0.0, band_inside=0.0, cell_count=0, boundary_cell_count=0,
-                      dof_count=0, fixed_point_iterations=0, fixed_point_changes=(), energies=(), cg_iterations=(),
-                      compressed_cells=0, seconds={})
 
 
 # -- one field solve -------------------------------------------------------------------------
