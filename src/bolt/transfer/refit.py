@@ -83,7 +83,7 @@ class RefitConfig:
 
     epsilon: float = 1e-8
     edge_weight: float = 1.0
-    admm_rho: float = 0.5
+    admm_rho: float = 0.25
     admm_iterations: int = 300
     admm_tolerance: float = 1e-7
     tie_seam_scales: bool = True
