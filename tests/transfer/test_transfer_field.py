@@ -5,6 +5,8 @@ Coarse 4 cm cells keep the suite fast; the geometric facts checked do not depend
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 import warp as wp
@@ -121,10 +123,10 @@ def test_outer_loop_converges(obese_result):
     assert obese_result.converged
     assert len(solves) >= 2  # the first solve alone does not reach 5 mm at 4 cm cells
     gaps = [s.discrepancy for s in solves]
-    assert all(b < a for a, b in zip(gaps, gaps[1:]))
+    assert all(b < a for a, b in pairwise(gaps))
     assert gaps[-1] <= 5e-3
     for s in solves:  # the damped fixed-point iterations never increase the energy
-        assert all(b <= a + 1e-12 * abs(a) for a, b in zip(s.energies, s.energies[1:]))
+        assert all(b <= a + 1e-12 * abs(a) for a, b in pairwise(s.energies))
     assert obese_result.summary()["outer_iterations"] == len(solves)
 
 
@@ -132,7 +134,7 @@ def test_prolongation_interpolates_linear_fields():
     rng = np.random.default_rng(1)
     coords = np.unique(rng.integers(-6, 6, size=(300, 3)), axis=0)
     p, coarse = _prolongation(coords, wp.get_device("cpu"))
-    f = lambda c: (c * np.array([0.3, -1.0, 2.0])).sum(1) + 0.5  # noqa: E731
+    f = lambda c: (c * np.array([0.3, -1.0, 2.0])).sum(1) + 0.5
     fine = wp.zeros(len(coords), dtype=wp.vec3d)
     import warp.sparse as wps
 
