@@ -84,7 +84,7 @@ class RefitConfig:
     epsilon: float = 1e-8
     edge_weight: float = 1.0
     admm_rho: float = 0.25
-    admm_iterations: int = 300
+    admm_iterations: int = 500
     admm_tolerance: float = 1e-7
     tie_seam_scales: bool = True
     seam_weight: float = 4.0
@@ -106,7 +106,7 @@ class RefitConfig:
                                      fix="see RefitConfig's documentation for the valid ranges")
         if not isinstance(self.admm_iterations, (int, np.integer)) or self.admm_iterations < 0:
             raise BoltInputError(f"admm_iterations = {self.admm_iterations!r} must be a non-negative integer",
-                                 element="refit config", fix="give a count such as 300")
+                                 element="refit config", fix="give a count such as 500")
 
 
 @dataclass(frozen=True, eq=False)
