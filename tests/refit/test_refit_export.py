@@ -119,3 +119,29 @@ def test_pocket_placement_line_is_exported_as_an_internal_line(tmp_path):
     write_pattern_svg(tmp_path / "p.svg", g)
     root = ET.parse(tmp_path / "p.svg").getroot()
     assert len([e for e in root.iter(f"{SVG}polyline") if e.get("class") == "internal"]) == 1
+
+
+def test_panel_with_a_hole_exports_the_hole_as_an_internal_cut_out(tmp_path):
+    from bolt.model import FABRICS, Garment, Panel
+    from tests.conftest import grid_panel
+
+    uv, tris, idx = grid_panel(0.3, 0.3, 7, 7)
+    centre = {idx(i, j) for i in (3,) for j in (3,)}
+    keep = np.array([not (set(t) & centre) for t in tris])  # drop the 6 triangles around (3, 3)
+    tris = tris[keep]
+    used = np.unique(tris)
+    remap = np.full(len(uv), -1)
+    remap[used] = np.arange(len(used))
+    uv = uv[used]
+    g = Garment(name="holed", vertices=np.column_stack([uv, np.zeros(len(uv))]), pattern=uv,
+                triangles=remap[tris], triangle_panel=np.zeros(int(keep.sum()), int),
+                panels=(Panel("yoke", "yoke", FABRICS["denim"]),))
+    write_pattern_dxf(tmp_path / "h.dxf", g)
+    doc = ezdxf.readfile(tmp_path / "h.dxf")
+    assert not doc.audit().has_errors
+    block = doc.blocks["yoke"]
+    outer = [e for e in block if e.dxftype() == "POLYLINE" and e.dxf.layer == "1"]
+    holes = [e for e in block if e.dxftype() == "POLYLINE" and e.dxf.layer == "11"]
+    assert len(outer) == 1 and len(holes) == 1 and holes[0].is_closed
+    hole = np.array([(v.dxf.location.x, v.dxf.location.y) for v in holes[0].vertices]) / 1000
+    assert abs(loop_area(hole)) == pytest.approx(6 * 0.5 * 0.05 * 0.05)
