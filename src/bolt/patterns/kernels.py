@@ -51,19 +51,22 @@ def push_out_kernel(
     mesh: wp.uint64,
     points: wp.array(dtype=wp.vec3),
     clearance: float,
+    min_distance: float,
     # outputs
     out: wp.array(dtype=wp.vec3),
     moved: wp.array(dtype=wp.int32),
 ):
-    """Points inside the body (winding number > 0.5) move to their closest surface point plus
-    ``clearance`` along its outward face normal; others are copied."""
+    """Points inside the body (winding number > 0.5), or outside but nearer than
+    ``min_distance``, move to their closest surface point plus ``clearance`` along its outward
+    face normal; others are copied."""
     i = wp.tid()
     p = points[i]
     out[i] = p
     moved[i] = 0
     q = wp.mesh_query_point_sign_winding_number(mesh, p, 1.0e6, 2.0, 0.5)
-    if q.result and q.sign < 0.0:
+    if q.result:
         c = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
-        n = wp.mesh_eval_face_normal(mesh, q.face)
-        out[i] = c + clearance * n
-        moved[i] = 1
+        if q.sign < 0.0 or wp.length(p - c) < min_distance:
+            n = wp.mesh_eval_face_normal(mesh, q.face)
+            out[i] = c + clearance * n
+            moved[i] = 1

@@ -51,6 +51,8 @@ class PlacementConfig:
             ignored (a hand beside the hips; default 6 cm).
         crotch_band: half-height [m] of the band where trouser legs blend into the torso
             (default 6 cm).
+        limb_max_push: a limb-panel vertex whose ray must be pushed further than this [m] is
+            left to the closest-point push instead (its ray went into the trunk; default 6 cm).
         device: Warp device for the ray walks; None = the default device.
     """
 
@@ -59,6 +61,7 @@ class PlacementConfig:
     smoothing_iterations: int = 12
     torso_gap: float = 0.06
     crotch_band: float = 0.06
+    limb_max_push: float = 0.06
     device: str | None = None
 
 
@@ -108,9 +111,10 @@ class BodyEnvelope:
 
 
 @functools.lru_cache(maxsize=16)
-def body_envelope(body: Body, step: float = 0.01, window: float = 0.04) -> BodyEnvelope:
-    """The trunk envelope of ``body``: at each height, the loop around the spine above the
-    crotch, or the loops of the legs below it; max-filtered over ±``window`` [m]."""
+def body_envelope(body: Body, step: float = 0.01, window: float = 0.04, slope: float = 0.5) -> BodyEnvelope:
+    """The trunk envelope of ``body``: at each height [m, every ``step``], the half width and
+    half depth of the loop around the spine above the crotch, or of the legs' loops below it,
+    turned into upper envelopes whose slope is at most ``slope`` [m/m]."""
     lm = body.landmarks
     v, f = body.vertices, body.faces
     crotch = float(lm["crotch"][1])
@@ -144,13 +148,13 @@ def body_envelope(body: Body, step: float = 0.01, window: float = 0.04) -> BodyE
         hd[i], cz[i] = 0.5 * (hi - lo), 0.5 * (hi + lo)
     ok = hw > 0
     heights, hw, hd, cz = heights[ok], hw[ok], hd[ok], cz[ok]
-    k = max(1, round(window / step))
-    pad = lambda a: np.pad(a, k, mode="edge")
-    from numpy.lib.stride_tricks import sliding_window_view
-
-    hw = sliding_window_view(pad(hw), 2 * k + 1).max(axis=1)
-    hd = sliding_window_view(pad(hd), 2 * k + 1).max(axis=1)
-    cz = sliding_window_view(pad(cz), 2 * k + 1).mean(axis=1)
+    # upper envelopes of slope ≤ ``slope``: a(y) = max_k a_k − slope·|y − y_k|, so a wrap does not
+    # jump where the arms join the trunk; the centre is averaged over ±window
+    dist = np.abs(heights[:, None] - heights[None])
+    hw = (hw[None] - slope * dist).max(axis=1)
+    hd = (hd[None] - slope * dist).max(axis=1)
+    weight = (dist <= window).astype(np.float64)
+    cz = weight @ cz / weight.sum(axis=1)
     return BodyEnvelope(heights, hw, hd, cz)
 
 
@@ -282,7 +286,12 @@ def _limb_frame(panel, uv, body, cfg, share):
     pl = panel.placement
     s = limb_distal_offset(body, pl.part) + pl.v0 + uv[:, 1]
     pts, e1, e2, _ = _limb_frames(body, pl.part, s)
-    lo, hi = _width_profile(panel, uv[:, 1])
+    # the tube follows the panel's width down the limb; above its widest row (a sleeve cap,
+    # which narrows to its top) it keeps that width
+    levels = np.linspace(uv[:, 1].min(), uv[:, 1].max(), 100)
+    lo, hi = _width_profile(panel, levels)
+    widest = levels[np.argmax(hi - lo)]
+    lo, hi = _width_profile(panel, np.minimum(uv[:, 1], widest))
     radius = np.maximum((hi - lo) / (2 * np.pi * share), 0.03) + pl.clearance
     theta = np.radians(pl.angle) - (uv[:, 0] - pl.u0) / radius
     p = radius[:, None] * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
@@ -394,6 +403,7 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     origin = np.zeros((n, 3))
     radial = np.zeros((n, 3))
     gaps = np.zeros(n)
+    max_push = np.full(n, np.inf)
     wrapped = np.zeros(n, dtype=bool)
     attached = []
     for panel in pattern.panels:
@@ -410,6 +420,9 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
         elif pl.part.startswith("arm"):
             o, p = _limb_frame(panel, uv, body, cfg, share)
             g = 0.0
+            # a ray from the limb axis that leaves the body far out went through the trunk (an
+            # arm fused with the torso near the shoulder): do not follow it
+            max_push[idx] = cfg.limb_max_push
         elif pl.part.startswith("leg"):
             o, p, g = _leg_frame(panel, uv, body, env, cfg, share)
         elif pl.part == "rigid":
@@ -427,6 +440,7 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     clear[w] = _clear_radius(mesh, origin[w], dirs[w], gaps[w], device)
     # the push needed beyond the wrap, smoothed as an upper envelope so the panel does not kink
     need = np.maximum(0.0, np.where(clear > 0, clear + cfg.clearance, 0.0) - r0)
+    need[need > max_push] = 0.0
     adj, deg = _vertex_neighbours(garment)
     for _ in range(2):  # dilate by two rings: a triangle beside a hit must clear it too
         need = np.maximum(need, np.asarray(adj.multiply(need[None, :]).max(axis=1).todense()).reshape(-1))
@@ -438,22 +452,38 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     positions = _push_out(positions, w, mesh, cfg, device)
     for panel in attached:
         positions = _place_attached(panel, pattern, info, garment, positions, origin, dirs, radius, cfg)
+    positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
     return garment.with_vertices(positions)
 
 
-def _push_out(positions, idx, mesh, cfg, device):
-    """Vertices still inside the body (between two limbs, say) go to their closest skin point
-    plus the clearance, along its normal; repeated until none is inside (at most 5 rounds)."""
-    for _ in range(5):
+def _push_out(positions, idx, mesh, cfg, device, *, min_distance: float = 0.0, rounds: int = 5):
+    """Vertices ``idx`` still inside the body (between two limbs, say), or nearer than
+    ``min_distance``, go to their closest skin point plus the clearance along its normal."""
+    for _ in range(rounds):
         pts = wp.array(positions[idx].astype(np.float32), dtype=wp.vec3, device=device)
         out = wp.zeros_like(pts)
         moved = wp.zeros(len(idx), dtype=wp.int32, device=device)
-        wp.launch(kernels.push_out_kernel, dim=len(idx), inputs=[mesh.id, pts, cfg.clearance], outputs=[out, moved],
-                  device=device)
+        wp.launch(kernels.push_out_kernel, dim=len(idx), inputs=[mesh.id, pts, cfg.clearance, min_distance],
+                  outputs=[out, moved], device=device)
         flags = moved.numpy().astype(bool)
         if not flags.any():
             break
         positions[idx[flags]] = out.numpy()[flags]
+    return positions
+
+
+def _clear_intersections(positions, garment, body, mesh, cfg, device, rounds: int = 4):
+    """Triangles that still cut the body (across a thin part between two clear vertices): their
+    vertices are moved out along the skin normal, a little further each round."""
+    from ..metrics import mesh_intersections
+
+    for k in range(rounds):
+        hits = mesh_intersections(positions, garment.triangles, body.vertices, body.faces, device=device)
+        if len(hits) == 0:
+            break
+        idx = np.unique(garment.triangles[hits[:, 0]])
+        step = PlacementConfig(clearance=cfg.clearance * (1.0 + 0.5 * (k + 1)))
+        positions = _push_out(positions, idx, mesh, step, device, min_distance=step.clearance, rounds=1)
     return positions
 
 
