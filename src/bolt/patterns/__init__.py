@@ -21,6 +21,7 @@ from .pattern_file import (
     read_pattern,
     write_pattern,
 )
+from .pictures import render_pattern, save_pattern_png
 from .placement import PlacementConfig, body_envelope, place
 
 __all__ = [
@@ -49,5 +50,7 @@ __all__ = [
     "quadratic",
     "read_garmentcode",
     "read_pattern",
+    "render_pattern",
+    "save_pattern_png",
     "write_pattern",
 ]
