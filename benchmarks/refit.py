@@ -7,7 +7,8 @@ Inputs: (1) two panels with a curved neckline, meshed by Triangle (unstructured)
 tube around +Y; target = the tube deformed non-uniformly (``bulge``: +15 % girth at mid-height,
 more towards the front, +10 % height). (2) a tube with shaped sides fitted around the torso of
 the Anny ``female-average`` body, moved to ``obese-2`` by the displacement of the nearest body
-vertices (a crude stand-in for the §4.1 transfer: a strained source, a crumpled target). Prints problem sizes, the median time per step over
+vertices (a crude stand-in for the §4.1 transfer: a strained source, a crumpled target);
+with ``--field`` (3) the same tube moved by ``bolt.transfer.transfer_garment`` (§4.1). Prints problem sizes, the median time per step over
 ``--repeat`` runs (after one warm-up run that compiles the kernels) and the quality of each
 method: seam length mismatch, straight-edge deviation from the chord, curved-edge deviation from
 its rest shape (up to similarity), strain error against the source (principal stretches).
@@ -69,6 +70,8 @@ def main() -> None:
     ap.add_argument("--device", default=None)
     ap.add_argument("--png", type=Path, default=None, help="write before/after pattern PNGs here")
     ap.add_argument("--no-anny", action="store_true", help="skip the Anny-body input")
+    ap.add_argument("--field", action="store_true",
+                    help="also refit the torso tube moved by the §4.1 field transfer (slow: minutes on CPU)")
     args = ap.parse_args()
 
     import logging
@@ -95,6 +98,16 @@ def main() -> None:
         src_body, tgt_body = make_preset("female-average"), make_preset("obese-2")
         for n in (int(s) for s in args.sizes.split(",")):
             cases.append(("Anny torso tube, female-average -> obese-2", *body_tube(src_body, tgt_body, n)))
+        if args.field:
+            from bolt.transfer import transfer_garment
+
+            n = min(int(s) for s in args.sizes.split(","))
+            g, _ = body_tube(src_body, tgt_body, n)
+            t0 = time.perf_counter()
+            moved = transfer_garment(src_body, tgt_body, g)
+            print(f"§4.1 transfer of the {g.vertex_count}-vertex torso tube: {time.perf_counter() - t0:.1f} s, "
+                  f"converged {moved.converged}")
+            cases.append(("Anny torso tube, §4.1 field transfer to obese-2", g, moved.vertices[0]))
     rows = []
     for label, g, target in cases:
         print(f"\n== {label}: {g.vertex_count} vertices, {len(g.triangles)} triangles, "
