@@ -322,11 +322,11 @@ class PatternPanel:
         if not np.isfinite(self.grain_angle):
             raise PatternError("grain angle is not finite", element=element, fix="give it in radians")
         outline = self.outline
+        self._check_simple(outline)
         area = polygon_area(outline)
         if abs(area) < MIN_PANEL_AREA:
             raise PatternError(f"panel encloses {abs(area) * 1e4:.3g} cm² (an empty panel)", element=element,
                                fix="give the panel a real outline, in metres")
-        self._check_simple(outline)
         if area < 0:
             raise PatternError("outline runs clockwise", element=element,
                                fix="list the edges counter-clockwise (the panel seen from outside)")
