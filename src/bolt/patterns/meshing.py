@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import Garment, Panel, PatternError, Seam
-from .pattern import Edge, Pattern, PatternPanel, SeamSide
+from ..model import Garment, Panel, PatternError, Seam, tol
+from .pattern import Edge, Pattern, PatternPanel, SeamSide, path_length
 
 #: Ratio of the mean edge length triangle produces to the edge of an equilateral triangle of
 #: the area bound (MEASURED.md: ~20 % shorter), used to pick the area bound.
@@ -62,15 +62,28 @@ def _segment_counts(pattern: Pattern, edge_length: float) -> tuple[dict, dict]:
             counts[(p.name, e.name)] = max(1, int(np.ceil(e.length / edge_length - 1e-9)))
     for i, s in enumerate(pattern.seams):
         la, lb = pattern.side_length(s.a), pattern.side_length(s.b)
-        n = max(1, int(np.ceil(max(la, lb) / edge_length - 1e-9)))
-        if s.b.is_interior:
-            n = max(n, 2)
+        n = max(2, int(np.ceil(max(la, lb) / edge_length - 1e-9)))
+        # a curve sampled by chords comes out shorter than its partner: refine until the two
+        # sampled sides agree to half the model's seam tolerance (tol.seam_length_rel)
+        while n < 4096:
+            pa, pb = _side_polyline(pattern, s.a, n), _side_polyline(pattern, s.b, n)
+            ca, cb = path_length(pa), path_length(pb)
+            if abs(ca - s.gathering * cb) / max(ca, s.gathering * cb) <= 0.5 * tol.seam_length_rel:
+                break
+            n = int(np.ceil(n * 1.25))
         counts[(s.a.panel, s.a.edge)] = n
         if s.b.is_interior:
             path_counts[i] = n
         else:
             counts[(s.b.panel, s.b.edge)] = n
     return counts, path_counts
+
+
+def _side_polyline(pattern: Pattern, side: SeamSide, n: int) -> np.ndarray:
+    fractions = np.arange(n + 1) / n
+    if side.is_interior:
+        return path_points(side.path, fractions)
+    return pattern.panel(side.panel).edge(side.edge).points_at_fractions(fractions)
 
 
 def path_points(path: np.ndarray, fractions: np.ndarray) -> np.ndarray:

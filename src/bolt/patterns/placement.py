@@ -452,18 +452,24 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     positions = _push_out(positions, w, mesh, cfg, device)
     for panel in attached:
         positions = _place_attached(panel, pattern, info, garment, positions, origin, dirs, radius, cfg)
-    positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
+    everything = np.arange(n)
+    for _ in range(3):
+        positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
+        positions = _push_out(positions, everything, mesh, cfg, device)
     return garment.with_vertices(positions)
 
 
 def _push_out(positions, idx, mesh, cfg, device, *, min_distance: float = 0.0, rounds: int = 5):
     """Vertices ``idx`` still inside the body (between two limbs, say), or nearer than
-    ``min_distance``, go to their closest skin point plus the clearance along its normal."""
-    for _ in range(rounds):
+    ``min_distance``, go to their closest skin point plus the clearance along its normal (the
+    clearance halved each round, down to 1 mm)."""
+    for k in range(rounds):
         pts = wp.array(positions[idx].astype(np.float32), dtype=wp.vec3, device=device)
         out = wp.zeros_like(pts)
         moved = wp.zeros(len(idx), dtype=wp.int32, device=device)
-        wp.launch(kernels.push_out_kernel, dim=len(idx), inputs=[mesh.id, pts, cfg.clearance, min_distance],
+        # halve the clearance each round: a point squeezed between two limbs fits the gap
+        clearance = max(cfg.clearance * 0.5**k, 0.001)
+        wp.launch(kernels.push_out_kernel, dim=len(idx), inputs=[mesh.id, pts, clearance, min_distance],
                   outputs=[out, moved], device=device)
         flags = moved.numpy().astype(bool)
         if not flags.any():
