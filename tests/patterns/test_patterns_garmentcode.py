@@ -1,0 +1,123 @@
+"""GarmentCode import: both published samples convert (cm → m, curvature, stitches) and are
+placed clear of an Anny body; malformed files are rejected with the file named."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bolt.metrics import body_penetration, mesh_intersections
+from bolt.model import FileFormatError
+from bolt.patterns import garmentcode_to_pattern, mesh_pattern, read_garmentcode
+
+DATA = Path(__file__).resolve().parent.parent / "data" / "garmentcode"
+SAMPLES = {"shirt_mean": (8, 18), "dress_pencil": (6, 23)}
+
+
+def _spec(name):
+    return json.loads((DATA / f"{name}_specification.json").read_text())
+
+
+@pytest.mark.parametrize("name", SAMPLES)
+def test_samples_import_with_their_panels_and_stitches(name):
+    spec = _spec(name)
+    result = read_garmentcode(DATA / f"{name}_specification.json")
+    pattern = result.pattern
+    panels, stitches = SAMPLES[name]
+    assert len(pattern.panels) == panels and len(pattern.seams) == stitches
+    for gc_name, gc in spec["pattern"]["panels"].items():
+        panel = pattern.panel(gc_name)
+        verts = np.asarray(gc["vertices"]) / 100.0
+        starts = np.array([e.start for e in panel.edges])
+        sign = -1.0 if gc_name in result.mirrored else 1.0
+        assert np.allclose(starts[:, 0], sign * verts[[e["endpoints"][0] for e in gc["edges"]], 0], atol=1e-12)
+        assert np.allclose(starts[:, 1], verts[[e["endpoints"][0] for e in gc["edges"]], 1], atol=1e-12)
+        # a panel listed clockwise (seen from the front: a back panel) is the one mirrored
+        x, y = verts[:, 0], verts[:, 1]
+        clockwise = x @ np.roll(y, -1) - y @ np.roll(x, -1) < 0
+        assert clockwise == (gc_name in result.mirrored)
+    assert all("torso" in m or "back" in m or "_b" in m for m in result.mirrored)
+
+
+def test_relative_bezier_controls_convert_to_absolute_metres():
+    spec = _spec("shirt_mean")
+    gc = spec["pattern"]["panels"]["left_ftorso"]
+    k = next(i for i, e in enumerate(gc["edges"]) if e.get("curvature", {}).get("type") == "quadratic")
+    e = gc["edges"][k]
+    start, end = (np.asarray(gc["vertices"][i]) / 100 for i in e["endpoints"])
+    t, n = e["curvature"]["params"][0]
+    d = end - start
+    expected = start + t * d + n * np.array([-d[1], d[0]])
+    edge = read_garmentcode(DATA / "shirt_mean_specification.json").pattern.panel("left_ftorso").edges[k]
+    assert edge.kind == "quadratic" and np.allclose(edge.controls[0], expected, atol=1e-12)
+
+
+def test_circle_curvature_becomes_an_arc_of_the_given_radius():
+    # a square panel whose top edge is a GarmentCode circle arc of radius 30 cm, bulging outward
+    spec = {"properties": {"curvature_coords": "relative", "units_in_meter": 100},
+            "pattern": {"panels": {"p": {"translation": [0, 100, 20], "rotation": [0, 0, 0],
+                                         "vertices": [[0, 0], [40, 0], [40, 40], [0, 40]],
+                                         "edges": [{"endpoints": [0, 1]}, {"endpoints": [1, 2]},
+                                                   {"endpoints": [2, 3], "curvature": {"type": "circle",
+                                                                                      "params": [30, 0, 1]}},
+                                                   {"endpoints": [3, 0]}]}},
+                        "stitches": []}}
+    edge = garmentcode_to_pattern(spec).pattern.panel("p").edges[2]
+    half = 0.2
+    theta = 2 * np.arcsin(half / 0.3)
+    assert edge.kind == "arc" and edge.length == pytest.approx(0.3 * theta, rel=1e-9)
+    mid = edge.points_at_fractions([0.5])[0]
+    sagitta = 0.3 - np.sqrt(0.3**2 - half**2)
+    # "right" of the edge running from (40, 40) to (0, 40) is +v: outside the square
+    assert mid[1] == pytest.approx(0.4 + sagitta, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", SAMPLES)
+def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, female_body):
+    result = read_garmentcode(DATA / f"{name}_specification.json", body=female_body)
+    garment, _ = mesh_pattern(result.pattern, edge_length=0.025, body=female_body)
+    assert len(garment.seams) == SAMPLES[name][1]
+    assert all(len(s.side_a) == len(s.side_b) for s in garment.seams)
+    pen = body_penetration(female_body.vertices, female_body.faces, garment.vertices)
+    assert pen.count == 0
+    assert len(mesh_intersections(garment.vertices, garment.triangles, female_body.vertices, female_body.faces)) == 0
+    # stitches were oriented so that their sides' 3D end points face each other
+    for seam in garment.seams:
+        a, b = garment.vertices[seam.side_a], garment.vertices[seam.side_b]
+        straight = np.linalg.norm(a[[0, -1]] - b[[0, -1]], axis=1).sum()
+        crossed = np.linalg.norm(a[[0, -1]] - b[[-1, 0]], axis=1).sum()
+        assert straight <= crossed + 1e-9
+
+
+def test_dress_darts_and_gathered_stitches_are_reported():
+    result = read_garmentcode(DATA / "dress_pencil_specification.json")
+    darts = [s for s in result.pattern.seams if s.a.panel == s.b.panel]
+    assert len(darts) == 4 and all(s.b.reverse for s in darts)
+    assert result.notes and all("gathering ratio" in n for n in result.notes)
+    gathered = [s for s in result.pattern.seams if s.gathering != 1.0]
+    assert len(gathered) == len(result.notes)
+    for s in gathered:
+        la, lb = result.pattern.side_length(s.a), result.pattern.side_length(s.b)
+        assert la == pytest.approx(s.gathering * lb, rel=1e-12)
+
+
+def test_malformed_garmentcode_files_are_rejected(tmp_path):
+    bad = tmp_path / "x_specification.json"
+    bad.write_text(json.dumps({"pattern": {}}))
+    with pytest.raises(FileFormatError, match="not a GarmentCode"):
+        read_garmentcode(bad)
+    spec = _spec("shirt_mean")
+    spec["pattern"]["panels"]["left_ftorso"]["edges"][1]["curvature"] = {"type": "nurbs", "params": []}
+    bad.write_text(json.dumps(spec))
+    with pytest.raises(FileFormatError, match="unknown curvature type"):
+        read_garmentcode(bad)
+    spec = _spec("shirt_mean")
+    spec["pattern"]["stitches"][0][0]["edge"] = 99
+    bad.write_text(json.dumps(spec))
+    with pytest.raises(FileFormatError, match="bad stitch"):
+        read_garmentcode(bad)
+    with pytest.raises(FileFormatError, match="does not exist"):
+        read_garmentcode(tmp_path / "missing.json")
