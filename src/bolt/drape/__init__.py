@@ -1,0 +1,7 @@
+"""The cloth engine: collision fields (§5.1), the panel-based cloth solver (§5.2) and the
+progressive layered draper (Algorithm 1)."""
+
+from .field import CollisionField, FieldConfig
+from .solver import ClothConfig, ClothSolver, SimulationResult, simulate
+
+__all__ = ["CollisionField", "FieldConfig", "ClothConfig", "ClothSolver", "SimulationResult", "simulate"]

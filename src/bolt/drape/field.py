@@ -1,0 +1,100 @@
+"""Unified collision signed-distance field (paper §5.1).
+
+Each collider is a triangle mesh: the body (closed) or a garment (open).  The sign of a point
+comes from the generalized winding number against a threshold (0.25, the paper's value), which
+seals a garment's openings (neck, sleeves, waist), so that the next layer is pushed out of the
+whole garment volume, not only off its surface.  Several colliders combine as a union: the
+minimum of their signed distances, less an offset ε_sdf that slightly expands the field.  The
+field's gradient, the collision normal, is the unit vector from the closest surface point.
+
+Queries go straight to each collider's BVH (``wp.Mesh``), so a query costs one closest-point
+search per collider and the union grows linearly with the number of layers.  A baked narrow-band
+grid was measured against this in ``benchmarks/drape.py`` (see the issue note).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from ..model.mesh import as_points, as_triangles
+from . import kernels
+
+
+@dataclass(frozen=True)
+class FieldConfig:
+    """Collision-field settings.
+
+    Attributes:
+        winding_threshold: a point is inside a collider when its generalized winding number
+            exceeds this [-] (paper: 0.25).
+        eps_sdf: offset subtracted from the union's distance [m] (paper: 0.2, read as 2 mm).
+        max_distance: search radius of the closest-point queries [m]; points farther from every
+            collider read as free.
+        accuracy: β of the fast winding number approximation (higher = more exact, slower).
+    """
+
+    winding_threshold: float = 0.25
+    eps_sdf: float = 0.002
+    max_distance: float = 1.0
+    accuracy: float = 2.0
+
+
+class CollisionField:
+    """The union of the colliders' signed-distance fields.
+
+    Args:
+        colliders: sequence of (vertices [V,3], faces [F,3]) meshes, body first.
+        config: :class:`FieldConfig`.
+        device: Warp device (None = default).
+    """
+
+    def __init__(self, colliders, config: FieldConfig = FieldConfig(), device=None):
+        self.config = config
+        self.device = wp.get_device(device)
+        self._meshes = []
+        for verts, faces in colliders:
+            v = as_points(verts, 3, what="collider vertex")
+            f = as_triangles(faces, len(v))
+            self._meshes.append(
+                wp.Mesh(
+                    points=wp.array(v.astype(np.float32), dtype=wp.vec3, device=self.device),
+                    indices=wp.array(f.astype(np.int32).reshape(-1), dtype=int, device=self.device),
+                    support_winding_number=True,
+                )
+            )
+        self._ids = wp.array(np.array([m.id for m in self._meshes], dtype=np.uint64), dtype=wp.uint64,
+                             device=self.device)
+
+    @property
+    def layers(self) -> int:
+        return len(self._meshes)
+
+    def union(self, other: "CollisionField") -> "CollisionField":
+        """A field over this field's colliders and ``other``'s (meshes are shared, not copied)."""
+        out = CollisionField.__new__(CollisionField)
+        out.config = self.config
+        out.device = self.device
+        out._meshes = self._meshes + other._meshes
+        out._ids = wp.array(np.array([m.id for m in out._meshes], dtype=np.uint64), dtype=wp.uint64,
+                            device=self.device)
+        return out
+
+    def query_wp(self, points: wp.array, distance: wp.array, normal: wp.array) -> None:
+        """Signed distance (negative inside) and unit gradient at ``points``, into Warp arrays."""
+        c = self.config
+        wp.launch(
+            kernels.field_query_kernel, dim=len(points), device=self.device,
+            inputs=[self._ids, points, c.max_distance, c.accuracy, c.winding_threshold, c.eps_sdf],
+            outputs=[distance, normal],
+        )
+
+    def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distance [N] and gradient [N,3] of the union field at ``points`` [N,3]."""
+        p = wp.array(np.asarray(points, dtype=np.float32).reshape(-1, 3), dtype=wp.vec3, device=self.device)
+        d = wp.empty(len(p), dtype=float, device=self.device)
+        n = wp.empty(len(p), dtype=wp.vec3, device=self.device)
+        self.query_wp(p, d, n)
+        return d.numpy().astype(np.float64), n.numpy().astype(np.float64)

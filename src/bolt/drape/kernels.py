@@ -1,0 +1,672 @@
+"""Warp kernels of the cloth engine: collision-field queries, the assembly of the implicit step's
+energy, gradient and Hessian, and contact detection.  One module, so that a fresh machine
+compiles it once.
+
+Conventions: ``x`` positions [m], ``h`` the time step [s].  Each element kernel adds its energy
+to ``energy[0]``, its gradient to the nodes' rows of ``grad`` and its positive semi-definite
+Hessian blocks to ``values`` at precomputed block slots of the node matrix (``assemble`` = 0
+computes the energy alone, for the line search).
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+BIG = 1.0e6
+
+
+# -- collision field (§5.1) ------------------------------------------------------------------
+
+
+@wp.kernel
+def field_query_kernel(
+    meshes: wp.array(dtype=wp.uint64),
+    points: wp.array(dtype=wp.vec3),
+    max_dist: float,
+    accuracy: float,
+    threshold: float,
+    eps_sdf: float,
+    # outputs
+    distance: wp.array(dtype=float),
+    normal: wp.array(dtype=wp.vec3),
+):
+    """Signed distance of the union of the colliders (min over meshes, less ``eps_sdf``) and its
+    gradient.  The sign comes from the generalized winding number against ``threshold``, so an
+    open garment is a solid whose openings are sealed."""
+    i = wp.tid()
+    p = points[i]
+    best = float(BIG)
+    best_n = wp.vec3(0.0, 1.0, 0.0)
+    for m in range(meshes.shape[0]):
+        q = wp.mesh_query_point_sign_winding_number(meshes[m], p, max_dist, accuracy, threshold)
+        if q.result:
+            c = wp.mesh_eval_position(meshes[m], q.face, q.u, q.v)
+            delta = p - c
+            d = wp.length(delta)
+            if d > 1.0e-7:
+                n = delta / d * q.sign
+            else:
+                n = wp.mesh_eval_face_normal(meshes[m], q.face)
+            sd = d * q.sign
+            if sd < best:
+                best = sd
+                best_n = n
+    distance[i] = best - eps_sdf
+    normal[i] = best_n
+
+
+# -- element terms ---------------------------------------------------------------------------
+
+
+@wp.func
+def stretch_energy(x0: wp.vec3, x1: wp.vec3, x2: wp.vec3, dm: wp.mat22, area: float, k: wp.vec3):
+    """Baraff–Witkin stretch and shear as an FEM energy (Kim 2020) in the warp/weft frame."""
+    e1 = x1 - x0
+    e2 = x2 - x0
+    fu = e1 * dm[0, 0] + e2 * dm[1, 0]
+    fv = e1 * dm[0, 1] + e2 * dm[1, 1]
+    su = wp.length(fu) - 1.0
+    sv = wp.length(fv) - 1.0
+    s = wp.dot(fu, fv)
+    return area * 0.5 * (k[0] * su * su + k[1] * sv * sv + k[2] * s * s)
+
+
+@wp.func
+def closest_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3):
+    """Barycentric coordinates of the point of triangle abc closest to p (Ericson §5.1.5)."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = wp.dot(ab, ap)
+    d2 = wp.dot(ac, ap)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return wp.vec3(1.0, 0.0, 0.0)
+    bp = p - b
+    d3 = wp.dot(ab, bp)
+    d4 = wp.dot(ac, bp)
+    if d3 >= 0.0 and d4 <= d3:
+        return wp.vec3(0.0, 1.0, 0.0)
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        s = d1 / (d1 - d3)
+        return wp.vec3(1.0 - s, s, 0.0)
+    cp = p - c
+    d5 = wp.dot(ab, cp)
+    d6 = wp.dot(ac, cp)
+    if d6 >= 0.0 and d5 <= d6:
+        return wp.vec3(0.0, 0.0, 1.0)
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        s = d2 / (d2 - d6)
+        return wp.vec3(1.0 - s, 0.0, s)
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        s = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return wp.vec3(0.0, 1.0 - s, s)
+    denom = 1.0 / (va + vb + vc)
+    sv = vb * denom
+    sw = vc * denom
+    return wp.vec3(1.0 - sv - sw, sv, sw)
+
+
+# -- global Newton assembly (implicit Euler) ---------------------------------------------------
+
+mat63 = wp.types.matrix(shape=(6, 3), dtype=float)
+
+
+@wp.struct
+class Cloth:
+    tri: wp.array(dtype=wp.vec3i)
+    dm: wp.array(dtype=wp.mat22)
+    area: wp.array(dtype=float)
+    k_stretch: wp.array(dtype=wp.vec3)
+    tri_edges: wp.array(dtype=wp.vec3i)
+    hinges: wp.array(dtype=wp.vec4i)
+    rest_angle: wp.array(dtype=float)
+    k_bend: wp.array(dtype=wp.mat33)
+    stencil: wp.array(dtype=int, ndim=2)  # [F,6]: own vertices, then the wing across edge i (-1)
+    tri_slots: wp.array(dtype=int, ndim=3)  # [F,6,6] block index in the node matrix (-1)
+    seam_hinges: wp.array(dtype=wp.vec4i)
+    seam_k: wp.array(dtype=float)
+    seam_rest: wp.array(dtype=float)
+    seam_slots: wp.array(dtype=int, ndim=3)  # [H,4,4]
+    sew_pairs: wp.array(dtype=wp.vec2i)
+    sew_offset: wp.array(dtype=wp.vec3)
+    sew_slots: wp.array(dtype=int, ndim=3)  # [P,2,2]
+    node_of: wp.array(dtype=int)
+    diag_slot: wp.array(dtype=int)
+    mass: wp.array(dtype=float)
+    vertex_area: wp.array(dtype=float)
+    friction: wp.array(dtype=float)
+    radius: wp.array(dtype=float)
+    pinned: wp.array(dtype=int)
+
+
+@wp.struct
+class Params:
+    h: float
+    gravity: wp.vec3
+    contact_k: float
+    contact_damping: float
+    friction_eps: float
+    self_k: float
+    self_radius: float
+    sew_k: float
+    reg: float  # Levenberg–Marquardt term of the step's matrix, in units of the inertia m/h²
+
+
+@wp.struct
+class Contacts:
+    # body and frozen lower layers: the union field at the step start, linearized per vertex
+    depth: wp.array(dtype=float)
+    normal: wp.array(dtype=wp.vec3)
+    # cloth self-contact: point-triangle pairs found at the step start
+    point: wp.array(dtype=int)
+    tri: wp.array(dtype=int)
+    bary: wp.array(dtype=wp.vec3)
+    cnormal: wp.array(dtype=wp.vec3)
+    count: wp.array(dtype=int)
+
+
+@wp.func
+def hinge_grads(x1: wp.vec3, x2: wp.vec3, x3: wp.vec3, x4: wp.vec3):
+    """The hinge angle and its gradient with respect to its four vertices."""
+    e = x2 - x1
+    le2 = wp.max(wp.dot(e, e), 1.0e-18)
+    le = wp.sqrt(le2)
+    ca = wp.cross(e, x3 - x1)
+    cb = wp.cross(x4 - x1, e)
+    la = wp.max(wp.length(ca), 1.0e-14)
+    lb = wp.max(wp.length(cb), 1.0e-14)
+    na = ca / la
+    nb = cb / lb
+    theta = wp.atan2(wp.dot(wp.cross(na, nb), e) / le, wp.dot(na, nb))
+    g3 = na * (-le / la)
+    g4 = nb * (-le / lb)
+    s3 = wp.dot(x3 - x1, e) / le2
+    s4 = wp.dot(x4 - x1, e) / le2
+    g1 = -(g3 * (1.0 - s3) + g4 * (1.0 - s4))
+    g2 = -(g3 * s3 + g4 * s4)
+    return theta, g1, g2, g3, g4
+
+
+@wp.func
+def add_block(values: wp.array(dtype=wp.mat33), slot: int, b: wp.mat33):
+    if slot >= 0:
+        wp.atomic_add(values, slot, b)
+
+
+@wp.func
+def stencil_pos(s: wp.array(dtype=int, ndim=2), t: int, v: int):
+    r = int(-1)
+    for j in range(6):
+        if s[t, j] == v:
+            r = j
+    return r
+
+
+@wp.func
+def set_row(G: mat63, r: int, g: wp.vec3):
+    out = G
+    if r >= 0:
+        out[r, 0] = g[0]
+        out[r, 1] = g[1]
+        out[r, 2] = g[2]
+    return out
+
+
+@wp.func
+def row(G: mat63, r: int):
+    return wp.vec3(G[r, 0], G[r, 1], G[r, 2])
+
+
+@wp.kernel
+def triangle_kernel(
+    cl: Cloth, x: wp.array(dtype=wp.vec3), assemble: int,
+    values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
+):
+    """Stretch (Kim 2020) and eq. (7) bending of one triangle: energy, node gradient and the
+    Hessian blocks of its 6-vertex stencil (Gauss–Newton for bending and shear)."""
+    t = wp.tid()
+    tv = cl.tri[t]
+    x0 = x[tv[0]]
+    x1 = x[tv[1]]
+    x2 = x[tv[2]]
+    dm = cl.dm[t]
+    A = cl.area[t]
+    k = cl.k_stretch[t]
+    e = stretch_energy(x0, x1, x2, dm, A, k)
+    # bending: the three edge angles, their gradients over the stencil
+    G0 = mat63(0.0)
+    G1 = mat63(0.0)
+    G2 = mat63(0.0)
+    d = wp.vec3(0.0)
+    for i in range(3):
+        ei = cl.tri_edges[t][i]
+        if ei >= 0:
+            h = cl.hinges[ei]
+            theta, g1, g2, g3, g4 = hinge_grads(x[h[0]], x[h[1]], x[h[2]], x[h[3]])
+            d[i] = theta - cl.rest_angle[ei]
+            if assemble == 1:
+                G = mat63(0.0)
+                G = set_row(G, stencil_pos(cl.stencil, t, h[0]), g1)
+                G = set_row(G, stencil_pos(cl.stencil, t, h[1]), g2)
+                G = set_row(G, stencil_pos(cl.stencil, t, h[2]), g3)
+                G = set_row(G, stencil_pos(cl.stencil, t, h[3]), g4)
+                if i == 0:
+                    G0 = G
+                if i == 1:
+                    G1 = G
+                if i == 2:
+                    G2 = G
+    K = cl.k_bend[t]
+    mom = K * d
+    e += 0.5 * wp.dot(d, mom)
+    wp.atomic_add(energy, 0, wp.float64(e))
+    if assemble == 0:
+        return
+    # stretch derivatives
+    e1 = x1 - x0
+    e2 = x2 - x0
+    fu = e1 * dm[0, 0] + e2 * dm[1, 0]
+    fv = e1 * dm[0, 1] + e2 * dm[1, 1]
+    lu = wp.max(wp.length(fu), 1.0e-9)
+    lv = wp.max(wp.length(fv), 1.0e-9)
+    nu = fu / lu
+    nv = fv / lv
+    s = wp.dot(fu, fv)
+    gu = nu * (k[0] * (lu - 1.0)) + fv * (k[2] * s)
+    gv = nv * (k[1] * (lv - 1.0)) + fu * (k[2] * s)
+    eye = wp.identity(n=3, dtype=float)
+    huu = (wp.outer(nu, nu) + (eye - wp.outer(nu, nu)) * wp.max(0.0, 1.0 - 1.0 / lu)) * k[0]
+    hvv = (wp.outer(nv, nv) + (eye - wp.outer(nv, nv)) * wp.max(0.0, 1.0 - 1.0 / lv)) * k[1]
+    cu = wp.vec3(-(dm[0, 0] + dm[1, 0]), dm[0, 0], dm[1, 0])
+    cv = wp.vec3(-(dm[0, 1] + dm[1, 1]), dm[0, 1], dm[1, 1])
+    for a in range(6):
+        va = cl.stencil[t, a]
+        if va < 0:
+            continue
+        ga = row(G0, a) * mom[0] + row(G1, a) * mom[1] + row(G2, a) * mom[2]
+        gsa = wp.vec3(0.0)
+        if a < 3:
+            ga += (gu * cu[a] + gv * cv[a]) * A
+            gsa = fv * cu[a] + fu * cv[a]
+        wp.atomic_add(grad, cl.node_of[va], ga)
+        for b in range(6):
+            if cl.stencil[t, b] < 0:
+                continue
+            ba = wp.vec3(row(G0, a) * K[0, 0] + row(G1, a) * K[1, 0] + row(G2, a) * K[2, 0])
+            bb = wp.vec3(row(G0, a) * K[0, 1] + row(G1, a) * K[1, 1] + row(G2, a) * K[2, 1])
+            bc = wp.vec3(row(G0, a) * K[0, 2] + row(G1, a) * K[1, 2] + row(G2, a) * K[2, 2])
+            H = wp.outer(ba, row(G0, b)) + wp.outer(bb, row(G1, b)) + wp.outer(bc, row(G2, b))
+            if a < 3 and b < 3:
+                gsb = fv * cu[b] + fu * cv[b]
+                H += (huu * (cu[a] * cu[b]) + hvv * (cv[a] * cv[b]) + wp.outer(gsa, gsb) * k[2]) * A
+            add_block(values, cl.tri_slots[t, a, b], H)
+
+
+@wp.kernel
+def seam_kernel(
+    cl: Cloth, p: Params, x: wp.array(dtype=wp.vec3), assemble: int,
+    values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
+):
+    """Seam bending springs (first H threads) and sewing springs (next P threads)."""
+    i = wp.tid()
+    nh = cl.seam_hinges.shape[0]
+    if i < nh:
+        h = cl.seam_hinges[i]
+        theta, g1, g2, g3, g4 = hinge_grads(x[h[0]], x[h[1]], x[h[2]], x[h[3]])
+        k = cl.seam_k[i]
+        dth = theta - cl.seam_rest[i]
+        wp.atomic_add(energy, 0, wp.float64(0.5 * k * dth * dth))
+        if assemble == 1:
+            gs = mat63(0.0)
+            gs = set_row(gs, 0, g1)
+            gs = set_row(gs, 1, g2)
+            gs = set_row(gs, 2, g3)
+            gs = set_row(gs, 3, g4)
+            for a in range(4):
+                wp.atomic_add(grad, cl.node_of[h[a]], row(gs, a) * (k * dth))
+                for b in range(4):
+                    add_block(values, cl.seam_slots[i, a, b], wp.outer(row(gs, a), row(gs, b)) * k)
+        return
+    j = i - nh
+    pr = cl.sew_pairs[j]
+    gap = x[pr[0]] - x[pr[1]] - cl.sew_offset[j]
+    wp.atomic_add(energy, 0, wp.float64(0.5 * p.sew_k * wp.dot(gap, gap)))
+    if assemble == 1:
+        eye = wp.identity(n=3, dtype=float) * p.sew_k
+        wp.atomic_add(grad, cl.node_of[pr[0]], gap * p.sew_k)
+        wp.atomic_add(grad, cl.node_of[pr[1]], -gap * p.sew_k)
+        add_block(values, cl.sew_slots[j, 0, 0], eye)
+        add_block(values, cl.sew_slots[j, 1, 1], eye)
+        add_block(values, cl.sew_slots[j, 0, 1], -eye)
+        add_block(values, cl.sew_slots[j, 1, 0], -eye)
+
+
+@wp.kernel
+def vertex_kernel(
+    cl: Cloth, p: Params, c: Contacts, x: wp.array(dtype=wp.vec3), x_step: wp.array(dtype=wp.vec3),
+    y: wp.array(dtype=wp.vec3), inertia: int, assemble: int,
+    values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
+):
+    """Inertia and gravity of one vertex, and its contact with the union field: penalty, normal
+    damping and (lagged, regularized) Coulomb friction."""
+    v = wp.tid()
+    xv = x[v]
+    m = cl.mass[v]
+    g = -p.gravity * m
+    e = -m * wp.dot(p.gravity, xv)
+    H = wp.mat33(0.0)
+    eye = wp.identity(n=3, dtype=float)
+    if inertia == 1:
+        w = m / (p.h * p.h)
+        r = xv - y[v]
+        # y already holds h²·g: the inertia term carries gravity in the incremental potential
+        g = r * w
+        e = 0.5 * w * wp.dot(r, r)
+        H = eye * (w * (1.0 + p.reg))
+        n = c.normal[v]
+        dx = xv - x_step[v]
+        phi = c.depth[v] + wp.dot(n, dx)
+        if phi < 0.0:
+            a = cl.vertex_area[v]
+            k = p.contact_k * a
+            kd = p.contact_damping * a / p.h
+            dn = wp.dot(n, dx)
+            nn = wp.outer(n, n)
+            e += 0.5 * k * phi * phi + 0.5 * kd * dn * dn
+            g += n * (k * phi + kd * dn)
+            H += nn * (k + kd)
+            # friction is lagged (IPC): the normal force from the step start, so that its
+            # potential below is consistent with its gradient
+            lam = k * wp.max(0.0, -c.depth[v])
+            u = dx - n * dn
+            lu = wp.length(u)
+            mu = cl.friction[v] * lam
+            eps = p.friction_eps
+            if lu > eps:
+                e += mu * (lu - 0.5 * eps)
+                g += u * (mu / lu)
+            else:
+                e += mu * 0.5 * lu * lu / eps
+                g += u * (mu / eps)
+            H += (eye - nn) * (mu / wp.max(lu, eps))
+    wp.atomic_add(energy, 0, wp.float64(e))
+    if assemble == 1:
+        wp.atomic_add(grad, cl.node_of[v], g)
+        add_block(values, cl.diag_slot[v], H)
+
+
+@wp.kernel
+def self_contact_kernel(
+    cl: Cloth, p: Params, c: Contacts, x: wp.array(dtype=wp.vec3), assemble: int,
+    values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
+):
+    """Point–triangle repulsion, distributed to the triangle by barycentric weights (Bridson 2002);
+    diagonal Hessian blocks only (the pairs change every step, the matrix pattern does not)."""
+    i = wp.tid()
+    if i >= c.count[0]:
+        return
+    tv = cl.tri[c.tri[i]]
+    b = c.bary[i]
+    n = c.cnormal[i]
+    pt = c.point[i]
+    q = x[tv[0]] * b[0] + x[tv[1]] * b[1] + x[tv[2]] * b[2]
+    d = wp.dot(n, x[pt] - q) - p.self_radius
+    if d >= 0.0:
+        return
+    k = p.self_k * 0.5 * (cl.vertex_area[pt] + (cl.vertex_area[tv[0]] + cl.vertex_area[tv[1]] + cl.vertex_area[tv[2]]) / 3.0)
+    wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
+    if assemble == 1:
+        # diagonal majorizer of k·JᵀJ, J = (1, −b0, −b1, −b2)⊗n: diag(|J_i|·Σ|J_j|) = 2k·(1, b_i),
+        # so that a triangle vertex with a small weight is not thrown by 1/b_i
+        nn = wp.outer(n, n) * (2.0 * k)
+        wp.atomic_add(grad, cl.node_of[pt], n * (k * d))
+        add_block(values, cl.diag_slot[pt], nn)
+        for r in range(3):
+            wp.atomic_add(grad, cl.node_of[tv[r]], n * (-k * d * b[r]))
+            add_block(values, cl.diag_slot[tv[r]], nn * b[r])
+
+
+@wp.func
+def near(groups: wp.array(dtype=int, ndim=2), i: int, g: int):
+    found = int(0)
+    for k in range(groups.shape[1]):
+        if groups[i, k] == g:
+            found = 1
+    return found != 0
+
+
+@wp.kernel
+def detect_self_kernel(
+    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), group: wp.array(dtype=int),
+    near_groups: wp.array(dtype=int, ndim=2), radius: float, c: Contacts,
+):
+    """Point–triangle pairs closer than ``radius`` (BVH query), skipping triangles adjacent to the
+    point or joined to its neighbourhood by a seam (§5.2.3): a triangle is skipped when one of
+    its vertices is in the seam group of the point or of one of the point's mesh neighbours."""
+    i = wp.tid()
+    pos = x[i]
+    q = wp.mesh_query_aabb(mesh, pos - wp.vec3(radius), pos + wp.vec3(radius))
+    t = int(0)
+    cap = c.point.shape[0]
+    while wp.mesh_query_aabb_next(q, t):
+        tv = tri[t]
+        if near(near_groups, i, group[tv[0]]) or near(near_groups, i, group[tv[1]]) or near(near_groups, i, group[tv[2]]):
+            continue
+        a = x[tv[0]]
+        b = x[tv[1]]
+        cc = x[tv[2]]
+        w = closest_on_triangle(pos, a, b, cc)
+        delta = pos - (a * w[0] + b * w[1] + cc * w[2])
+        dist = wp.length(delta)
+        if dist >= radius:
+            continue
+        n = wp.normalize(wp.cross(b - a, cc - a))
+        if dist > 1.0e-8:
+            n = delta / dist
+        k = wp.atomic_add(c.count, 0, 1)
+        if k < cap:
+            c.point[k] = i
+            c.tri[k] = t
+            c.bary[k] = w
+            c.cnormal[k] = n
+
+
+@wp.kernel
+def apply_kernel(
+    x0: wp.array(dtype=wp.vec3), dx: wp.array(dtype=wp.vec3), node_of: wp.array(dtype=int),
+    alpha: float, x: wp.array(dtype=wp.vec3),
+):
+    v = wp.tid()
+    x[v] = x0[v] + dx[node_of[v]] * alpha
+
+
+@wp.kernel
+def contact_filter_kernel(
+    dx: wp.array(dtype=wp.vec3), node_of: wp.array(dtype=int), node_size: wp.array(dtype=int), c: Contacts,
+    x: wp.array(dtype=wp.vec3), x_step: wp.array(dtype=wp.vec3), slack: float, scale: wp.array(dtype=float),
+):
+    """Keep a Newton move from carrying a vertex more than ``slack`` into the collider (the step's
+    matrix knows only the contacts active at its start; this stops a free vertex from being
+    thrown deep into the body, as a CCD filter would).  A lone vertex loses only the excess of
+    its inward component, so it can still slide along the surface; a seam group is scaled."""
+    v = wp.tid()
+    node = node_of[v]
+    d = dx[node]
+    n = c.normal[v]
+    dn = wp.dot(n, d)
+    if dn < 0.0:
+        phi = c.depth[v] + wp.dot(n, x[v] - x_step[v])
+        room = wp.max(phi + slack, 0.0)
+        if dn < -room:
+            if node_size[node] == 1:
+                dx[node] = d - n * (dn + room)
+            else:
+                wp.atomic_min(scale, node, room / (-dn))
+
+
+@wp.kernel
+def self_filter_kernel(
+    cl: Cloth, p: Params, c: Contacts, x: wp.array(dtype=wp.vec3), dx: wp.array(dtype=wp.vec3),
+    slack: float, scale: wp.array(dtype=float),
+):
+    """The same filter for cloth–cloth pairs: the fraction of the move that keeps each pair's
+    linearized distance above its radius less ``slack``; applied to the point's and the
+    triangle's nodes."""
+    i = wp.tid()
+    if i >= c.count[0]:
+        return
+    tv = cl.tri[c.tri[i]]
+    b = c.bary[i]
+    n = c.cnormal[i]
+    pt = c.point[i]
+    q = x[tv[0]] * b[0] + x[tv[1]] * b[1] + x[tv[2]] * b[2]
+    d = wp.dot(n, x[pt] - q) - p.self_radius
+    room = wp.max(d + slack, 0.0)
+    move = dx[cl.node_of[pt]] - (dx[cl.node_of[tv[0]]] * b[0] + dx[cl.node_of[tv[1]]] * b[1] + dx[cl.node_of[tv[2]]] * b[2])
+    dn = wp.dot(n, move)
+    if dn < -room:
+        f = room / (-dn)
+        wp.atomic_min(scale, cl.node_of[pt], f)
+        for r in range(3):
+            wp.atomic_min(scale, cl.node_of[tv[r]], f)
+
+
+@wp.kernel
+def clamp_kernel(dx: wp.array(dtype=wp.vec3), scale: wp.array(dtype=float), limit: float):
+    i = wp.tid()
+    d = dx[i] * scale[i]
+    ld = wp.length(d)
+    if ld > limit:
+        d = d * (limit / ld)
+    dx[i] = d
+
+
+@wp.kernel
+def begin_step_kernel(
+    x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), h: float, gravity: wp.vec3,
+    pinned: wp.array(dtype=int), x_step: wp.array(dtype=wp.vec3), y: wp.array(dtype=wp.vec3),
+):
+    i = wp.tid()
+    x_step[i] = x[i]
+    if pinned[i] != 0:
+        y[i] = x[i]
+    else:
+        y[i] = x[i] + v[i] * h + gravity * (h * h)
+
+
+@wp.kernel
+def end_step_kernel(
+    x: wp.array(dtype=wp.vec3), x_step: wp.array(dtype=wp.vec3), h: float, keep: float,
+    moved_threshold: float, v: wp.array(dtype=wp.vec3), stats: wp.array(dtype=float),
+):
+    """New velocity (globally damped: ``keep`` = 1 − damping) and motion statistics:
+    stats[0] += vertices moved more than the threshold, stats[1] = max displacement."""
+    i = wp.tid()
+    d = x[i] - x_step[i]
+    v[i] = d * (keep / h)
+    ld = wp.length(d)
+    if ld > moved_threshold:
+        wp.atomic_add(stats, 0, 1.0)
+    wp.atomic_max(stats, 1, ld)
+
+
+@wp.kernel
+def body_depth_kernel(
+    distance: wp.array(dtype=float), radius: wp.array(dtype=float), depth: wp.array(dtype=float)
+):
+    i = wp.tid()
+    depth[i] = distance[i] - radius[i]
+
+
+@wp.kernel
+def pin_kernel(pin_block: wp.array(dtype=int), values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3),
+               pinned_node: wp.array(dtype=int)):
+    """Pinned nodes: their rows and columns of the matrix become the identity (pin_block 1 =
+    clear, 2 = identity on the diagonal) and their gradient rows zero."""
+    i = wp.tid()
+    if pin_block[i] == 1:
+        values[i] = wp.mat33(0.0)
+    if pin_block[i] == 2:
+        values[i] = wp.identity(n=3, dtype=float)
+    if i < pinned_node.shape[0]:
+        if pinned_node[i] != 0:
+            grad[i] = wp.vec3(0.0)
+
+
+# -- block-Jacobi preconditioned conjugate gradients on the node matrix ------------------------
+
+
+@wp.kernel
+def invert_diagonal_kernel(
+    values: wp.array(dtype=wp.mat33), node_diag: wp.array(dtype=int), inv: wp.array(dtype=wp.mat33)
+):
+    i = wp.tid()
+    b = values[node_diag[i]]
+    if wp.abs(wp.determinant(b)) > 1.0e-30:
+        inv[i] = wp.inverse(b)
+    else:
+        inv[i] = wp.identity(n=3, dtype=float)
+
+
+@wp.kernel
+def spmv_kernel(
+    indptr: wp.array(dtype=int), indices: wp.array(dtype=int), values: wp.array(dtype=wp.mat33),
+    x: wp.array(dtype=wp.vec3), y: wp.array(dtype=wp.vec3),
+):
+    i = wp.tid()
+    acc = wp.vec3(0.0)
+    for k in range(indptr[i], indptr[i + 1]):
+        acc += values[k] * x[indices[k]]
+    y[i] = acc
+
+
+@wp.kernel
+def cg_init_kernel(
+    b: wp.array(dtype=wp.vec3), inv: wp.array(dtype=wp.mat33), r: wp.array(dtype=wp.vec3),
+    z: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3), x: wp.array(dtype=wp.vec3),
+    dots: wp.array(dtype=wp.float64),
+):
+    """x = 0, r = b, z = M⁻¹r, p = z; dots[0] += r·z, dots[1] += b·b."""
+    i = wp.tid()
+    ri = -b[i]  # b holds the gradient: solve H dx = −g
+    zi = inv[i] * ri
+    x[i] = wp.vec3(0.0)
+    r[i] = ri
+    z[i] = zi
+    p[i] = zi
+    wp.atomic_add(dots, 0, wp.float64(wp.dot(ri, zi)))
+    wp.atomic_add(dots, 1, wp.float64(wp.dot(ri, ri)))
+
+
+@wp.kernel
+def cg_dot_kernel(a: wp.array(dtype=wp.vec3), b: wp.array(dtype=wp.vec3), out: wp.array(dtype=wp.float64)):
+    i = wp.tid()
+    wp.atomic_add(out, 0, wp.float64(wp.dot(a[i], b[i])))
+
+
+@wp.kernel
+def cg_update_kernel(
+    alpha: float, p: wp.array(dtype=wp.vec3), ap: wp.array(dtype=wp.vec3), inv: wp.array(dtype=wp.mat33),
+    x: wp.array(dtype=wp.vec3), r: wp.array(dtype=wp.vec3), z: wp.array(dtype=wp.vec3),
+    dots: wp.array(dtype=wp.float64),
+):
+    """x += αp, r −= αAp, z = M⁻¹r; dots[0] += r·z, dots[1] += r·r."""
+    i = wp.tid()
+    x[i] = x[i] + p[i] * alpha
+    ri = r[i] - ap[i] * alpha
+    zi = inv[i] * ri
+    r[i] = ri
+    z[i] = zi
+    wp.atomic_add(dots, 0, wp.float64(wp.dot(ri, zi)))
+    wp.atomic_add(dots, 1, wp.float64(wp.dot(ri, ri)))
+
+
+@wp.kernel
+def cg_direction_kernel(beta: float, z: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3)):
+    i = wp.tid()
+    p[i] = z[i] + p[i] * beta

@@ -1,0 +1,139 @@
+"""Sewing: pull the open seams of a placed garment shut, join them into seam groups, settle.
+
+Phase 1 simulates every vertex on its own with springs between the two sides of each seam
+(zero rest length, or the given offset for a piece sewn on top of another) until the largest gap
+is below the tolerance.  Phase 2 snaps each seam group onto its sewn configuration and simulates
+the garment with each seam group as one degree of freedom (§5.2.1) to static equilibrium.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+
+from ..model import Garment
+from .field import CollisionField
+from .solver import ClothConfig, ClothSolver, SimulationResult
+
+
+@dataclass(frozen=True)
+class SewConfig:
+    """Sewing settings.
+
+    Attributes:
+        cloth: solver settings for both phases.
+        gap_tolerance: the seams count as closed below this gap [m].
+        sew_steps: step budget of phase 1 [-].
+        sew_damping: velocity damping while sewing [-] (the paper's 90 % keeps the pull gentle).
+        sew_friction_scale: friction while sewing, relative to the fabric's [-]: without it the
+            seams pull the cloth round the body instead of gripping it (a capstan).
+    """
+
+    cloth: ClothConfig = ClothConfig()
+    gap_tolerance: float = 0.001
+    sew_steps: int = 200
+    sew_damping: float = 0.9
+    sew_friction_scale: float = 0.0
+
+
+@dataclass
+class SewResult:
+    garment: Garment
+    closing: SimulationResult
+    settling: SimulationResult
+    gap_before_snap_m: float
+    seconds: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        return {
+            "closing": self.closing.summary(),
+            "settling": self.settling.summary(),
+            "gap_before_snap_m": self.gap_before_snap_m,
+            "seconds": round(self.seconds, 3),
+            "notes": self.notes,
+        }
+
+
+def seam_pair_gaps(garment: Garment, positions: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
+    pairs = garment.seam_pairs
+    if len(pairs) == 0:
+        return np.zeros(0)
+    d = positions[pairs[:, 0]] - positions[pairs[:, 1]]
+    if offsets is not None:
+        d = d - offsets
+    return np.linalg.norm(d, axis=1)
+
+
+def snap_seams(garment: Garment, positions: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
+    """Positions where every seam pair sits exactly at its offset (zero for plain seams), moving
+    the sewn vertices as little as possible (least squares); other vertices are unchanged."""
+    pairs = garment.seam_pairs
+    out = np.array(positions, dtype=np.float64)
+    if len(pairs) == 0:
+        return out
+    off = np.zeros((len(pairs), 3)) if offsets is None else np.asarray(offsets, dtype=np.float64)
+    sewn = np.unique(pairs)
+    index = -np.ones(garment.vertex_count, dtype=np.int64)
+    index[sewn] = np.arange(len(sewn))
+    k, n = len(pairs), len(sewn)
+    w = 1e3  # constraint weight against the unit "stay where you are" term
+    rows = np.concatenate([np.arange(k), np.arange(k), k + np.arange(n)])
+    cols = np.concatenate([index[pairs[:, 0]], index[pairs[:, 1]], np.arange(n)])
+    vals = np.concatenate([np.full(k, w), np.full(k, -w), np.ones(n)])
+    A = sp.csr_matrix((vals, (rows, cols)), shape=(k + n, n))
+    normal = (A.T @ A).tocsc()
+    lu = spl.splu(normal)
+    for axis in range(3):
+        rhs = np.concatenate([w * off[:, axis], out[sewn, axis]])
+        out[sewn, axis] = lu.solve(A.T @ rhs)
+    return out
+
+
+def sew(
+    garment: Garment,
+    collider: CollisionField | None,
+    config: SewConfig = SewConfig(),
+    *,
+    offsets: np.ndarray | None = None,
+    device=None,
+) -> SewResult:
+    """Close the seams of ``garment`` (placed around the body, seams open) and settle it.
+
+    Args:
+        garment: placed panels with their seams; its vertices are the start state.
+        collider: the body (and lower layers) as a :class:`CollisionField`.
+        config: :class:`SewConfig`.
+        offsets: target x_a − x_b per seam pair [n,3]; zeros (plain seams) by default.
+
+    Returns:
+        The sewn garment (seam groups coincide, or sit at their offsets) and both phases' stats.
+    """
+    t0 = time.perf_counter()
+    cloth = config.cloth
+    closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
+                                      friction_scale=config.sew_friction_scale)
+    solver = ClothSolver(garment, collider, closing_cfg, sew=True, sew_offsets=offsets, device=device)
+    tol = config.gap_tolerance
+
+    def closed(s: ClothSolver) -> bool:
+        return bool(seam_pair_gaps(garment, s.positions(), offsets).max(initial=0.0) < tol)
+
+    closing = solver.run(until=closed)
+    x = closing.positions
+    gap = float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))
+    notes = []
+    if gap >= tol:
+        notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
+    sewn = garment.with_vertices(snap_seams(garment, x, offsets))
+    settling_solver = ClothSolver(sewn, collider, cloth, device=device)
+    settling = settling_solver.run()
+    return SewResult(
+        garment=garment.with_vertices(settling.positions), closing=closing, settling=settling,
+        gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes,
+    )

@@ -1,0 +1,654 @@
+"""Panel-based cloth solver (paper §5.2).
+
+The rest shape is the 2D pattern: per triangle, the inverse of its edge matrix in the grain's
+warp/weft frame (``Garment.rest_frames``).  Energies:
+
+* stretch: Baraff–Witkin written as an FEM energy (Kim 2020) with separate warp, weft and shear
+  stiffness;
+* bending: eq. (7), the per-triangle shape operator expressed in the warp/weft frame,
+  S = Σ_edges θ_e ℓ_e / (2A) t_e t_eᵀ with rest curvature, weighted per panel by k_warp, k_weft,
+  k_shear; it is a quadratic form in the triangle's three dihedral angles;
+* seam bending: angle springs across each sewn edge pair;
+* seam groups: the vertices of a seam group are one degree of freedom, so they move as one and
+  keep their seam offsets (a pocket sewn at an offset stays at it); group position and velocity
+  are the group's average by construction;
+* collisions against the union field of the body and the frozen lower layers (§5.1): penalty
+  with the paper's Table 1 stiffness and damping, and Coulomb friction;
+* self-collision: point–triangle pairs within a radius, found with the garment's BVH, skipping
+  triangles that hold the point or a vertex sewn to it, with the response distributed to the
+  triangle's vertices by barycentric weights (Bridson 2002);
+* gravity, and the paper's 90 % global velocity damping per step.
+
+Integrator: implicit Euler, each step one (or a few) Newton iterations on the incremental
+potential with a backtracking line search, over nodes (a seam group or a single vertex each).
+The Hessian is assembled by Warp kernels into a block-sparse node matrix whose pattern is fixed
+at set-up (self-contact adds diagonal blocks only) and solved, inexactly, by block-Jacobi
+preconditioned conjugate gradients, also in Warp kernels (measured on a 24k-DOF sheet: 72
+iterations to 1e-4, while sparse LU with a symmetric ordering takes 1.4 s).  A global solve is what makes a
+large step stable at real fabric stiffness: local (Gauss–Seidel / vertex block descent) sweeps
+move a stiff sheet only by the ratio of inertia to stiffness per sweep (measured: 1.5 mm per
+step of free fall instead of 12 mm).  With the strong damping each step is close to a proximal
+step on the potential, so the cloth reaches its static equilibrium in few steps.  The
+equilibrium test is GarmentCode's: fewer than 1.5 % of vertices moving more than 3 mm in a step.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import warp as wp
+
+from ..model import BoltInputError, Garment
+from . import kernels
+from .field import CollisionField
+
+
+@dataclass(frozen=True)
+class ClothConfig:
+    """Cloth solver settings (SI units).
+
+    Attributes:
+        dt: time step [s].
+        max_steps: step budget [-]; a drape that has not settled by then is reported as such.
+        min_steps: steps always taken [-].
+        damping: fraction of the velocity removed after each step [-] (paper: 0.9).
+        gravity: [m/s²], +Y up.
+        contact_stiffness: penalty against the collision field [N/m³], times the vertex's area
+            gives N/m (paper Table 1: 2.5e6).
+        contact_damping: normal damping of contacts [N·s/m³] (paper Table 1: 25).
+        friction_eps: slip [m] below which friction is regularized (static friction as a stiff
+            spring); the Coulomb coefficient is the fabric's.
+        friction_scale: multiplies the fabrics' friction coefficients [-] (0 while sewing, so
+            that the seams can pull the cloth round the body).
+        contact_offset: extra clearance from the collider [m], added to half the thickness.
+        self_collision: detect and resolve cloth–cloth contact.
+        self_radius: cloth–cloth clearance [m].
+        self_stiffness: cloth–cloth penalty [N/m³].
+        self_capacity: contacts kept per vertex [-]; overflow is counted in the result.
+        seam_bend_scale: seam bending stiffness relative to the fabric's bending [-].
+        sew_stiffness: spring stiffness pulling the two sides of open seams together [N/m].
+        max_step_move: largest node move per step [m]; bounds what contact detection at the start
+            of a step has to look ahead for.
+        newton_iterations: Newton iterations per step [-].
+        contact_slack: depth [m] into the collider's offset surface a Newton move may reach
+            before it is cut back (the next iteration's Hessian holds the new contact).
+        line_search_steps: step lengths tried (1, ½, ¼, …) before a Newton step is rejected [-].
+        max_retries: rejected steps retried with a stronger Levenberg–Marquardt term [-].
+        linear_solver: ``"cg"`` (block-Jacobi preconditioned conjugate gradients in Warp, CPU
+            and CUDA alike) or ``"lu"`` (SciPy's sparse LU, exact; a reference for the tests).
+        cg_tolerance, cg_iterations: CG stopping rule (relative residual, cap).
+        rest_curvature: ``"flat"`` (panels are flat in the pattern) or ``"initial"`` (the initial
+            3D shape is the rest curvature).
+        settle_move: a vertex moving more than this in a step is still moving [m] (3 mm).
+        settle_fraction: the drape has settled when fewer than this fraction moves [-] (1.5 %)
+            for ``settle_steps`` steps in a row.
+    """
+
+    dt: float = 1.0 / 30.0
+    max_steps: int = 300
+    min_steps: int = 5
+    damping: float = 0.9
+    gravity: tuple[float, float, float] = (0.0, -9.81, 0.0)
+    contact_stiffness: float = 2.5e6
+    contact_damping: float = 25.0
+    friction_eps: float = 1.0e-4
+    friction_scale: float = 1.0
+    contact_offset: float = 0.0
+    self_collision: bool = True
+    self_radius: float = 0.003
+    self_stiffness: float = 2.5e6
+    self_capacity: int = 24
+    seam_bend_scale: float = 1.0
+    sew_stiffness: float = 20.0
+    max_step_move: float = 0.01
+    newton_iterations: int = 1
+    contact_slack: float = 0.0001
+    line_search_steps: int = 6
+    max_retries: int = 6
+    linear_solver: str = "cg"
+    cg_tolerance: float = 1.0e-2
+    cg_iterations: int = 300
+    rest_curvature: str = "flat"
+    settle_move: float = 0.003
+    settle_fraction: float = 0.015
+    settle_steps: int = 3
+
+    def __post_init__(self) -> None:
+        if self.rest_curvature not in ("flat", "initial"):
+            raise BoltInputError(f"rest_curvature {self.rest_curvature!r} is not known",
+                                 element="ClothConfig", fix='use "flat" or "initial"')
+        if self.linear_solver not in ("cg", "lu"):
+            raise BoltInputError(f"linear_solver {self.linear_solver!r} is not known",
+                                 element="ClothConfig", fix='use "cg" or "lu"')
+        for name in ("dt", "newton_iterations", "max_steps", "max_step_move"):
+            if not getattr(self, name) > 0:
+                raise BoltInputError(f"{name} must be positive", element="ClothConfig",
+                                     fix=f"give a positive {name}")
+        if not 0.0 <= self.damping < 1.0:
+            raise BoltInputError("damping must be in [0, 1)", element="ClothConfig",
+                                 fix="0.9 removes 90 % of the velocity per step (the paper's value)")
+
+
+@dataclass
+class SimulationResult:
+    """What a simulation did.
+
+    Attributes:
+        positions: final vertex positions [V,3] [m].
+        steps: steps taken.
+        settled: the equilibrium criterion was met within the budget.
+        seconds: wall time of the steps [s].
+        moving_fraction: per step, fraction of vertices that moved more than ``settle_move``.
+        max_move: per step, the largest vertex displacement [m].
+        self_contacts: per step, cloth–cloth contact pairs found.
+        contact_overflow: contacts dropped because a vertex's list was full (0 is expected).
+    """
+
+    positions: np.ndarray
+    steps: int
+    settled: bool
+    seconds: float
+    moving_fraction: list[float] = field(default_factory=list)
+    max_move: list[float] = field(default_factory=list)
+    self_contacts: list[int] = field(default_factory=list)
+    contact_overflow: int = 0
+
+    def summary(self) -> dict:
+        return {
+            "steps": self.steps,
+            "settled": self.settled,
+            "seconds": round(self.seconds, 3),
+            "final_moving_fraction": self.moving_fraction[-1] if self.moving_fraction else None,
+            "final_max_move_m": self.max_move[-1] if self.max_move else None,
+            "self_contacts_last_step": self.self_contacts[-1] if self.self_contacts else 0,
+            "contact_overflow": self.contact_overflow,
+        }
+
+
+# -- set-up helpers (numpy) ---------------------------------------------------------------------
+
+
+def _csr(keys: np.ndarray, values: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    order = np.lexsort((values, keys))
+    start = np.zeros(n + 1, dtype=np.int32)
+    np.add.at(start, keys + 1, 1)
+    return np.cumsum(start).astype(np.int32), values[order].astype(np.int32)
+
+
+def hinge_angles_np(x: np.ndarray, hinges: np.ndarray) -> np.ndarray:
+    """Dihedral angles of hinges [H,4] (edge x1→x2, wings x3, x4) at positions x, as the kernels."""
+    x1, x2, x3, x4 = (x[hinges[:, k]] for k in range(4))
+    e = x2 - x1
+    na = np.cross(e, x3 - x1)
+    nb = np.cross(x4 - x1, e)
+    na /= np.linalg.norm(na, axis=1, keepdims=True)
+    nb /= np.linalg.norm(nb, axis=1, keepdims=True)
+    sin = np.einsum("ij,ij->i", np.cross(na, nb), e) / np.linalg.norm(e, axis=1)
+    return np.arctan2(sin, np.einsum("ij,ij->i", na, nb))
+
+
+def interior_hinges(triangles: np.ndarray, edges: np.ndarray, edge_faces: np.ndarray) -> np.ndarray:
+    """Per edge [E,4]: x1, x2 in the order of the first face, its wing x3, the other wing x4
+    (-1 everywhere on boundary edges)."""
+    out = np.full((len(edges), 4), -1, dtype=np.int64)
+    inner = np.flatnonzero(edge_faces[:, 1] >= 0)
+    f0 = triangles[edge_faces[inner, 0]]
+    f1 = triangles[edge_faces[inner, 1]]
+    a, b = edges[inner, 0], edges[inner, 1]
+    for r in range(3):
+        fwd = (f0[:, r] == a) & (f0[:, (r + 1) % 3] == b)
+        bwd = (f0[:, r] == b) & (f0[:, (r + 1) % 3] == a)
+        for sel in (fwd, bwd):
+            out[inner[sel], 0] = f0[sel, r]
+            out[inner[sel], 1] = f0[sel, (r + 1) % 3]
+            out[inner[sel], 2] = f0[sel, (r + 2) % 3]
+    wing = f1[:, 0] + f1[:, 1] + f1[:, 2] - a - b
+    out[inner, 3] = wing
+    return out
+
+
+def bending_matrices(dm_inv: np.ndarray, area: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """K_t [F,3,3] with ψ_t = ½ δθᵀ K_t δθ for eq. (7): δθ_i is the change of the dihedral angle of
+    the edge opposite vertex i, k [F,3] = (k_warp, k_weft, k_shear)."""
+    dm = np.linalg.inv(dm_inv)
+    e1, e2 = dm[:, :, 0], dm[:, :, 1]  # rest edges in (warp, weft)
+    edges = np.stack([e2 - e1, -e2, e1], axis=1)  # opposite vertex 0, 1, 2
+    length = np.linalg.norm(edges, axis=2)
+    t = np.stack([-edges[..., 1], edges[..., 0]], axis=2) / length[..., None]
+    coef = length / (2 * area[:, None])
+    m00 = coef * t[..., 0] * t[..., 0]
+    m11 = coef * t[..., 1] * t[..., 1]
+    m10 = coef * t[..., 1] * t[..., 0]
+    K = (
+        k[:, 0, None, None] * m00[:, :, None] * m00[:, None, :]
+        + k[:, 1, None, None] * m11[:, :, None] * m11[:, None, :]
+        + k[:, 2, None, None] * m10[:, :, None] * m10[:, None, :]
+    )
+    return K * area[:, None, None]
+
+
+# -- the solver -----------------------------------------------------------------------------------
+
+
+class ClothSolver:
+    """Simulates one garment against a static collider.
+
+    Args:
+        garment: the garment; its ``vertices`` are the start state, its pattern the rest shape.
+        collider: the union field of the body and lower layers (None = free cloth).
+        config: :class:`ClothConfig`.
+        sew: open-seam mode: every vertex moves alone and springs pull seam pairs to
+            ``sew_offsets``; otherwise each seam group moves as one (its current offsets kept).
+        sew_offsets: target x_a − x_b per seam pair [n,3] (default zeros) in sewing mode.
+        pinned: vertex indices held in place.
+        device: Warp device (None = default).
+    """
+
+    def __init__(
+        self,
+        garment: Garment,
+        collider: CollisionField | None = None,
+        config: ClothConfig = ClothConfig(),
+        *,
+        sew: bool = False,
+        sew_offsets: np.ndarray | None = None,
+        pinned: np.ndarray | None = None,
+        device=None,
+    ) -> None:
+        self.garment = garment
+        self.collider = collider
+        self.config = config
+        self.device = wp.get_device(device)
+        self.sew = sew
+        g, c = garment, config
+        V, F = g.vertex_count, len(g.triangles)
+        tri = g.triangles.astype(np.int64)
+        edges, edge_faces, face_edges = g.topology
+        dm_inv, rest_area = g.rest_frames
+        fabrics = [p.fabric for p in g.panels]
+        tp = g.triangle_panel
+        k_stretch = np.array([[f.stretch_warp, f.stretch_weft, f.stretch_shear] for f in fabrics])[tp]
+        k_bend = np.array([[f.bend_warp, f.bend_weft, f.bend_shear] for f in fabrics])[tp]
+        per_vertex = lambda values, reduce: _per_vertex(tri, np.array(values)[tp], V, reduce)  # noqa: E731
+        vertex_area = _per_vertex(tri, rest_area / 3, V, np.add)
+        mass = _per_vertex(tri, rest_area * np.array([f.density for f in fabrics])[tp] / 3, V, np.add)
+        thickness = per_vertex([f.thickness for f in fabrics], np.maximum)
+        friction = per_vertex([f.friction for f in fabrics], np.maximum)
+
+        hinges = interior_hinges(tri, edges, edge_faces)
+        interior = hinges[:, 3] >= 0
+        tri_edges = face_edges[:, [1, 2, 0]].copy()  # the edge opposite vertex 0, 1, 2
+        tri_edges[~interior[tri_edges]] = -1
+        rest_angle = np.zeros(len(edges))
+        if c.rest_curvature == "initial":
+            rest_angle[interior] = hinge_angles_np(g.vertices, hinges[interior])
+        K = bending_matrices(dm_inv, rest_area, k_bend)
+        stencil = np.concatenate([tri, np.full((F, 3), -1)], axis=1)
+        for i in range(3):
+            e = tri_edges[:, i]
+            has = e >= 0
+            h = hinges[e[has]]
+            in_tri = (h[:, 2:3] == tri[has]).any(axis=1)
+            stencil[has, 3 + i] = np.where(in_tri, h[:, 3], h[:, 2])
+
+        # nodes: seam groups (one degree of freedom each) or, while sewing, single vertices
+        if sew:
+            group = np.arange(V)
+            pairs = g.seam_pairs.astype(np.int64)
+            offsets = np.zeros((len(pairs), 3)) if sew_offsets is None else np.asarray(sew_offsets, float)
+            if offsets.shape != (len(pairs), 3):
+                raise BoltInputError(f"sew_offsets has shape {offsets.shape}, expected {(len(pairs), 3)}",
+                                     element=f"garment {g.name!r}", fix="give one offset per seam pair")
+            seam_hinges, seam_k = np.zeros((0, 4), dtype=np.int64), np.zeros(0)
+        else:
+            group = g.seam_group_of.astype(np.int64)
+            pairs, offsets = np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3))
+            seam_hinges, seam_k = self._seam_hinges(edges, edge_faces, tri, rest_area, k_bend)
+        self.seam_hinge_count = len(seam_hinges)
+        _, node_of = np.unique(group, return_inverse=True)
+        N = int(node_of.max()) + 1
+        pinned_v = np.zeros(V, dtype=np.int32)
+        if pinned is not None:
+            pinned_v[np.asarray(pinned, dtype=np.int64)] = 1
+        pinned_node = np.zeros(N, dtype=np.int32)
+        np.maximum.at(pinned_node, node_of, pinned_v)
+
+        # the node matrix pattern and each element block's slot in it
+        sn = np.where(stencil >= 0, node_of[np.maximum(stencil, 0)], -1)
+        keys = [_block_keys(sn, sn, N), _block_keys(node_of[seam_hinges], node_of[seam_hinges], N),
+                _block_keys(node_of[pairs], node_of[pairs], N), np.arange(N) * (N + 1)]
+        pattern = np.unique(np.concatenate([k.reshape(-1) for k in keys]))
+        pattern = pattern[pattern >= 0]
+        rows, cols = pattern // N, pattern % N
+        self._indptr = np.searchsorted(rows, np.arange(N + 1)).astype(np.int32)
+        self._indices = cols.astype(np.int32)
+        self._block_rows, self._block_cols = rows, cols
+        slot = lambda k: np.where(k >= 0, np.searchsorted(pattern, np.maximum(k, 0)), -1).astype(np.int32)  # noqa: E731
+        pin_block = (pinned_node[rows] | pinned_node[cols]).astype(np.int32)
+        pin_block[(rows == cols) & (pinned_node[rows] != 0)] = 2
+        self.nnz_blocks = len(pattern)
+
+        d = self.device
+        arr = lambda a, dt: wp.array(np.ascontiguousarray(a), dtype=dt, device=d)  # noqa: E731
+        cl = kernels.Cloth()
+        cl.tri = arr(tri.astype(np.int32), wp.vec3i)
+        cl.dm = arr(dm_inv.astype(np.float32), wp.mat22)
+        cl.area = arr(rest_area.astype(np.float32), float)
+        cl.k_stretch = arr(k_stretch.astype(np.float32), wp.vec3)
+        cl.tri_edges = arr(tri_edges.astype(np.int32), wp.vec3i)
+        cl.hinges = arr(np.maximum(hinges, 0).astype(np.int32), wp.vec4i)
+        cl.rest_angle = arr(rest_angle.astype(np.float32), float)
+        cl.k_bend = arr(K.astype(np.float32), wp.mat33)
+        cl.stencil = arr(stencil.astype(np.int32), int)
+        cl.tri_slots = arr(slot(keys[0]), int)
+        cl.seam_hinges = arr(seam_hinges.astype(np.int32).reshape(-1, 4), wp.vec4i)
+        cl.seam_k = arr(seam_k.astype(np.float32), float)
+        cl.seam_rest = arr(np.zeros(len(seam_hinges), np.float32), float)
+        cl.seam_slots = arr(slot(keys[1]).reshape(-1, 4, 4), int)
+        cl.sew_pairs = arr(pairs.astype(np.int32).reshape(-1, 2), wp.vec2i)
+        cl.sew_offset = arr(offsets.astype(np.float32).reshape(-1, 3), wp.vec3)
+        cl.sew_slots = arr(slot(keys[2]).reshape(-1, 2, 2), int)
+        cl.node_of = arr(node_of.astype(np.int32), int)
+        cl.diag_slot = arr(slot(node_of * (N + 1)), int)
+        cl.mass = arr(mass.astype(np.float32), float)
+        cl.vertex_area = arr(vertex_area.astype(np.float32), float)
+        cl.friction = arr((c.friction_scale * friction).astype(np.float32), float)
+        cl.radius = arr((0.5 * thickness + c.contact_offset).astype(np.float32), float)
+        cl.pinned = arr(pinned_v, int)
+        self._cl = cl
+        self._pin_block = arr(pin_block, int)
+        self._pinned_node = arr(pinned_node, int)
+        self._has_pins = bool(pinned_node.any())
+
+        p = kernels.Params()
+        p.h = c.dt
+        p.gravity = wp.vec3(*c.gravity)
+        p.contact_k = c.contact_stiffness
+        p.contact_damping = c.contact_damping
+        p.friction_eps = c.friction_eps
+        p.self_k = c.self_stiffness
+        p.self_radius = c.self_radius
+        p.sew_k = c.sew_stiffness
+        p.reg = 0.0
+        self._p = p
+
+        ct = kernels.Contacts()
+        ct.depth = wp.full(V, kernels.BIG, dtype=float, device=d)
+        ct.normal = wp.zeros(V, dtype=wp.vec3, device=d)
+        cap = max(1024, V * c.self_capacity)
+        ct.point = wp.zeros(cap, dtype=int, device=d)
+        ct.tri = wp.zeros(cap, dtype=int, device=d)
+        ct.bary = wp.zeros(cap, dtype=wp.vec3, device=d)
+        ct.cnormal = wp.zeros(cap, dtype=wp.vec3, device=d)
+        ct.count = wp.zeros(1, dtype=int, device=d)
+        self._c = ct
+        self._distance = wp.zeros(V, dtype=float, device=d)
+
+        self.x = arr(g.vertices.astype(np.float32), wp.vec3)
+        self.v = wp.zeros(V, dtype=wp.vec3, device=d)
+        self._x_step = wp.zeros_like(self.x)
+        self._x0 = wp.zeros_like(self.x)
+        self._y = wp.zeros_like(self.x)
+        self._values = wp.zeros(self.nnz_blocks, dtype=wp.mat33, device=d)
+        self._grad = wp.zeros(N, dtype=wp.vec3, device=d)
+        self._dx = wp.zeros(N, dtype=wp.vec3, device=d)
+        self._scale = wp.ones(N, dtype=float, device=d)
+        self._energy = wp.zeros(1, dtype=wp.float64, device=d)
+        self._stats = wp.zeros(2, dtype=float, device=d)
+        self._self_mesh = None
+        seam_group = g.seam_group_of.astype(np.int64)
+        self._seam_group = arr(seam_group.astype(np.int32), int)
+        self._near_groups = arr(_near_groups(edges, seam_group, V), int)
+        if c.self_collision:
+            self._self_mesh = wp.Mesh(points=self.x, indices=arr(tri.astype(np.int32).reshape(-1), int))
+        self._indptr_wp = arr(self._indptr, int)
+        self._indices_wp = arr(self._indices, int)
+        self._node_size = arr(np.bincount(node_of, minlength=N).astype(np.int32), int)
+        self._node_diag = arr(slot(np.arange(N) * (N + 1)), int)
+        self._cg = {k: wp.zeros(N, dtype=wp.vec3, device=d) for k in ("r", "z", "p", "ap")}
+        self._cg["inv"] = wp.zeros(N, dtype=wp.mat33, device=d)
+        self._cg["dots"] = wp.zeros(2, dtype=wp.float64, device=d)
+        self._cg["pap"] = wp.zeros(1, dtype=wp.float64, device=d)
+        self.cg_iterations = 0
+        self.rejected_steps = 0
+        self.vertex_count, self.node_count = V, N
+        self.self_contacts = 0
+        self.contact_overflow = 0
+        self._last_move = c.max_step_move
+
+    # -- set-up pieces -----------------------------------------------------------------------
+
+    def _seam_hinges(self, edges, edge_faces, tri, rest_area, k_bend):
+        """Angle springs across each sewn pair of outline edges (pieces sewn on top excepted)."""
+        g = self.garment
+        lookup = {(int(a), int(b)): e for e, (a, b) in enumerate(edges)}
+        out, ks = [], []
+        for seam in g.seams:
+            a, b = seam.side_a, seam.side_b
+            for i in range(len(a) - 1):
+                ea = lookup.get((min(a[i], a[i + 1]), max(a[i], a[i + 1])))
+                eb = lookup.get((min(b[i], b[i + 1]), max(b[i], b[i + 1])))
+                if ea is None or eb is None or edge_faces[ea, 1] >= 0 or edge_faces[eb, 1] >= 0:
+                    continue  # not a pair of outline edges (a piece sewn on top of a panel)
+                if np.linalg.norm(g.seam_offsets[a[i]] - g.seam_offsets[b[i]]) > 1e-6:
+                    continue
+                fa, fb = tri[edge_faces[ea, 0]], tri[edge_faces[eb, 0]]
+                ra = int(np.flatnonzero(fa == a[i])[0])
+                forward = fa[(ra + 1) % 3] == a[i + 1]
+                rb = int(np.flatnonzero(fb == b[i])[0])
+                if (fb[(rb + 1) % 3] == b[i + 1]) == forward:
+                    continue  # the two panels face opposite ways here: no flat rest angle exists
+                x1, x2 = (a[i], a[i + 1]) if forward else (a[i + 1], a[i])
+                length2 = float(np.sum((g.pattern[a[i + 1]] - g.pattern[a[i]]) ** 2))
+                fa_i, fb_i = edge_faces[ea, 0], edge_faces[eb, 0]
+                kb = 0.5 * (k_bend[fa_i, :2].mean() + k_bend[fb_i, :2].mean())
+                out.append((x1, x2, int(fa.sum() - a[i] - a[i + 1]), int(fb.sum() - b[i] - b[i + 1])))
+                ks.append(self.config.seam_bend_scale * kb * 3.0 * length2 / (rest_area[fa_i] + rest_area[fb_i]))
+        return np.array(out, dtype=np.int64).reshape(-1, 4), np.array(ks)
+
+    # -- the implicit step ---------------------------------------------------------------------
+
+    def _evaluate(self, x: wp.array, assemble: bool, inertia: bool = True) -> float:
+        d, cl, p, c = self.device, self._cl, self._p, self._c
+        self._energy.zero_()
+        if assemble:
+            self._values.zero_()
+            self._grad.zero_()
+        a = int(assemble)
+        out = [self._values, self._grad, self._energy]
+        wp.launch(kernels.triangle_kernel, dim=len(self.garment.triangles), device=d, inputs=[cl, x, a] + out)
+        n_seam = cl.seam_hinges.shape[0] + cl.sew_pairs.shape[0]
+        if n_seam:
+            wp.launch(kernels.seam_kernel, dim=n_seam, device=d, inputs=[cl, p, x, a] + out)
+        wp.launch(kernels.vertex_kernel, dim=self.vertex_count, device=d,
+                  inputs=[cl, p, c, x, self._x_step, self._y, int(inertia), a] + out)
+        if inertia and self._self_mesh is not None and self.self_contacts:
+            wp.launch(kernels.self_contact_kernel, dim=min(self.self_contacts, c.point.shape[0]), device=d,
+                      inputs=[cl, p, c, x, a] + out)
+        if assemble and self._has_pins:
+            wp.launch(kernels.pin_kernel, dim=self.nnz_blocks, device=d,
+                      inputs=[self._pin_block, self._values, self._grad, self._pinned_node])
+        return float(self._energy.numpy()[0])
+
+    def _solve(self) -> int:
+        """dx = −H⁻¹ g on the node matrix; returns the CG iterations (0 for LU)."""
+        cfg, d, n = self.config, self.device, self.node_count
+        if self.config.linear_solver == "lu":
+            import scipy.sparse as sp
+            import scipy.sparse.linalg as spl
+
+            vals = self._values.numpy().astype(np.float64)
+            A = sp.bsr_matrix((vals, self._indices, self._indptr), shape=(3 * n, 3 * n)).tocsc()
+            rhs = -self._grad.numpy().astype(np.float64).reshape(-1)
+            lu = spl.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            self._dx.assign(lu.solve(rhs).reshape(-1, 3).astype(np.float32))
+            return 0
+        w = self._cg
+        wp.launch(kernels.invert_diagonal_kernel, dim=n, device=d, inputs=[self._values, self._node_diag, w["inv"]])
+        w["dots"].zero_()
+        wp.launch(kernels.cg_init_kernel, dim=n, device=d,
+                  inputs=[self._grad, w["inv"], w["r"], w["z"], w["p"], self._dx, w["dots"]])
+        rz, rr = w["dots"].numpy()
+        target = cfg.cg_tolerance**2 * rr
+        it = 0
+        while it < cfg.cg_iterations and rr > target and rr > 0.0:
+            wp.launch(kernels.spmv_kernel, dim=n, device=d,
+                      inputs=[self._indptr_wp, self._indices_wp, self._values, w["p"], w["ap"]])
+            w["pap"].zero_()
+            wp.launch(kernels.cg_dot_kernel, dim=n, device=d, inputs=[w["p"], w["ap"], w["pap"]])
+            pap = float(w["pap"].numpy()[0])
+            if pap <= 0.0:
+                break
+            alpha = rz / pap
+            w["dots"].zero_()
+            wp.launch(kernels.cg_update_kernel, dim=n, device=d,
+                      inputs=[alpha, w["p"], w["ap"], w["inv"], self._dx, w["r"], w["z"], w["dots"]])
+            rz_new, rr = w["dots"].numpy()
+            wp.launch(kernels.cg_direction_kernel, dim=n, device=d, inputs=[rz_new / rz, w["z"], w["p"]])
+            rz = rz_new
+            it += 1
+        return it
+
+    def _newton_iteration(self) -> bool:
+        """One damped Newton iteration with a backtracking line search.  A step the line search
+        rejects is retried with a Levenberg–Marquardt term (a multiple of the inertia) until it
+        is accepted; the term shrinks again after full steps.  Returns whether x moved."""
+        c, d, V = self.config, self.device, self.vertex_count
+        p = self._p
+        for _ in range(c.max_retries + 1):
+            e0 = self._evaluate(self.x, assemble=True)
+            self.cg_iterations += self._solve()
+            self._scale.fill_(1.0)
+            if self.collider is not None:
+                wp.launch(kernels.contact_filter_kernel, dim=V, device=d,
+                          inputs=[self._dx, self._cl.node_of, self._node_size, self._c, self.x, self._x_step,
+                                  c.contact_slack, self._scale])
+            if self.self_contacts:
+                wp.launch(kernels.self_filter_kernel, dim=self.self_contacts, device=d,
+                          inputs=[self._cl, p, self._c, self.x, self._dx, c.contact_slack, self._scale])
+            wp.launch(kernels.clamp_kernel, dim=self.node_count, device=d,
+                      inputs=[self._dx, self._scale, c.max_step_move])
+            wp.copy(self._x0, self.x)
+            alpha = 1.0
+            for _ in range(c.line_search_steps):
+                wp.launch(kernels.apply_kernel, dim=V, device=d,
+                          inputs=[self._x0, self._dx, self._cl.node_of, alpha, self.x])
+                # accept within the round-off of a float32 state summed over the vertices
+                if self._evaluate(self.x, assemble=False) <= e0 + 1e-6 * abs(e0) + 1e-12:
+                    if alpha == 1.0:
+                        p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.1
+                    return True
+                alpha *= 0.5
+            wp.copy(self.x, self._x0)
+            p.reg = max(1.0, 4.0 * p.reg)
+            self.rejected_steps += 1
+        return False
+
+    def step(self) -> tuple[float, float, int]:
+        """One implicit Euler step; returns (moving fraction, largest move [m], self-contacts)."""
+        c, d, V = self.config, self.device, self.vertex_count
+        wp.launch(kernels.begin_step_kernel, dim=V, device=d,
+                  inputs=[self.x, self.v, c.dt, wp.vec3(*c.gravity), self._cl.pinned],
+                  outputs=[self._x_step, self._y])
+        if self.collider is not None:
+            self.collider.query_wp(self.x, self._distance, self._c.normal)
+            wp.launch(kernels.body_depth_kernel, dim=V, device=d,
+                      inputs=[self._distance, self._cl.radius], outputs=[self._c.depth])
+        self.self_contacts = 0
+        if self._self_mesh is not None:
+            self._self_mesh.refit()
+            self._c.count.zero_()
+            # look ahead by what the cloth may move this step: twice the last step's largest
+            # move, at least 1 mm, at most the step's move limit
+            ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
+            wp.launch(kernels.detect_self_kernel, dim=V, device=d,
+                      inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
+                              c.self_radius + 2.0 * ahead, self._c])
+            found = int(self._c.count.numpy()[0])
+            cap = self._c.point.shape[0]
+            self.contact_overflow += max(0, found - cap)
+            self.self_contacts = min(found, cap)
+        for _ in range(c.newton_iterations):
+            self._newton_iteration()
+        self._stats.zero_()
+        wp.launch(kernels.end_step_kernel, dim=V, device=d,
+                  inputs=[self.x, self._x_step, c.dt, 1.0 - c.damping, c.settle_move],
+                  outputs=[self.v, self._stats])
+        stats = self._stats.numpy()
+        self._last_move = float(stats[1])
+        return float(stats[0]) / V, float(stats[1]), self.self_contacts
+
+    def run(self, max_steps: int | None = None, until=None) -> SimulationResult:
+        """Steps until the cloth settles (or ``until(solver)`` is true), at most ``max_steps``."""
+        c = self.config
+        budget = c.max_steps if max_steps is None else max_steps
+        result = SimulationResult(positions=np.zeros((0, 3)), steps=0, settled=False, seconds=0.0)
+        t0 = time.perf_counter()
+        calm = 0
+        for step in range(budget):
+            moving, largest, pairs = self.step()
+            result.moving_fraction.append(moving)
+            result.max_move.append(largest)
+            result.self_contacts.append(pairs)
+            result.steps = step + 1
+            # a step slowed by the Levenberg–Marquardt term is not evidence of rest
+            calm = calm + 1 if moving < c.settle_fraction and self._p.reg == 0.0 else 0
+            if step + 1 >= c.min_steps:
+                done = until(self) if until is not None else calm >= c.settle_steps
+                if done:
+                    result.settled = True
+                    break
+        result.seconds = time.perf_counter() - t0
+        result.positions = self.positions()
+        result.contact_overflow = self.contact_overflow
+        return result
+
+    def positions(self) -> np.ndarray:
+        return self.x.numpy().astype(np.float64)
+
+    # -- diagnostics (tests) -------------------------------------------------------------------
+
+    def energy(self, x: np.ndarray | None = None) -> float:
+        """Elastic (stretch, bending, seam bending, sewing) + gravity potential energy [J] at x."""
+        xs = self.x if x is None else wp.array(np.asarray(x, np.float32), dtype=wp.vec3, device=self.device)
+        return self._evaluate(xs, assemble=False, inertia=False)
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """Per-node gradient of :meth:`energy` at x [N,3]."""
+        xs = wp.array(np.asarray(x, np.float32), dtype=wp.vec3, device=self.device)
+        self._evaluate(xs, assemble=True, inertia=False)
+        return self._grad.numpy().astype(np.float64)
+
+
+def _per_vertex(tri: np.ndarray, per_triangle: np.ndarray, n: int, reduce) -> np.ndarray:
+    out = np.zeros(n)
+    reduce.at(out, tri.reshape(-1), np.repeat(per_triangle, 3))
+    return out
+
+
+def _near_groups(edges: np.ndarray, group: np.ndarray, n: int, width: int = 16) -> np.ndarray:
+    """Per vertex, the seam groups of itself and its mesh neighbours [n, width] (-1 padded)."""
+    a = np.concatenate([np.arange(n), edges[:, 0], edges[:, 1]])
+    b = np.concatenate([group, group[edges[:, 1]], group[edges[:, 0]]])
+    ab = np.unique(np.stack([a, b], axis=1), axis=0)
+    start = np.searchsorted(ab[:, 0], np.arange(n))
+    rank = np.arange(len(ab)) - start[ab[:, 0]]
+    keep = rank < width
+    out = np.full((n, width), -1, dtype=np.int32)
+    out[ab[keep, 0], rank[keep]] = ab[keep, 1]
+    return out
+
+
+def _block_keys(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
+    """Keys r·n + c of all blocks (i, j) of each element's node lists [E,k] (-1 = absent)."""
+    r = rows[:, :, None]
+    c = cols[:, None, :]
+    return np.where((r >= 0) & (c >= 0), r * n + c, -1)
+
+
+def simulate(garment: Garment, collider: CollisionField | None = None, config: ClothConfig = ClothConfig(),
+             **kwargs) -> SimulationResult:
+    """Drape ``garment`` against ``collider`` to static equilibrium (see :class:`ClothSolver`)."""
+    return ClothSolver(garment, collider, config, **kwargs).run()

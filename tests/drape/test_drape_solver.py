@@ -1,0 +1,166 @@
+"""The panel-based cloth solver (§5.2): derivatives, physical facts, seams, contact."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import trimesh
+
+from bolt.drape import ClothConfig, ClothSolver, CollisionField, FieldConfig, simulate
+from bolt.drape.sewing import SewConfig, seam_pair_gaps, sew
+from bolt.metrics import mesh_intersections, self_intersections
+from bolt.model import FABRICS, BoltInputError, Fabric, Garment, Panel, Seam
+from tests.conftest import box_corner_garment, grid_panel, tube_garment
+
+FAST = ClothConfig(max_steps=120)
+
+
+def sheet(width, height, nu, nv, y=0.0, fabric="cotton-jersey", grain=0.0, center=True) -> Garment:
+    """A flat panel in the horizontal plane y (pattern u → +X, v → −Z so the normal is +Y)."""
+    uv, tris, _ = grid_panel(width, height, nu, nv)
+    x0 = width / 2 if center else 0.0
+    z0 = height / 2 if center else 0.0
+    verts = np.stack([uv[:, 0] - x0, np.full(len(uv), y), -(uv[:, 1] - z0)], axis=1)
+    fab = FABRICS[fabric] if isinstance(fabric, str) else fabric
+    return Garment(name="sheet", vertices=verts, pattern=uv, triangles=tris,
+                   triangle_panel=np.zeros(len(tris), int), panels=(Panel("p", "body", fab, grain),))
+
+
+def test_gradient_matches_the_energy():
+    """The assembled gradient is the derivative of the energy (stretch, bending, seam bending)."""
+    g = tube_garment(nu=9, nv=6)
+    rng = np.random.default_rng(3)
+    x = g.vertices * [1.05, 0.95, 1.02] + rng.normal(0, 0.004, g.vertices.shape)
+    x[g.seam_pairs[:, 1]] = x[g.seam_pairs[:, 0]]  # seam groups coincide
+    g = g.with_vertices(x)
+    s = ClothSolver(g, None, ClothConfig(self_collision=False, seam_bend_scale=50.0))
+    assert s.seam_hinge_count > 0
+    grad_nodes = s.gradient(x)
+    node_of = s._cl.node_of.numpy()
+    for trial in range(3):
+        d = rng.normal(size=(s.node_count, 3))
+        h = 2e-4
+        e_plus = s.energy(x + h * d[node_of])
+        e_minus = s.energy(x - h * d[node_of])
+        numeric = (e_plus - e_minus) / (2 * h)
+        analytic = float(np.sum(grad_nodes * d))
+        assert numeric == pytest.approx(analytic, rel=2e-2, abs=1e-6)
+
+
+def test_flat_pattern_at_rest_has_zero_elastic_force():
+    g = sheet(0.3, 0.2, 7, 5)
+    s = ClothSolver(g, None, ClothConfig(gravity=(0, 0, 0)))
+    assert np.abs(s.gradient(g.vertices)).max() < 1e-4  # float32 round-off of stretches of ~1e-7
+    r = s.run(max_steps=5)
+    assert np.abs(r.positions - g.vertices).max() < 1e-6
+
+
+def test_square_cloth_settles_on_a_sphere_with_no_vertex_inside():
+    g = sheet(0.6, 0.6, 25, 25, y=0.32)
+    ball = trimesh.creation.icosphere(4, radius=0.25)
+    field = CollisionField([(ball.vertices, ball.faces)])
+    r = simulate(g, field, FAST)
+    assert r.settled and r.steps < FAST.max_steps
+    assert np.isfinite(r.positions).all()
+    d, _ = field.query(r.positions)
+    assert d.min() > 0.0  # outside the sphere and its ε_sdf offset
+    assert r.positions[:, 1].min() < 0.1  # it draped down, not stuck on top
+    top = np.argmin(np.linalg.norm(g.vertices[:, [0, 2]], axis=1))
+    assert 0.25 < r.positions[top, 1] < 0.26  # the centre rests on the pole
+    assert len(self_intersections(r.positions, g.triangles)) == 0
+
+
+def test_strip_sags_less_along_the_stiff_warp():
+    """A cantilever strip whose length runs along the warp (10× stiffer in bending) sags less
+    than the same strip cut along the weft."""
+    fab = Fabric("aniso", 5000.0, 5000.0, 300.0, 1e-3, 1e-4, 5e-5, 0.2, 0.0005, 0.3)
+    tips = {}
+    for name, grain in (("warp", 0.0), ("weft", np.pi / 2)):
+        g = sheet(0.1, 0.02, 21, 5, y=0.0, fabric=fab, grain=grain, center=False)
+        clamp = np.flatnonzero(g.vertices[:, 0] < 0.008)
+        r = simulate(g, None, ClothConfig(self_collision=False, max_steps=150, min_steps=80), pinned=clamp)
+        assert r.settled
+        tips[name] = -r.positions[g.vertices[:, 0] > 0.099, 1].mean()
+    # q L³ / B = 2 along the warp (a moderate sag), 20 along the weft (it hangs)
+    assert 0.003 < tips["warp"] < 0.5 * tips["weft"], tips
+
+
+def test_tube_with_one_seam_closes_around_a_cylinder():
+    """One panel wrapped round a horizontal bar with its seam open is sewn shut (gap ≤ 1 mm) and
+    rests on the bar with no vertex inside."""
+    R, L, n_u, n_v = 0.07, 0.2, 30, 9
+    circumference = 2 * np.pi * (R + 0.006)
+    uv, tris, idx = grid_panel(circumference, L, n_u, n_v)
+    theta = uv[:, 0] / circumference * 2 * np.pi * 0.85 + 0.3  # an 85 % wrap: the seam is open
+    rad = R + 0.02
+    verts = np.stack([uv[:, 1] - L / 2, 0.5 + rad * np.cos(theta), rad * np.sin(theta)], axis=1)
+    seam = Seam(np.array([idx(0, j) for j in range(n_v)]), np.array([idx(n_u - 1, j) for j in range(n_v)]))
+    g = Garment(name="sleeve", vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                panels=(Panel("p", "sleeve", FABRICS["cotton-jersey"]),), seams=(seam,))
+    bar = trimesh.creation.cylinder(radius=R, height=0.6, sections=48)
+    bar.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    bar.apply_translation([0, 0.5, 0])
+    field = CollisionField([(bar.vertices, bar.faces)])
+    out = sew(g, field, SewConfig(cloth=FAST))
+    assert out.gap_before_snap_m <= 1e-3, out.summary()
+    x = out.garment.vertices
+    assert seam_pair_gaps(g, x).max() <= 1e-3
+    assert np.isfinite(x).all()
+    assert field.query(x)[0].min() > 0.0
+    assert out.settling.settled
+    assert len(self_intersections(x, g.triangles, vertex_group=g.seam_group_of)) == 0
+
+
+def test_cloth_folding_onto_itself_does_not_intersect():
+    """A strip lying on the floor with its far half folded up over it (a U lying on its side)
+    falls onto itself: cloth-cloth contacts happen and no triangle pair intersects at the end."""
+    fab = FABRICS["cotton-jersey"]
+    L, r = 0.5, 0.025
+    uv, tris, _ = grid_panel(0.1, L + np.pi * r, 6, 40)
+    s = uv[:, 1]
+    half = L / 2
+    x = np.where(s < half, s, np.where(s < half + np.pi * r, half + r * np.sin((s - half) / r), L + np.pi * r - s))
+    y = np.where(s < half, 0.004, np.where(s < half + np.pi * r, 0.004 + r - r * np.cos((s - half) / r), 0.004 + 2 * r))
+    verts = np.stack([x - half / 2, y, uv[:, 0] - 0.05], axis=1)
+    g = Garment(name="strip", vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                panels=(Panel("p", "body", fab),))
+    assert len(self_intersections(verts, tris)) == 0
+    floor = trimesh.creation.box(extents=[2, 0.2, 2])
+    floor.apply_translation([0, -0.1, 0])
+    field = CollisionField([(floor.vertices, floor.faces)])
+    r_ = simulate(g, field, dataclasses.replace(FAST, max_steps=200))
+    assert max(r_.self_contacts) > 0
+    far = s > L + np.pi * r - 0.1
+    assert r_.positions[far, 1].max() < 0.012  # the upper half came down onto the lower one
+    assert len(self_intersections(r_.positions, g.triangles)) == 0
+    assert field.query(r_.positions)[0].min() > 0.0
+
+
+def test_seam_groups_move_as_one_and_keep_their_offsets():
+    g = box_corner_garment()
+    x = g.vertices.copy()
+    # sew panel C on at a 5 mm offset along -Y from the others' shared edge
+    s = ClothSolver(g, None, ClothConfig(self_collision=False, max_steps=10))
+    r = s.run()
+    after = g.with_vertices(r.positions)
+    assert np.abs(after.seam_offsets - g.seam_offsets).max() < 1e-6
+    assert not np.allclose(r.positions, x)  # it fell
+
+
+def test_bad_config_is_refused():
+    with pytest.raises(BoltInputError, match="damping"):
+        ClothConfig(damping=1.0)
+    with pytest.raises(BoltInputError, match="linear_solver"):
+        ClothConfig(linear_solver="magic")
+    with pytest.raises(BoltInputError, match="rest_curvature"):
+        ClothConfig(rest_curvature="wavy")
+
+
+def test_cg_agrees_with_the_direct_solve():
+    g = sheet(0.3, 0.3, 11, 11, y=0.3)
+    a = ClothSolver(g, None, ClothConfig(linear_solver="cg", cg_tolerance=1e-6, self_collision=False))
+    b = ClothSolver(g, None, ClothConfig(linear_solver="lu", self_collision=False))
+    for _ in range(3):
+        a.step()
+        b.step()
+    assert np.abs(a.positions() - b.positions()).max() < 1e-5
