@@ -73,7 +73,7 @@ def test_uniform_scaling_scales_the_garment(female_body, female_shell):
     result = transfer_garment(female_body, target, female_shell, COARSE)
     error = np.linalg.norm(result.vertices[0] - expected, axis=1)
     moved = np.linalg.norm(expected - female_shell.vertices, axis=1)
-    assert error.mean() < 2e-3 and error.max() < 6e-3
+    assert error.mean() < 1.5e-3 and error.max() < 3e-3
     assert error.mean() < 0.1 * moved.mean()
 
 

@@ -84,8 +84,9 @@ class TransferConfig:
             exactly, by design.
         cg_tol: relative residual at which CG stops [-].
         cg_max_iterations: cap on CG iterations per linear solve.
-        preconditioner: ``"multigrid"`` (geometric V-cycle on the grid hierarchy) or
-            ``"diagonal"`` (block Jacobi, for comparison).
+        preconditioner: ``"diagonal"`` (block Jacobi) or ``"multigrid"`` (geometric V-cycle on
+            the grid hierarchy: 3–10× fewer CG iterations, but slower per iteration and to set up
+            on CPU; see docs/transfer.md for the measurements).
         coarse_node_count: the hierarchy stops at a grid with at most this many nodes, solved by
             a dense Cholesky factorization.
         smoothing_steps: block-Jacobi sweeps before and after each coarse correction.
@@ -100,14 +101,14 @@ class TransferConfig:
     boundary_weight: float = 100.0
     unilateral: bool = True
     compression: bool = True
-    fixed_point_iterations: int = 6
+    fixed_point_iterations: int = 4
     fixed_point_tol: float = 1e-3
     outer_iterations: int = 3
-    outer_tol: float = 2e-3
+    outer_tol: float = 4e-3
     outer_quantile: float = 0.95
-    cg_tol: float = 1e-5
+    cg_tol: float = 1e-4
     cg_max_iterations: int = 400
-    preconditioner: str = "multigrid"
+    preconditioner: str = "diagonal"
     coarse_node_count: int = 1200
     smoothing_steps: int = 2
     device: str | None = None
@@ -420,7 +421,7 @@ def _solve_field(body, faces, displacement, points, config: TransferConfig, devi
 
     def energy(u: wp.array, jac: wp.array) -> float:
         """½uᵀAu − fᵀu + (1/2γ) Σ_c |c| min(0, J_c − 1)², the energy whose minimizer solves eq. (2)–(3)."""
-        wps.bsr_mv(a_matrix, u, au)
+        _mv(a_matrix, u, au)
         un = u.numpy()
         e = 0.5 * float(np.sum(un * au.numpy())) - float(np.sum(rhs_np * un))
         if config.compression and config.unilateral:
@@ -435,13 +436,13 @@ def _solve_field(body, faces, displacement, points, config: TransferConfig, devi
         rhs = wp.clone(rhs_bc)
         if config.compression:
             if config.unilateral:
-                wps.bsr_mv(b_matrix, u, div)
+                _mv(b_matrix, u, div)
                 wp.launch(k.pressure_weights_kernel, dim=cell_count,
                           inputs=[jac, div, wp.float64(cell_volume), wp.float64(inv_gamma), wp.float64(1e-5)],
                           outputs=[weight, bias, active], device=device)
                 # rhs -= Bᵀ (w |c| b), the bias of the linearized eq. (2)
                 wb = wp.array(weight.numpy() * bias.numpy() * cell_volume, dtype=wp.float64, device=device)
-                wps.bsr_mv(bt_matrix, wb, rhs, alpha=-1.0, beta=1.0)
+                _mv(bt_matrix, wb, rhs, alpha=-1.0, beta=1.0)
             else:  # eq. (1): linear, every cell, no bias
                 weight.fill_(inv_gamma / cell_volume)
                 active.fill_(1)
@@ -493,6 +494,12 @@ def _evaluate(u_field, domain, points: np.ndarray, device) -> np.ndarray:
 # -- the Schur complement and its preconditioner -----------------------------------------------
 
 
+def _mv(matrix: wps.BsrMatrix, x: wp.array, y: wp.array | None = None, alpha: float = 1.0,
+        beta: float = 0.0) -> wp.array:
+    """y = α A x + β y; on CPU without Warp's tiled product, which is ~1.5× slower there."""
+    return wps.bsr_mv(matrix, x, y, alpha=alpha, beta=beta, tile_size=-1 if matrix.device.is_cpu else 0)
+
+
 def _operator(matrix: wps.BsrMatrix, matvec, device) -> LinearOperator:
     """A LinearOperator over 3-vectors; on CPU given one explicit batch, which keeps Warp's CG
     dot products fast there (MEASURED.md: 10–20× otherwise)."""
@@ -538,11 +545,11 @@ class _SchurSolver:
         def matvec(x, y, z, alpha, beta):
             if beta != 0.0 and z.ptr != y.ptr:
                 wp.copy(z, y)
-            wps.bsr_mv(a, x, z, alpha=alpha, beta=beta)
+            _mv(a, x, z, alpha=alpha, beta=beta)
             if weight is not None:
-                wps.bsr_mv(b, x, t)
+                _mv(b, x, t)
                 wp.launch(k.scale_kernel, dim=t.shape[0], inputs=[weight], outputs=[t], device=device)
-                wps.bsr_mv(bt, t, z, alpha=alpha, beta=1.0)
+                _mv(bt, t, z, alpha=alpha, beta=1.0)
 
         return _operator(a, matvec, device)
 
@@ -601,7 +608,7 @@ class _Level:
         v = wp.array(rng.standard_normal((self.a.nrow, 3)), dtype=wp.vec3d, device=device)
         lam = 1.0
         for _ in range(iterations):
-            wps.bsr_mv(self.a, v, self.r)
+            _mv(self.a, v, self.r)
             self.x.zero_()
             wp.launch(k.jacobi_update_kernel, dim=self.a.nrow, inputs=[self.dinv, self.r, wp.float64(1.0)],
                       outputs=[self.x], device=device)
@@ -645,7 +652,7 @@ class _Multigrid:
 
     def _smooth(self, lev: _Level, b: wp.array) -> None:
         wp.copy(lev.r, b)
-        wps.bsr_mv(lev.a, lev.x, lev.r, alpha=-1.0, beta=1.0)
+        _mv(lev.a, lev.x, lev.r, alpha=-1.0, beta=1.0)
         wp.launch(k.jacobi_update_kernel, dim=lev.a.nrow, inputs=[lev.dinv, lev.r, wp.float64(lev.omega)],
                   outputs=[lev.x], device=self.device)
 
@@ -661,11 +668,11 @@ class _Multigrid:
         for _ in range(self.steps):
             self._smooth(lev, b)
         wp.copy(lev.r, b)
-        wps.bsr_mv(lev.a, lev.x, lev.r, alpha=-1.0, beta=1.0)
+        _mv(lev.a, lev.x, lev.r, alpha=-1.0, beta=1.0)
         coarse = self.levels[level + 1]
-        wps.bsr_mv(lev.rt, lev.r, coarse.b)
+        _mv(lev.rt, lev.r, coarse.b)
         self._cycle(level + 1, coarse.b)
-        wps.bsr_mv(lev.p, coarse.x, lev.x, alpha=1.0, beta=1.0)
+        _mv(lev.p, coarse.x, lev.x, alpha=1.0, beta=1.0)
         for _ in range(self.steps):
             self._smooth(lev, b)
 
