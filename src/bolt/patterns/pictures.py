@@ -59,3 +59,49 @@ def save_pattern_png(path, pattern: Pattern, **kwargs) -> None:
     from ..render import save_png
 
     save_png(path, render_pattern(pattern, **kwargs))
+
+
+def render_placed(garment, body, *, height: int = 480) -> np.ndarray:
+    """Front, side and back views [H, W, 3] of a placed garment around ``body``; decorative
+    panels in their own colours."""
+    from ..render import BODY_COLOR, render
+
+    meshes = [(body.vertices, body.faces, BODY_COLOR)]
+    for k, panel in enumerate(garment.panels):
+        faces = garment.triangles[garment.triangle_panel == k]
+        base = {"strap": (0.95, 0.9, 0.2), "pocket": (0.95, 0.5, 0.15)}.get(panel.label, (0.25, 0.45, 0.85))
+        shade = 0.8 + 0.4 * ((k * 0.618) % 1.0)
+        meshes.append((garment.vertices, faces, tuple(min(1.0, c * shade) for c in base)))
+    views = [render(meshes, view=v, height=height) for v in ("front", "side", "back")]
+    tallest = max(v.shape[0] for v in views)
+    pad = [np.pad(v, ((0, tallest - v.shape[0]), (0, 0), (0, 0)), constant_values=255) for v in views]
+    return np.concatenate(pad, axis=1)
+
+
+def write_library_pictures(out_dir, body_name: str = "female-average", *, edge_length: float = 0.015) -> list:
+    """Write ``pattern_<name>.png`` (2D panels) and ``placed_<name>.png`` (around the body) for
+    every library garment; returns the paths."""
+    from pathlib import Path
+
+    from ..bodies import make_preset
+    from ..render import save_png
+    from .library import build_pattern, garment_names
+    from .meshing import mesh_pattern
+
+    out = Path(out_dir)
+    body = make_preset(body_name)
+    paths = []
+    for name in garment_names():
+        pattern = build_pattern(name, body)
+        save_pattern_png(out / f"pattern_{name}.png", pattern, pixels_per_metre=400)
+        garment, _ = mesh_pattern(pattern, edge_length=edge_length, body=body)
+        save_png(out / f"placed_{name}.png", render_placed(garment, body))
+        paths += [out / f"pattern_{name}.png", out / f"placed_{name}.png"]
+    return paths
+
+
+if __name__ == "__main__":  # python -m bolt.patterns.pictures OUT_DIR [BODY]
+    import sys
+
+    for p in write_library_pictures(sys.argv[1], *(sys.argv[2:3] or ["female-average"])):
+        print(p)

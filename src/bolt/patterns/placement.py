@@ -259,7 +259,13 @@ def _torso_frame(panel, uv, body, env, cfg, share):
     a, b, cz = env.at(y)
     a, b = a + cfg.clearance + pl.clearance, b + cfg.clearance + pl.clearance
     lo, hi = _width_profile(panel, uv[:, 1])
-    scale = np.maximum(1.0, (hi - lo) / (share * _perimeter(a, b) * 0.96))
+    # a band that goes all round (share 1) is wrapped so that its ends almost meet (its ellipse
+    # may shrink: the push below keeps it clear of the skin); a front or back only grows where
+    # it is wider than its share of the girth
+    if share >= 1.0:
+        scale = (hi - lo) / (_perimeter(a, b) * 0.98)
+    else:
+        scale = np.maximum(1.0, (hi - lo) / (share * _perimeter(a, b) * 0.96))
     a, b = a * scale, b * scale
     theta = _ellipse_wrap(a, b, np.full(len(uv), np.radians(pl.angle)), uv[:, 0] - pl.u0)
     origin = np.stack([np.zeros_like(y), y, cz], axis=1)
