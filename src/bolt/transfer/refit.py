@@ -82,7 +82,7 @@ class RefitConfig:
     """
 
     epsilon: float = 1e-8
-    edge_weight: float = 1.0
+    edge_weight: float = 2.0
     admm_rho: float = 0.25
     admm_iterations: int = 500
     admm_tolerance: float = 1e-7
