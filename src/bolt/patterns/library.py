@@ -301,7 +301,7 @@ def shirt(body: Body, *, ease: float = 0.14, length: float = 0.0, cuff_height: f
     sleeve = _m(body, "arm_length") + 0.03 - cuff_height
     _add_sleeves(panels, seams, body, "front", "back", length=sleeve, ease=0.08, hem_ease=0.08,
                  cuff_height=cuff_height, clearance=c)
-    _add_collar(panels, seams, front, back, height=collar_height, v0=block.y_hem + block.v_neck - 0.04, clearance=c)
+    _add_collar(panels, seams, front, back, height=collar_height, v0=block.y_hem + block.v_neck - 0.005, clearance=c)
     return Pattern("shirt", tuple(panels), tuple(seams), layer=layer, fabric=FABRICS["cotton-poplin"],
                    description=GARMENTS["shirt"].description)
 
@@ -318,7 +318,7 @@ def jacket(body: Body, *, ease: float = 0.26, length: float = 0.0, collar_height
     panels, seams = [front, back], _torso_seams("front", "back", block)
     _add_sleeves(panels, seams, body, "front", "back", length=_m(body, "arm_length") + 0.04, ease=0.14,
                  hem_ease=0.12, clearance=c)
-    _add_collar(panels, seams, front, back, height=collar_height, v0=block.y_hem + block.v_neck - 0.05, clearance=c)
+    _add_collar(panels, seams, front, back, height=collar_height, v0=block.y_hem + block.v_neck - 0.005, clearance=c)
     return Pattern("jacket", tuple(panels), tuple(seams), layer=layer, fabric=FABRICS["fleece"],
                    description=GARMENTS["jacket"].description)
 
