@@ -85,7 +85,7 @@ class RefitConfig:
     edge_weight: float = 2.0
     admm_rho: float = 0.25
     admm_iterations: int = 500
-    admm_tolerance: float = 1e-7
+    admm_tolerance: float = 1e-6
     tie_seam_scales: bool = True
     seam_weight: float = 4.0
     tidy_up: bool = True
