@@ -30,7 +30,7 @@ def _strain_line(garment, positions) -> str:
 
     st = triangle_strain(garment, positions)
     hi, lo = st["stretch_max"], st["stretch_min"]
-    q = lambda a, p: np.percentile(a, p)  # noqa: E731
+    q = lambda a, p: np.percentile(a, p)
     return (f"stretch_max p50 {q(hi, 50):.3f} p95 {q(hi, 95):.3f} p99 {q(hi, 99):.3f} | "
             f"stretch_min p01 {q(lo, 1):.3f} p05 {q(lo, 5):.3f} p50 {q(lo, 50):.3f}")
 
@@ -50,6 +50,23 @@ def _render(path: Path, body, garment, positions) -> None:
     h = max(i.shape[0] for i in images)
     save_png(path, np.concatenate([np.pad(i, ((0, h - i.shape[0]), (0, 8), (0, 0)), constant_values=255)
                                    for i in images], axis=1))
+
+
+def _render_armpit(path: Path, body, garment, positions, source) -> None:
+    """Close-up of the left armpit seen from the front: body and garment triangles within 12 cm."""
+    from bolt.render import BODY_COLOR, GARMENT_COLOR, render, save_png
+
+    s = source.landmarks["shoulder.L"]
+    centre = np.array([0.92 * s[0], s[1] - 0.085, s[2]]) + (body.vertices - source.vertices).mean(0)
+
+    def near(v, f, colour):
+        f = f[(np.linalg.norm(v[f] - centre, axis=2) < 0.12).all(1)]
+        used, local = np.unique(f, return_inverse=True)  # the renderer frames on all given vertices
+        return v[used], local.reshape(-1, 3), colour
+
+    image = render([near(body.vertices, body.faces, BODY_COLOR), near(positions, garment.triangles, GARMENT_COLOR)],
+                   view="front", height=360)
+    save_png(path, image)
 
 
 def main() -> None:
@@ -119,6 +136,7 @@ def main() -> None:
         print(f"{name:8s} {t:9.3f}  {_penetration_line(target, pos)}")
         print(f"{'':8s} {'':>9s}  {_strain_line(garment, pos)}")
         _render(out / f"transfer_{name}_{args.target}.png", target, garment, pos)
+        _render_armpit(out / f"transfer_{name}_{args.target}_armpit.png", target, garment, pos, source)
     _render(out / "transfer_source.png", source, garment, garment.vertices)
     print(f"times: median of {args.repeat} runs, all runs field {[round(x, 2) for x in times]}")
     print(f"renders in {out}")

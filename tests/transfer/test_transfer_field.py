@@ -5,6 +5,7 @@ Coarse 4 cm cells keep the suite fast; the geometric facts checked do not depend
 
 from __future__ import annotations
 
+import dataclasses
 from itertools import pairwise
 
 import numpy as np
@@ -167,3 +168,13 @@ def test_non_garment_input_is_rejected(female_body):
 def test_bad_config_is_rejected(change):
     with pytest.raises(BoltInputError, match="TransferConfig|band_max|must"):
         TransferConfig(**change)
+
+
+def test_multigrid_and_jacobi_preconditioners_give_the_same_field(female_body, obese_body, female_shell):
+    # eq. (1), the linear pressure formulation: one linear solve, to round-off with either preconditioner
+    config = TransferConfig(cell_size=0.04, unilateral=False, outer_iterations=1, cg_tol=1e-9, cg_max_iterations=3000)
+    jacobi = transfer_garment(female_body, obese_body, female_shell, config)
+    multigrid = transfer_garment(female_body, obese_body, female_shell,
+                                 dataclasses.replace(config, preconditioner="multigrid"))
+    assert np.abs(jacobi.vertices[0] - multigrid.vertices[0]).max() < 1e-5
+    assert multigrid.solves[0].cg_iterations[0] < jacobi.solves[0].cg_iterations[0]
