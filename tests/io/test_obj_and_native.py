@@ -103,3 +103,17 @@ def test_quads_are_refused_rather_than_triangulated(tmp_path):
     (tmp_path / "q.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
     with pytest.raises(FileFormatError, match="triangles only"):
         load_asset(tmp_path / "q.obj")
+
+
+def test_atomic_outputs_get_the_umask_mode_not_0600(tmp_path):
+    import os
+    import stat
+
+    from bolt.io import write_text_atomic
+
+    old = os.umask(0o022)
+    try:
+        write_text_atomic(tmp_path / "a.txt", "hello")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(os.stat(tmp_path / "a.txt").st_mode) == 0o644

@@ -42,6 +42,30 @@ class FieldConfig:
     accuracy: float = 2.0
 
 
+def outward_faces(vertices: np.ndarray, faces: np.ndarray, face_group: np.ndarray, reference: "CollisionField") -> np.ndarray:
+    """``faces`` with every group (panel) turned to face away from ``reference`` (the body).
+
+    The winding number of an open garment is +1 inside only if its faces point outwards; a
+    panel whose pattern was wound the other way would read the whole garment volume as outside.
+    Each group votes, by area, on whether its normals agree with the reference field's gradient
+    at its triangles; groups that disagree are flipped.  The garment itself is not changed, only
+    the collider built from it.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    n = np.cross(b - a, c - a)  # length = 2·area
+    _, grad = reference.query((a + b + c) / 3.0)
+    vote = np.einsum("ij,ij->i", n, grad)
+    groups = np.asarray(face_group, dtype=np.int64)
+    total = np.zeros(groups.max() + 1)
+    np.add.at(total, groups, vote)
+    flip = total[groups] < 0
+    out = f.copy()
+    out[flip] = out[flip][:, [0, 2, 1]]
+    return out
+
+
 class CollisionField:
     """The union of the colliders' signed-distance fields.
 

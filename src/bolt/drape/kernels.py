@@ -168,6 +168,8 @@ class Contacts:
     bary: wp.array(dtype=wp.vec3)
     cnormal: wp.array(dtype=wp.vec3)
     count: wp.array(dtype=int)
+    # frozen lower-layer vertices: point −(j+1) of a pair is obstacle[j], not a cloth vertex
+    obstacle: wp.array(dtype=wp.vec3)
 
 
 @wp.func
@@ -415,17 +417,25 @@ def self_contact_kernel(
     n = c.cnormal[i]
     pt = c.point[i]
     q = x[tv[0]] * b[0] + x[tv[1]] * b[1] + x[tv[2]] * b[2]
-    d = wp.dot(n, x[pt] - q) - p.self_radius
+    area = (cl.vertex_area[tv[0]] + cl.vertex_area[tv[1]] + cl.vertex_area[tv[2]]) / 3.0
+    xp = wp.vec3(0.0)
+    if pt >= 0:
+        xp = x[pt]
+        area = 0.5 * (area + cl.vertex_area[pt])
+    else:
+        xp = c.obstacle[-pt - 1]
+    d = wp.dot(n, xp - q) - p.self_radius
     if d >= 0.0:
         return
-    k = p.self_k * 0.5 * (cl.vertex_area[pt] + (cl.vertex_area[tv[0]] + cl.vertex_area[tv[1]] + cl.vertex_area[tv[2]]) / 3.0)
+    k = p.self_k * area
     wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
     if assemble == 1:
         # diagonal majorizer of k·JᵀJ, J = (1, −b0, −b1, −b2)⊗n: diag(|J_i|·Σ|J_j|) = 2k·(1, b_i),
         # so that a triangle vertex with a small weight is not thrown by 1/b_i
         nn = wp.outer(n, n) * (2.0 * k)
-        wp.atomic_add(grad, cl.node_of[pt], n * (k * d))
-        add_block(values, cl.diag_slot[pt], nn)
+        if pt >= 0:
+            wp.atomic_add(grad, cl.node_of[pt], n * (k * d))
+            add_block(values, cl.diag_slot[pt], nn)
         for r in range(3):
             wp.atomic_add(grad, cl.node_of[tv[r]], n * (-k * d * b[r]))
             add_block(values, cl.diag_slot[tv[r]], nn * b[r])
@@ -477,6 +487,42 @@ def detect_self_kernel(
 
 
 @wp.kernel
+def detect_obstacle_kernel(
+    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), radius: float, c: Contacts,
+):
+    """Frozen lower-layer vertices closer than ``radius`` to a cloth triangle: the field keeps the
+    cloth's vertices out of the lower layer, these pairs keep the lower layer's vertices from
+    poking through the cloth's faces (the field's normals must be current: query it first)."""
+    j = wp.tid()
+    pos = c.obstacle[j]
+    q = wp.mesh_query_aabb(mesh, pos - wp.vec3(radius), pos + wp.vec3(radius))
+    t = int(0)
+    cap = c.point.shape[0]
+    while wp.mesh_query_aabb_next(q, t):
+        tv = tri[t]
+        a = x[tv[0]]
+        b = x[tv[1]]
+        cc = x[tv[2]]
+        w = closest_on_triangle(pos, a, b, cc)
+        delta = pos - (a * w[0] + b * w[1] + cc * w[2])
+        dist = wp.length(delta)
+        if dist >= radius:
+            continue
+        # the lower layer belongs on the inner side of the cloth, whichever side the point is on
+        # now: the normal is minus the collision field's gradient at the closest point
+        n = c.normal[tv[0]] * w[0] + c.normal[tv[1]] * w[1] + c.normal[tv[2]] * w[2]
+        ln = wp.length(n)
+        if ln < 1.0e-6:
+            continue
+        k = wp.atomic_add(c.count, 0, 1)
+        if k < cap:
+            c.point[k] = -(j + 1)
+            c.tri[k] = t
+            c.bary[k] = w
+            c.cnormal[k] = -n / ln
+
+
+@wp.kernel
 def apply_kernel(
     x0: wp.array(dtype=wp.vec3), dx: wp.array(dtype=wp.vec3), node_of: wp.array(dtype=int),
     alpha: float, x: wp.array(dtype=wp.vec3),
@@ -525,13 +571,20 @@ def self_filter_kernel(
     n = c.cnormal[i]
     pt = c.point[i]
     q = x[tv[0]] * b[0] + x[tv[1]] * b[1] + x[tv[2]] * b[2]
-    d = wp.dot(n, x[pt] - q) - p.self_radius
+    xp = wp.vec3(0.0)
+    move = -(dx[cl.node_of[tv[0]]] * b[0] + dx[cl.node_of[tv[1]]] * b[1] + dx[cl.node_of[tv[2]]] * b[2])
+    if pt >= 0:
+        xp = x[pt]
+        move += dx[cl.node_of[pt]]
+    else:
+        xp = c.obstacle[-pt - 1]
+    d = wp.dot(n, xp - q) - p.self_radius
     room = wp.max(d + slack, 0.0)
-    move = dx[cl.node_of[pt]] - (dx[cl.node_of[tv[0]]] * b[0] + dx[cl.node_of[tv[1]]] * b[1] + dx[cl.node_of[tv[2]]] * b[2])
     dn = wp.dot(n, move)
     if dn < -room:
         f = room / (-dn)
-        wp.atomic_min(scale, cl.node_of[pt], f)
+        if pt >= 0:
+            wp.atomic_min(scale, cl.node_of[pt], f)
         for r in range(3):
             wp.atomic_min(scale, cl.node_of[tv[r]], f)
 

@@ -243,6 +243,8 @@ class ClothSolver:
             ``sew_offsets``; otherwise each seam group moves as one (its current offsets kept).
         sew_offsets: target x_a − x_b per seam pair [n,3] (default zeros) in sewing mode.
         pinned: vertex indices held in place.
+        obstacles: frozen points [M,3] (the lower layers' vertices) the cloth's faces must not
+            pass through.
         device: Warp device (None = default).
     """
 
@@ -255,6 +257,7 @@ class ClothSolver:
         sew: bool = False,
         sew_offsets: np.ndarray | None = None,
         pinned: np.ndarray | None = None,
+        obstacles: np.ndarray | None = None,
         device=None,
     ) -> None:
         self.garment = garment
@@ -383,6 +386,8 @@ class ClothSolver:
         ct.bary = wp.zeros(cap, dtype=wp.vec3, device=d)
         ct.cnormal = wp.zeros(cap, dtype=wp.vec3, device=d)
         ct.count = wp.zeros(1, dtype=int, device=d)
+        obstacles = np.zeros((0, 3)) if obstacles is None else np.asarray(obstacles, dtype=np.float64).reshape(-1, 3)
+        ct.obstacle = arr(obstacles.astype(np.float32), wp.vec3)
         self._c = ct
         self._distance = wp.zeros(V, dtype=float, device=d)
 
@@ -401,7 +406,7 @@ class ClothSolver:
         seam_group = g.seam_group_of.astype(np.int64)
         self._seam_group = arr(seam_group.astype(np.int32), int)
         self._near_groups = arr(_near_groups(edges, seam_group, V), int)
-        if c.self_collision:
+        if c.self_collision or len(obstacles):
             self._self_mesh = wp.Mesh(points=self.x, indices=arr(tri.astype(np.int32).reshape(-1), int))
         self._indptr_wp = arr(self._indptr, int)
         self._indices_wp = arr(self._indices, int)
@@ -563,9 +568,14 @@ class ClothSolver:
             # look ahead by what the cloth may move this step: twice the last step's largest
             # move, at least 1 mm, at most the step's move limit
             ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
-            wp.launch(kernels.detect_self_kernel, dim=V, device=d,
-                      inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
-                              c.self_radius + 2.0 * ahead, self._c])
+            radius = c.self_radius + 2.0 * ahead
+            if c.self_collision:
+                wp.launch(kernels.detect_self_kernel, dim=V, device=d,
+                          inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
+                                  radius, self._c])
+            if self._c.obstacle.shape[0]:
+                wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
+                          inputs=[self._self_mesh.id, self.x, self._cl.tri, radius, self._c])
             found = int(self._c.count.numpy()[0])
             cap = self._c.point.shape[0]
             self.contact_overflow += max(0, found - cap)

@@ -1,0 +1,101 @@
+"""The progressive layered draper (paper Algorithm 1).
+
+Garments are sorted by layer.  The collider starts as the body; each garment is simulated on its
+own against the union field of the body and every garment draped before it (their detailed
+meshes, frozen), then frozen and added to the collider for the next one.  A layer that starts
+inside a lower one is pushed out because the lower garment's field is signed by the winding
+number: the whole volume it wraps counts as inside.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..metrics import garment_report
+from ..model import Body, BoltInputError, Garment
+from .field import CollisionField, FieldConfig, outward_faces
+from .solver import ClothConfig, ClothSolver, SimulationResult
+
+
+@dataclass(frozen=True)
+class DrapeConfig:
+    """Progressive-drape settings: the cloth solver's and the collision field's."""
+
+    cloth: ClothConfig = ClothConfig()
+    field: FieldConfig = FieldConfig()
+
+
+@dataclass
+class LayerResult:
+    garment: Garment
+    simulation: SimulationResult
+    report: dict
+
+
+@dataclass
+class DrapeResult:
+    """Draped garments in layer order, with one report per garment."""
+
+    layers: list[LayerResult] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def garments(self) -> list[Garment]:
+        return [layer.garment for layer in self.layers]
+
+    def report(self) -> dict:
+        return {
+            "seconds": round(self.seconds, 3),
+            "garments": [{"name": layer.garment.name, "layer": layer.garment.layer, **layer.report}
+                         for layer in self.layers],
+        }
+
+
+def layer_order(garments: list[Garment]) -> list[Garment]:
+    """Garments sorted by layer number (stable: equal layers keep the given order)."""
+    names = [g.name for g in garments]
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise BoltInputError(f"two garments are named {dup!r}", element=f"garment {dup!r}",
+                             fix="give each garment of an outfit its own name")
+    return sorted(garments, key=lambda g: g.layer)
+
+
+def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig(), *, device=None,
+          progress=None) -> DrapeResult:
+    """Drape ``garments`` on ``body`` layer by layer (Algorithm 1).
+
+    Args:
+        body: the collider every layer rests on.
+        garments: the outfit; their vertices are the start states (e.g. transferred shapes).
+        config: :class:`DrapeConfig`.
+        progress: optional callable(garment, index, count) told before each layer starts.
+
+    Returns:
+        :class:`DrapeResult` with per garment the metrics module's report (penetration into the
+        body, self-intersections, intersections with each lower layer, seam gap, strain) and the
+        simulation's steps, time and whether it settled.
+    """
+    t0 = time.perf_counter()
+    order = layer_order(list(garments))
+    body_field = CollisionField([(body.vertices, body.faces)], config.field, device=device)
+    collider = body_field
+    result = DrapeResult()
+    frozen: list[Garment] = []
+    for i, g in enumerate(order):
+        if progress is not None:
+            progress(g, i, len(order))
+        obstacles = np.concatenate([f.vertices for f in frozen]) if frozen else None
+        sim = ClothSolver(g, collider, config.cloth, obstacles=obstacles, device=device).run()
+        draped = g.with_vertices(sim.positions)
+        report = garment_report(draped, body, frozen, device=device)
+        report["simulation"] = sim.summary()
+        result.layers.append(LayerResult(draped, sim, report))
+        frozen.append(draped)
+        faces = outward_faces(draped.vertices, draped.triangles, draped.triangle_panel, body_field)
+        collider = collider.union(CollisionField([(draped.vertices, faces)], config.field, device=device))
+    result.seconds = time.perf_counter() - t0
+    return result

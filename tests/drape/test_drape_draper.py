@@ -1,0 +1,64 @@
+"""The progressive draper (Algorithm 1): layer order, frozen lower layers as colliders."""
+
+import dataclasses
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import trimesh
+
+from bolt.drape import ClothConfig, CollisionField, FieldConfig
+from bolt.drape.draper import DrapeConfig, drape, layer_order
+from bolt.metrics import mesh_intersections
+from bolt.model import BoltInputError
+from tests.conftest import tube_garment
+
+
+def horizontal(g, y_axis=0.5):
+    """The tube fixture (axis +Y) turned to lie along X at height ``y_axis``."""
+    v = g.vertices.copy()
+    y_mid = 0.5 * (v[:, 1].min() + v[:, 1].max())
+    out = np.stack([v[:, 1] - y_mid, -v[:, 0] + y_axis, v[:, 2]], axis=1)
+    return g.with_vertices(out)
+
+
+@pytest.fixture(scope="module")
+def bar():
+    b = trimesh.creation.cylinder(radius=0.07, height=0.8, sections=48)
+    b.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    b.apply_translation([0, 0.5, 0])
+    return SimpleNamespace(vertices=np.asarray(b.vertices), faces=np.asarray(b.faces))
+
+
+def test_two_layers_started_interpenetrating_end_ordered(bar):
+    """The outer garment starts 3 cm low, its upper half inside the inner garment (which is
+    wound inwards, so the collider must turn it out first); draped after it, it is pushed out of
+    the inner garment's sealed volume and rests over it with no intersection."""
+    inner = horizontal(tube_garment(radius=0.085, height=0.3, nu=25, nv=13, name="inner", layer=0))
+    outer = horizontal(tube_garment(radius=0.095, height=0.26, nu=29, nv=12, name="outer", layer=1), y_axis=0.47)
+    assert len(mesh_intersections(inner.vertices, inner.triangles, outer.vertices, outer.triangles)) > 0
+    cfg = DrapeConfig(cloth=ClothConfig(max_steps=150))
+    result = drape(bar, [outer, inner], cfg)
+    assert [g.name for g in result.garments] == ["inner", "outer"]
+    g_in, g_out = result.garments
+    inner_field = CollisionField([(g_in.vertices, g_in.triangles)], FieldConfig(eps_sdf=0.0))
+    assert inner_field.query(g_out.vertices)[0].min() > 0.0  # the outer layer is outside the inner
+    assert len(mesh_intersections(g_in.vertices, g_in.triangles, g_out.vertices, g_out.triangles)) == 0
+    rep = result.report()["garments"]
+    assert rep[1]["lower_layer_intersections"] == {"inner": 0}
+    for r in rep:
+        assert r["penetration"]["count"] == 0
+        assert r["self_intersections"] == 0
+        assert r["seam_gap_max_m"] < 1e-3
+        assert r["simulation"]["settled"]
+    for g in result.garments:
+        assert np.isfinite(g.vertices).all()
+
+
+def test_layer_order_is_stable_and_names_are_unique():
+    a = tube_garment(name="a", layer=1)
+    b = tube_garment(name="b", layer=0)
+    c = tube_garment(name="c", layer=1)
+    assert [g.name for g in layer_order([a, b, c])] == ["b", "a", "c"]
+    with pytest.raises(BoltInputError, match="named 'a'"):
+        layer_order([a, dataclasses.replace(b, name="a")])
