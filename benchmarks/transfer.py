@@ -52,21 +52,36 @@ def _render(path: Path, body, garment, positions) -> None:
                                    for i in images], axis=1))
 
 
-def _render_armpit(path: Path, body, garment, positions, source) -> None:
-    """Close-up of the left armpit seen from the front: body and garment triangles within 12 cm."""
-    from bolt.render import BODY_COLOR, GARMENT_COLOR, render, save_png
+def _plane_segments(v: np.ndarray, f: np.ndarray, y: float) -> np.ndarray:
+    """Segments [S, 2, 2] (x, z) where the mesh crosses the plane Y = y."""
+    d = v[f][:, :, 1] - y
+    segs = []
+    for t, dt in zip(v[f], d):
+        pts = [t[i] + (t[j] - t[i]) * dt[i] / (dt[i] - dt[j]) for i, j in ((0, 1), (1, 2), (2, 0))
+               if (dt[i] < 0) != (dt[j] < 0)]
+        if len(pts) == 2:
+            segs.append([[p[0], p[2]] for p in pts])
+    return np.asarray(segs).reshape(-1, 2, 2)
 
-    s = source.landmarks["shoulder.L"]
-    centre = np.array([0.92 * s[0], s[1] - 0.085, s[2]]) + (body.vertices - source.vertices).mean(0)
 
-    def near(v, f, colour):
-        f = f[(np.linalg.norm(v[f] - centre, axis=2) < 0.12).all(1)]
-        used, local = np.unique(f, return_inverse=True)  # the renderer frames on all given vertices
-        return v[used], local.reshape(-1, 3), colour
+def _draw_slice(path: Path, body, curves, y: float) -> None:
+    """Horizontal cross-section at height y [m] through the target body (grey) and garments (colours)."""
+    from PIL import Image, ImageDraw
 
-    image = render([near(body.vertices, body.faces, BODY_COLOR), near(positions, garment.triangles, GARMENT_COLOR)],
-                   view="front", height=360)
-    save_png(path, image)
+    body_segs = _plane_segments(body.vertices, body.faces, y)
+    lo, hi = body_segs.reshape(-1, 2).min(0) - 0.05, body_segs.reshape(-1, 2).max(0) + 0.05
+    scale = 1400.0
+    size = ((hi - lo) * scale).astype(int)
+    image = Image.new("RGB", (int(size[0]), int(size[1]) + 24), "white")
+    draw = ImageDraw.Draw(image)
+    to_px = lambda p: ((p[0] - lo[0]) * scale, (hi[1] - p[1]) * scale + 24)
+    for segs, colour in [(body_segs, (120, 120, 120))] + [(_plane_segments(v, f, y), c) for v, f, c, _ in curves]:
+        for a, b in segs:
+            draw.line([to_px(a), to_px(b)], fill=colour, width=2)
+    draw.text((4, 4), f"y = {y:.3f} m: body grey, " + ", ".join(n for *_, n in curves), fill=(0, 0, 0))
+    buf = path.with_suffix(".tmp.png")
+    image.save(buf)
+    buf.replace(path)
 
 
 def main() -> None:
@@ -136,8 +151,11 @@ def main() -> None:
         print(f"{name:8s} {t:9.3f}  {_penetration_line(target, pos)}")
         print(f"{'':8s} {'':>9s}  {_strain_line(garment, pos)}")
         _render(out / f"transfer_{name}_{args.target}.png", target, garment, pos)
-        _render_armpit(out / f"transfer_{name}_{args.target}_armpit.png", target, garment, pos, source)
     _render(out / "transfer_source.png", source, garment, garment.vertices)
+    armpit_y = source.landmarks["shoulder.L"][1] - 0.085 + float((target.vertices - source.vertices)[:, 1].mean())
+    _draw_slice(out / f"transfer_slice_armpit_{args.target}.png", target,
+                [(naive, garment.triangles, (220, 40, 40), "naive red"),
+                 (r.vertices[0], garment.triangles, (30, 80, 220), "field blue")], armpit_y)
     print(f"times: median of {args.repeat} runs, all runs field {[round(x, 2) for x in times]}")
     print(f"renders in {out}")
 

@@ -2,14 +2,16 @@
 
 The displacement ``u`` that takes the source body onto the target body is extended to the space
 around the body as a viscous, weakly and unilaterally compressible flow, and every garment vertex
-is moved by ``u`` at its position:
+is moved by ``u`` at its position. ``u`` minimizes
 
-    ν ∫ D(u) : D(v)  +  (1/γ) Σ_c [min(0, det(∇u + I) − 1)]_lin (∫_c ∇·v) / |c| ... eq. (2)
-      +  β ∫_{∂Ω_g} (u − u_body(Π(x))) · v  =  0        for all v,                     eq. (3)
+    E(u) = ½ ν ∫ D(u) : D(u)  +  ½ β ∫_{∂Ω_g} |u − u_body(Π(x))|²  +  (1/2γ) Σ_c |c| min(0, J_c(u) − 1)²
 
-Notation: ν the viscosity, D(u) = ½(∇u + ∇uᵀ), γ the compliance (0.01), p = −min(0, J − 1)/γ the
-piecewise-constant pressure (one per cell), β the weight of the weak boundary condition, ∂Ω_g the
-grid cells that intersect the body, Π(x) the closest body point of x.
+whose optimality conditions are the paper's viscous flow with the boundary condition (3) and the
+unilateral compression term (2), with the pressure p_c = −min(0, J_c − 1)/γ eliminated. Notation:
+ν the viscosity, D(u) = ½(∇u + ∇uᵀ), γ the compliance (0.01), J_c the mean of det(∇u + I) over
+cell c, β the weight of the weak boundary condition, ∂Ω_g the quadrature points of the grid cells
+that intersect the body, Π(x) the closest body point of x (a point inside the body carries the
+condition at x, a point outside at Π(x): the paper's inside/outside rule).
 
 Discretization (warp.fem): a sparse regular grid (``fem.Nanogrid``) of the cells within a band
 around the source body wide enough to contain the garments; trilinear (Q1) vector displacement,
@@ -18,15 +20,17 @@ eliminated cell by cell, which leaves the Schur complement
 
     S = A_ν + A_β + Bᵀ W B,    W = diag(a_c / (γ |c|)),   a_c = 1 if J_c < 1 else 0,
 
-symmetric positive definite in the displacement alone; it is solved by conjugate gradients
-preconditioned with a geometric multigrid V-cycle on the grid hierarchy (2h, 4h, ...; trilinear
-prolongation, Galerkin coarse operators, block-Jacobi smoothing, dense Cholesky on the coarsest
-grid). The unilateral compression term is linearized around the current field at each
-fixed-point iteration (active cells and bias ``b_c = (J_c − 1) − ⟨∇·u⟩_c``).
+symmetric positive definite in the displacement alone, solved by preconditioned conjugate
+gradients (block Jacobi by default, or a geometric multigrid V-cycle on the grid hierarchy).
+Eq. (2) is solved by fixed-point iterations: at each one the compression term is linearized
+around the current field (active cells a_c and bias b_c = (J_c − 1) − ⟨∇·u⟩_c, so that the
+linear term equals the nonlinear one at the current field), S u = f − Bᵀ(W|c| b) is solved, and
+the step towards its solution is halved until the energy E does not increase (the active set
+otherwise flip-flops between iterations).
 
 Outer loop: body and garments are displaced by the field, the displaced body is compared with the
-target body and, while the largest discrepancy exceeds the tolerance, the problem is solved again
-from the displaced body (a new band around it) for the remaining displacement.
+target body and, while the discrepancy exceeds the tolerance, the problem is solved again from the
+displaced body (a new band around it) for the remaining displacement.
 """
 
 from __future__ import annotations
