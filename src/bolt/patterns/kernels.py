@@ -57,8 +57,10 @@ def push_out_kernel(
     moved: wp.array(dtype=wp.int32),
 ):
     """Points inside the body (winding number > 0.5), or outside but nearer than
-    ``min_distance``, move to their closest surface point plus ``clearance`` along its outward
-    face normal; others are copied."""
+    ``min_distance``, move along the outward normal n of their closest surface point c until
+    they are ``clearance`` outside its tangent plane: p + ((c − p)·n + clearance) n.  Moving
+    along the normal only keeps neighbouring points apart (a projection onto c would merge
+    points that share a closest point)."""
     i = wp.tid()
     p = points[i]
     out[i] = p
@@ -68,5 +70,5 @@ def push_out_kernel(
         c = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
         if q.sign < 0.0 or wp.length(p - c) < min_distance:
             n = wp.mesh_eval_face_normal(mesh, q.face)
-            out[i] = c + clearance * n
+            out[i] = p + (wp.dot(c - p, n) + clearance) * n
             moved[i] = 1

@@ -426,24 +426,33 @@ def trousers(body: Body, *, ease: float = 0.08, length: float = 0.0, rise: float
     hem = _y(body, "ankle.L") + 0.03 + length
     v_top, v_hip, v_crotch = y_top - hem, y_hips - hem, y_crotch - hem - 0.015
     side_dx = (hips - g_top) / 16  # half of each panel's waist reduction is taken at the side seam
+    front_lengths = [0.0, 0.0]  # inseam, outseam of the front, set by the first front panel
 
     def leg(name, *, back: bool, mirrored: bool, side: str):
         hip_w = (hips + ease) / 4 + (0.01 if back else -0.01)
         waist_w = (g_top + ease) / 4 + (0.01 if back else -0.01)
         ext = (0.07 if back else 0.045) * hips
-        hem_w = 0.17 * hips + 0.05 + (0.01 if back else -0.01)
+        hem_w = 0.17 * hips + 0.05 - 0.01
         uc = 0.5 * (hip_w - ext)
+        inner, outer = uc - hem_w / 2, uc + hem_w / 2
+        if back:
+            # the back's hem corners are set so that its inseam and outseam are exactly as long
+            # as the front's (which they are sewn to)
+            inner = -ext + np.sqrt(front_lengths[0] ** 2 - v_crotch**2)
+            outer = hip_w - np.sqrt(front_lengths[1] ** 2 - v_hip**2)
         top_in = hip_w - side_dx - waist_w + (0.02 if back else 0.0)
         v_back = 0.02 if back else 0.0  # the back rises higher at the centre
         edges = [
-            line("hem", (uc - hem_w / 2, 0.0), (uc + hem_w / 2, 0.0)),
-            line("outseam", (uc + hem_w / 2, 0.0), (hip_w, v_hip)),
+            line("hem", (inner, 0.0), (outer, 0.0)),
+            line("outseam", (outer, 0.0), (hip_w, v_hip)),
             line("hip", (hip_w, v_hip), (hip_w - side_dx, v_top)),
             line("waist", (hip_w - side_dx, v_top), (top_in, v_top + v_back)),
             cubic("rise", (top_in, v_top + v_back), (0.0, v_crotch + 0.5 * (v_top - v_crotch)),
                   (-0.1 * ext, v_crotch + 0.02), (-ext, v_crotch)),
-            line("inseam", (-ext, v_crotch), (uc - hem_w / 2, 0.0)),
+            line("inseam", (-ext, v_crotch), (inner, 0.0)),
         ]
+        if not back:
+            front_lengths[:] = [edges[5].length, edges[1].length]
         if mirrored:
             edges = mirror_edges(edges, rename=False)
         u0 = -top_in if mirrored else top_in  # the centre line at the waist

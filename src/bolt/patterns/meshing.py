@@ -63,12 +63,13 @@ def _segment_counts(pattern: Pattern, edge_length: float) -> tuple[dict, dict]:
     for i, s in enumerate(pattern.seams):
         la, lb = pattern.side_length(s.a), pattern.side_length(s.b)
         n = max(2, int(np.ceil(max(la, lb) / edge_length - 1e-9)))
-        # a curve sampled by chords comes out shorter than its partner: refine until the two
-        # sampled sides agree to half the model's seam tolerance (tol.seam_length_rel)
-        while n < 4096:
-            pa, pb = _side_polyline(pattern, s.a, n), _side_polyline(pattern, s.b, n)
-            ca, cb = path_length(pa), path_length(pb)
-            if abs(ca - s.gathering * cb) / max(ca, s.gathering * cb) <= 0.5 * tol.seam_length_rel:
+        # a curve sampled by chords comes out shorter than its partner: refine (up to 4×) until
+        # the sampled sides agree as well as the curves do, or to half the model's tolerance
+        intrinsic = abs(la - s.gathering * lb) / max(la, s.gathering * lb)
+        for _ in range(7):
+            ca, cb = path_length(_side_polyline(pattern, s.a, n)), path_length(_side_polyline(pattern, s.b, n))
+            sampled = abs(ca - s.gathering * cb) / max(ca, s.gathering * cb)
+            if sampled <= max(0.5 * tol.seam_length_rel, intrinsic + 0.1 * tol.seam_length_rel):
                 break
             n = int(np.ceil(n * 1.25))
         counts[(s.a.panel, s.a.edge)] = n
