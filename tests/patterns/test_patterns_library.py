@@ -135,3 +135,19 @@ def test_unknown_garments_and_options_are_rejected(female_body):
     base = build_pattern("t-shirt", female_body)
     rise = lambda p: p.panel("front").edge("side.L").end[1] - p.panel("front").edge("side.L").start[1]
     assert rise(longer) == pytest.approx(rise(base) + 0.1)
+
+
+def test_a_body_without_measurements_or_landmarks_is_rejected(female_body):
+    from bolt.model import Body
+
+    # a 1 m box: a valid closed body, but not measured and without landmarks
+    v = np.array([(x, y, z) for x in (-0.2, 0.2) for y in (0.0, 1.0) for z in (-0.1, 0.1)])
+    f = np.array([(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6),
+                  (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)])
+    with pytest.raises(PatternError, match="no landmark 'hips'"):
+        build_pattern("t-shirt", Body(vertices=v, faces=f, name="box"))
+    with pytest.raises(PatternError, match="no measurement 'bust'"):
+        build_pattern("t-shirt", Body(vertices=v, faces=f, landmarks=female_body.landmarks))
+    pattern = build_pattern("skirt", female_body)
+    with pytest.raises(PatternError, match="no landmark 'crotch'"):
+        mesh_pattern(pattern, edge_length=0.05, body=Body(vertices=v, faces=f, name="box"))
