@@ -168,7 +168,7 @@ def main() -> None:
             res = transfer_garment(source, target, garment, cfg)
             s = res.solves[0]
             print(f"{name:10s} CG iterations {s.cg_iterations[0]:6d} (cap {cap}), setup "
-                  f"{s.seconds.get('multigrid', 0.0):.2f} s, solve {s.seconds['solve']:.2f} s, "
+                  f"{s.seconds.get('preconditioner', 0.0):.2f} s, solve {s.seconds['solve']:.2f} s, "
                   f"total {time.perf_counter() - t:.2f} s")
 
 

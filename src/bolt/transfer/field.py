@@ -160,7 +160,7 @@ class FieldSolve:
             (non-increasing: each step is halved until it does not increase).
         cg_iterations: CG iterations of each fixed-point iteration.
         compressed_cells: cells with det(∇u + I) < 1 at the last linearization.
-        seconds: wall time per stage [s] (grid, assemble, multigrid, solve, interpolate).
+        seconds: wall time per stage [s] (grid, assemble, preconditioner, solve, interpolate).
     """
 
     discrepancy: float
@@ -515,8 +515,9 @@ def _operator(matrix: wps.BsrMatrix, matvec, device) -> LinearOperator:
 class _SchurSolver:
     """Solves (A + Bᵀ W B) u = f by preconditioned CG, W diagonal per cell (eliminated pressure).
 
-    The operator is applied matrix-free (three sparse products); the multigrid preconditioner is
-    built once per field solve from the linear formulation, eq. (1), where every cell carries the
+    The operator is applied matrix-free (three sparse products). The block-Jacobi preconditioner
+    is rebuilt for each operator (cheap: one pass over B); the multigrid preconditioner is built
+    once per field solve from the linear formulation, eq. (1), where every cell carries the
     pressure (W = 1/(γ|c|)), and reused across the fixed-point iterations of eq. (2), whose
     operators differ from it only by dropping the pressure of stretched cells.
     """
@@ -528,19 +529,32 @@ class _SchurSolver:
         self.cell_values = wp.zeros(b_matrix.nrow, dtype=wp.float64, device=device)
         self._preconditioner = None
 
-    def _build_preconditioner(self, with_pressure: bool) -> LinearOperator:
+    def _multigrid(self) -> LinearOperator:
+        """V-cycle of the linear formulation, eq. (1), where every cell carries the pressure."""
         cfg = self.config
-        if with_pressure:
+        s = self.a
+        if cfg.compression:
             w = 1.0 / (cfg.compliance * cfg.cell_size**3)
             s = wps.bsr_axpy(self.a, wps.bsr_mm(self.bt, self.b, alpha=w))
-        else:
-            s = self.a
-        if cfg.preconditioner == "multigrid":
-            coords = np.rint(self.node_positions / cfg.cell_size).astype(np.int64)
-            return _Multigrid(s, coords, cfg, self.device).operator()
-        from warp.optim.linear import preconditioner
+        coords = np.rint(self.node_positions / cfg.cell_size).astype(np.int64)
+        return _Multigrid(s, coords, cfg, self.device).operator()
 
-        return preconditioner(s, "diag")
+    def _block_jacobi(self, weight) -> LinearOperator:
+        """Inverse of the 3×3 node blocks of A + Bᵀ diag(weight) B (exact for the current operator)."""
+        device, n = self.device, self.a.nrow
+        diagonal = wps.bsr_get_diag(self.a)
+        if weight is not None:
+            b = self.b
+            wp.launch(k.pressure_diagonal_kernel, dim=b.nrow, inputs=[b.offsets, b.columns, b.values, weight],
+                      outputs=[diagonal], device=device)
+        inverse = wp.zeros(n, dtype=wp.mat33d, device=device)
+        wp.launch(k.invert_blocks_kernel, dim=n, inputs=[diagonal], outputs=[inverse], device=device)
+
+        def matvec(x, y, z, alpha, beta):
+            wp.launch(k.block_diag_mv_kernel, dim=n, inputs=[inverse, x, y, wp.float64(alpha), wp.float64(beta)],
+                      outputs=[z], device=device)
+
+        return _operator(self.a, matvec, device)
 
     def operator(self, weight) -> LinearOperator:
         """x ↦ (A + Bᵀ diag(weight) B) x, matrix-free."""
@@ -560,9 +574,11 @@ class _SchurSolver:
     def solve(self, weight, rhs: wp.array, x0: wp.array) -> tuple[wp.array, int]:
         cfg = self.config
         self.timer.lap("assemble")
-        if self._preconditioner is None:
-            self._preconditioner = self._build_preconditioner(cfg.compression)
-            self.timer.lap("multigrid")
+        if cfg.preconditioner == "diagonal":
+            self._preconditioner = self._block_jacobi(weight)
+        elif self._preconditioner is None:  # built once, reused across the fixed-point iterations
+            self._preconditioner = self._multigrid()
+        self.timer.lap("preconditioner")
         x = wp.clone(x0)
         iterations, _, _ = cg(self.operator(weight), rhs, x, tol=cfg.cg_tol, maxiter=cfg.cg_max_iterations,
                               M=self._preconditioner, check_every=5, use_cuda_graph=False)

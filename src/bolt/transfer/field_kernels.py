@@ -219,3 +219,40 @@ def scale_kernel(
     """x *= w, elementwise."""
     i = wp.tid()
     x[i] = weight[i] * x[i]
+
+
+mat13d = wp.types.matrix(shape=(1, 3), dtype=wp.float64)
+
+
+@wp.kernel
+def pressure_diagonal_kernel(
+    offsets: wp.array(dtype=int),
+    columns: wp.array(dtype=int),
+    values: wp.array(dtype=mat13d),
+    weight: wp.array(dtype=wp.float64),
+    # outputs
+    diagonal: wp.array(dtype=wp.mat33d),
+):
+    """diagonal[n] += Σ_c w_c B_cnᵀ B_cn, the node blocks of Bᵀ W B (one thread per cell)."""
+    c = wp.tid()
+    w = weight[c]
+    if w != wp.float64(0.0):
+        for k in range(offsets[c], offsets[c + 1]):
+            b = values[k]
+            g = wp.vec3d(b[0, 0], b[0, 1], b[0, 2])
+            wp.atomic_add(diagonal, columns[k], w * wp.outer(g, g))
+
+
+@wp.kernel
+def block_diag_mv_kernel(
+    inverse_diagonal: wp.array(dtype=wp.mat33d),
+    x: wp.array(dtype=wp.vec3d),
+    y: wp.array(dtype=wp.vec3d),
+    alpha: wp.float64,
+    beta: wp.float64,
+    # outputs
+    z: wp.array(dtype=wp.vec3d),
+):
+    """z = α D⁻¹ x + β y (block-Jacobi preconditioner; ``z`` may alias ``y``)."""
+    i = wp.tid()
+    z[i] = alpha * (inverse_diagonal[i] * x[i]) + beta * y[i]
