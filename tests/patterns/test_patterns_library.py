@@ -11,6 +11,7 @@ from bolt.metrics import body_penetration, mesh_intersections
 from bolt.model import FABRICS, PatternError
 from bolt.patterns import (
     GARMENTS,
+    PlacementConfig,
     build_pattern,
     garment_names,
     list_garments,
@@ -119,9 +120,12 @@ def test_the_vest_has_straps_and_pockets_sewn_onto_its_faces(female_body):
     for seam in attached:
         host = names[garment.vertex_panel[seam.side_b[0]]]
         assert host in ("front", "back")
-        gap = np.linalg.norm(garment.vertices[seam.side_a] - garment.vertices[seam.side_b], axis=1)
-        # sewn on with a small seam offset: the piece sits just outside its host
-        assert gap.max() < 0.02 and np.median(gap) > 0.002
+        offset = garment.vertices[seam.side_a] - garment.vertices[seam.side_b]
+        # sewn on with a seam offset: the piece sits attach_offset outside its host, outward
+        gap = np.linalg.norm(offset, axis=1)
+        assert np.allclose(gap, PlacementConfig().attach_offset, atol=3e-4)
+        radial = garment.vertices[seam.side_b] * (1, 0, 1)  # away from the vertical body axis
+        assert ((offset * radial).sum(axis=1) > 0).all()
 
 
 def test_unknown_garments_and_options_are_rejected(female_body):

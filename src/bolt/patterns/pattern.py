@@ -32,6 +32,7 @@ MIN_PANEL_AREA = 1e-4
 SEAM_LENGTH_REL = 0.01
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_PIECES = 16
 
 
 def _pt(p) -> np.ndarray:
@@ -126,23 +127,25 @@ class Edge:
         deriv = sum(comb(n - 1, k) * t**k * (1 - t) ** (n - 1 - k) * d[k] for k in range(n))
         return np.linalg.norm(deriv, axis=1)
 
+    def _gauss(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """∫ |B'(t)| dt over each [lo, hi] by 8-point Gauss–Legendre."""
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        x = (mid[:, None] + half[:, None] * _GL_X[None]).reshape(-1)
+        return (self._speed(x).reshape(len(lo), -1) @ _GL_W) * half
+
+    @cached_property
+    def _piece_lengths(self) -> np.ndarray:
+        """Cumulative arc length at the ends of 16 equal parameter pieces, shape [17]."""
+        edges = np.linspace(0.0, 1.0, _PIECES + 1)
+        return np.concatenate([[0.0], np.cumsum(self._gauss(edges[:-1], edges[1:]))])
+
     def length_at(self, t) -> np.ndarray:
         """Arc length from the start to parameter ``t`` [m] (Gauss–Legendre on 16 pieces)."""
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         if self.kind in ("line", "arc"):
             return t * self.length
-        pieces = 16
-        edges = np.linspace(0.0, 1.0, pieces + 1)
-        # integral of the speed over [0, t]: full pieces below t plus the partial piece
-        out = np.zeros_like(t)
-        for i, ti in enumerate(t):
-            k = min(int(ti * pieces), pieces - 1)
-            lo = np.append(edges[:k], edges[k])
-            hi = np.append(edges[1:k + 1], ti)
-            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-            x = (mid[:, None] + half[:, None] * _GL_X[None]).reshape(-1)
-            out[i] = float((self._speed(x).reshape(len(lo), -1) @ _GL_W * half).sum())
-        return out
+        k = np.clip((t * _PIECES).astype(np.int64), 0, _PIECES - 1)
+        return self._piece_lengths[k] + self._gauss(k / _PIECES, t)
 
     @cached_property
     def length(self) -> float:
@@ -152,7 +155,7 @@ class Edge:
         if self.kind == "arc":
             _, radius, _, theta = self._arc()
             return float(radius * abs(theta))
-        return float(self.length_at([1.0])[0])
+        return float(self._piece_lengths[-1])
 
     def t_at_length(self, s) -> np.ndarray:
         """Curve parameters where the arc length from the start is ``s`` [m] (Newton + bisection)."""

@@ -456,8 +456,8 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     radius = r0 + push
     positions = origin + radius[:, None] * dirs
     positions = _push_out(positions, w, mesh, cfg, device)
-    for panel in attached:
-        positions = _place_attached(panel, pattern, info, garment, positions, origin, dirs, radius, cfg)
+    if attached:
+        positions = _place_attached(attached, pattern, info, garment, positions, cfg)
     everything = np.arange(n)
     for _ in range(3):
         positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
@@ -499,31 +499,51 @@ def _clear_intersections(positions, garment, body, mesh, cfg, device, rounds: in
     return positions
 
 
-def _place_attached(panel, pattern, info, garment, positions, origin, dirs, radius, cfg):
-    """A piece sewn onto its host's face: at the host's surface point under it, offset outward."""
-    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+def _barycentric_lookup(points: np.ndarray, uv: np.ndarray, tris: np.ndarray):
+    """For 2D ``points`` [n, 2]: the triangle of (uv, tris) containing each and its barycentric
+    weights [n, 3]; a point outside every triangle takes the nearest one's clamped weights."""
+    a, b, c = uv[tris[:, 0]], uv[tris[:, 1]], uv[tris[:, 2]]
+    v0, v1 = b - a, c - a
+    det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
+    q = points[:, None, :] - a[None]
+    w1 = (q[..., 0] * v1[None, :, 1] - q[..., 1] * v1[None, :, 0]) / det[None]
+    w2 = (v0[None, :, 0] * q[..., 1] - v0[None, :, 1] * q[..., 0]) / det[None]
+    w0 = 1.0 - w1 - w2
+    worst = np.minimum(np.minimum(w0, w1), w2)  # ≥ 0 inside
+    best = np.argmax(worst, axis=1)
+    rows = np.arange(len(points))
+    w = np.clip(np.stack([w0[rows, best], w1[rows, best], w2[rows, best]], axis=1), 0.0, None)
+    return best, w / w.sum(axis=1, keepdims=True)
 
-    pl = panel.placement
-    host = pattern.panel(pl.host)
-    if host.placement is None or host.placement.part == "on-panel":
-        raise PatternError(f"host panel {host.name!r} is not placed around the body", element=f"panel {panel.name!r}",
-                           fix="sew pieces onto panels that are themselves placed around the body")
-    hidx = info.panel_vertices[host.name]
-    huv = info.local_pattern(garment, host.name)
-    du, dv, ang = pl.host_offset
-    c, s = np.cos(np.radians(ang)), np.sin(np.radians(ang))
-    uv = info.local_pattern(garment, panel.name)
-    in_host = uv @ np.array([[c, s], [-s, c]]) + np.array([du, dv])
-    values = np.concatenate([origin[hidx], dirs[hidx] * radius[hidx, None]], axis=1)
-    interp = LinearNDInterpolator(huv, values)
-    got = interp(in_host)
-    missing = ~np.isfinite(got).all(axis=1)
-    if missing.any():
-        got[missing] = NearestNDInterpolator(huv, values)(in_host[missing])
-    o, p = got[:, :3], got[:, 3:]
-    r = np.linalg.norm(p, axis=1)
-    d = p / r[:, None]
-    idx = info.panel_vertices[panel.name]
+
+def _place_attached(panels, pattern, info, garment, positions, cfg):
+    """Pieces sewn onto a host's face: at the host's surface point under them, offset outward
+    along the host's normal by ``attach_offset`` (+ their own clearance)."""
+    from ..model.mesh import vertex_normals
+
     positions = positions.copy()
-    positions[idx] = o + (r + cfg.attach_offset + pl.clearance)[:, None] * d
+    normals = vertex_normals(positions, garment.triangles)
+    by_host: dict[str, list] = {}
+    for panel in panels:
+        by_host.setdefault(panel.placement.host, []).append(panel)
+    for host_name, pieces in by_host.items():
+        host = pattern.panel(host_name)
+        if host.placement is None or host.placement.part == "on-panel":
+            raise PatternError(f"host panel {host.name!r} is not placed around the body",
+                               element=f"panel {pieces[0].name!r}",
+                               fix="sew pieces onto panels that are themselves placed around the body")
+        k = [p.name for p in pattern.panels].index(host_name)
+        tris = garment.triangles[garment.triangle_panel == k]
+        huv = garment.pattern - info.panel_offset[host_name]  # host frame for the host's vertices
+        for panel in pieces:
+            pl = panel.placement
+            du, dv, ang = pl.host_offset
+            c, s = np.cos(np.radians(ang)), np.sin(np.radians(ang))
+            in_host = info.local_pattern(garment, panel.name) @ np.array([[c, s], [-s, c]]) + np.array([du, dv])
+            tri, w = _barycentric_lookup(in_host, huv, tris)
+            corners = tris[tri]
+            base = np.einsum("nk,nkd->nd", w, positions[corners])
+            n = np.einsum("nk,nkd->nd", w, normals[corners])
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            positions[info.panel_vertices[panel.name]] = base + (cfg.attach_offset + pl.clearance) * n
     return positions
