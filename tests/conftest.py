@@ -98,3 +98,51 @@ def obese_body():
     from bolt.bodies import make_preset
 
     return make_preset("obese-2")
+
+
+def torso_tube(body, nu: int = 60, nv: int = 16, offset: float = 0.012, squeeze: float = 0.97,
+               name: str = "torso-tube", layer: int = 0, fabric: str = "cotton-jersey",
+               above_hip: float = 0.02, below_chest: float = 0.06) -> Garment:
+    """A one-panel tube around the torso from the hips to below the armpits, ``offset`` outside the skin,
+    its pattern ``squeeze`` times the mean 3D girth (so it grips), sewn along one vertical seam.
+
+    Rows follow the convex hull of the torso's cross-section (arms and hands cut away by |x|).
+    """
+    from scipy.spatial import ConvexHull
+
+    from bolt.bodies.measurements import cross_section
+
+    lm = body.landmarks
+    y0, y1 = lm["hip.L"][1] + above_hip, lm["chest"][1] - below_chest  # below the armpits
+    xlim = 2.0 * abs(lm["hip.L"][0] - lm["pelvis"][0])
+    heights = np.linspace(y0, y1, nv)
+    theta = np.linspace(0.0, 2 * np.pi, nu)
+    rows, girths = [], []
+    for y in heights:
+        pts = cross_section(body.vertices, body.faces, y).reshape(-1, 2)
+        pts = pts[np.abs(pts[:, 0] - lm["pelvis"][0]) < xlim]
+        hull = pts[ConvexHull(pts).vertices]
+        c = hull.mean(axis=0)
+        d = np.stack([np.cos(theta), -np.sin(theta)], axis=1)  # outward-facing winding
+        # ray from the centre to the hull polygon, per direction
+        a, b = hull, np.roll(hull, -1, axis=0)
+        r = np.full(nu, np.inf)
+        for k in range(len(a)):
+            e = b[k] - a[k]
+            m = np.stack([d, np.broadcast_to(-e, d.shape)], axis=2)  # [nu, 2, 2]
+            rhs = a[k] - c
+            det = np.linalg.det(m)
+            ok = np.abs(det) > 1e-12
+            sol = np.zeros((nu, 2))
+            sol[ok] = np.linalg.solve(m[ok], np.broadcast_to(rhs, (ok.sum(), 2))[..., None])[..., 0]
+            hit = ok & (sol[:, 0] > 0) & (sol[:, 1] >= -1e-9) & (sol[:, 1] <= 1 + 1e-9)
+            r = np.where(hit, np.minimum(r, sol[:, 0]), r)
+        ring = c + d * (r + offset)[:, None]
+        rows.append(np.stack([ring[:, 0], np.full(nu, y), ring[:, 1]], axis=1))
+        girths.append(np.linalg.norm(np.diff(ring, axis=0), axis=1).sum())
+    verts = np.concatenate(rows)
+    width = squeeze * float(np.mean(girths))
+    uv, tris, idx = grid_panel(width, y1 - y0, nu, nv)
+    seam = Seam(np.array([idx(0, j) for j in range(nv)]), np.array([idx(nu - 1, j) for j in range(nv)]), name="back")
+    return Garment(name=name, vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                   panels=(Panel("body", "body", FABRICS[fabric]),), seams=(seam,), layer=layer)

@@ -62,3 +62,26 @@ def test_layer_order_is_stable_and_names_are_unique():
     assert [g.name for g in layer_order([a, b, c])] == ["b", "a", "c"]
     with pytest.raises(BoltInputError, match="named 'a'"):
         layer_order([a, dataclasses.replace(b, name="a")])
+
+
+def test_two_tubes_on_a_body_end_ordered(female_body):
+    """On an Anny body: a tight inner tube and a looser, shorter outer one that starts inside it."""
+    from tests.conftest import torso_tube
+
+    inner = torso_tube(female_body, nu=48, nv=12, offset=0.012, name="inner", layer=0)
+    outer = torso_tube(female_body, nu=52, nv=10, offset=0.008, squeeze=1.04, name="outer", layer=1,
+                       above_hip=0.04, below_chest=0.09)
+    result = drape(female_body, [inner, outer], DrapeConfig(cloth=ClothConfig(max_steps=120)))
+    g_in, g_out = result.garments
+    for r in result.report()["garments"]:
+        assert r["penetration"]["count"] == 0, r
+        assert r["self_intersections"] == 0
+        assert r["simulation"]["settled"]
+    assert result.report()["garments"][1]["lower_layer_intersections"] == {"inner": 0}
+    inner_field = CollisionField([(g_in.vertices, g_in.triangles)], FieldConfig(eps_sdf=0.0))
+    body_field = CollisionField([(female_body.vertices, female_body.faces)])
+    from bolt.drape.field import outward_faces
+
+    faces = outward_faces(g_in.vertices, g_in.triangles, g_in.triangle_panel, body_field)
+    inner_field = CollisionField([(g_in.vertices, faces)], FieldConfig(eps_sdf=0.0))
+    assert inner_field.query(g_out.vertices)[0].min() > 0.0

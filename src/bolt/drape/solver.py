@@ -639,9 +639,13 @@ def _per_vertex(tri: np.ndarray, per_triangle: np.ndarray, n: int, reduce) -> np
 
 
 def _near_groups(edges: np.ndarray, group: np.ndarray, n: int, width: int = 16) -> np.ndarray:
-    """Per vertex, the seam groups of itself and its mesh neighbours [n, width] (-1 padded)."""
-    a = np.concatenate([np.arange(n), edges[:, 0], edges[:, 1]])
-    b = np.concatenate([group, group[edges[:, 1]], group[edges[:, 0]]])
+    """Per vertex, its seam group and those of its sewn mesh neighbours [n, width] (-1 padded):
+    a triangle holding one of these is adjacent to the vertex, directly or across a seam."""
+    sewn = np.bincount(group, minlength=n)[group] > 1
+    e0, e1 = edges[:, 0], edges[:, 1]
+    to0, to1 = sewn[e1], sewn[e0]  # neighbour e1 of e0 is sewn / neighbour e0 of e1 is sewn
+    a = np.concatenate([np.arange(n), e0[to0], e1[to1]])
+    b = np.concatenate([group, group[e1[to0]], group[e0[to1]]])
     ab = np.unique(np.stack([a, b], axis=1), axis=0)
     start = np.searchsorted(ab[:, 0], np.arange(n))
     rank = np.arange(len(ab)) - start[ab[:, 0]]

@@ -1,0 +1,95 @@
+"""``bolt drape``: drape garments on a body layer by layer, with a picture per layer and a report."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from ..cli_args import load_body, load_garment
+
+EXIT_INPUT, EXIT_OUTPUT = 3, 4
+
+#: Layer colours of the pictures (the body is drawn in the renderer's body colour).
+LAYER_COLORS = ((0.20, 0.42, 0.80), (0.85, 0.45, 0.15), (0.25, 0.65, 0.35), (0.65, 0.30, 0.65))
+
+
+@click.command()
+@click.option("--body", "body_spec", required=True, metavar="BODY",
+              help="A body preset name (see `bolt body --list`) or a body file (.glb, .obj).")
+@click.option("--garment", "garment_paths", multiple=True, required=True, metavar="GARMENT",
+              type=click.Path(dir_okay=False, path_type=Path),
+              help="A garment file (.bolt.json or OBJ with pattern UVs); repeat for an outfit.")
+@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
+@click.option("--max-steps", default=300, show_default=True, help="Step budget per layer.")
+@click.option("--no-self-collision", is_flag=True, help="Skip cloth–cloth contact (faster, less safe).")
+def command(body_spec, garment_paths, out, max_steps, no_self_collision):
+    """Drape garments on a body, lowest layer first (the progressive draper).
+
+    \b
+    Writes OUT/<garment>.bolt.json (the draped garments), OUT/layer-<k>-<garment>.png and
+    OUT/report.json: per garment its penetration into the body, self-intersections,
+    intersections with each lower layer, seam gap, strain, steps and time.
+    """
+    from ..model import BoltInputError
+
+    try:
+        _run(body_spec, garment_paths, out, max_steps, not no_self_collision)
+    except BoltInputError as err:
+        click.echo(f"bolt: error: {err}", err=True)
+        sys.exit(EXIT_INPUT)
+    except OSError as err:
+        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
+        sys.exit(EXIT_OUTPUT)
+
+
+def _run(body_spec, garment_paths, out: Path, max_steps: int, self_collision: bool) -> None:
+    import dataclasses
+
+    import numpy as np
+
+    from ..io import write_garment, write_text_atomic
+    from ..model import Outfit
+    from ..render import BODY_COLOR, render, save_png
+    from .draper import DrapeConfig, drape
+
+    t0 = time.perf_counter()
+    body = load_body(body_spec)
+    garments = [load_garment(p) for p in garment_paths]
+    Outfit(tuple(garments), name="drape")  # unique names, one outfit
+    load_s = time.perf_counter() - t0
+    config = DrapeConfig()
+    config = dataclasses.replace(config, cloth=dataclasses.replace(config.cloth, max_steps=max_steps,
+                                                                   self_collision=self_collision))
+
+    def told(g, i, n):
+        click.echo(f"draping layer {g.layer} ({i + 1}/{n}): {g.name}, {g.vertex_count} vertices", err=True)
+
+    result = drape(body, garments, config, progress=told)
+    out.mkdir(parents=True, exist_ok=True)
+    meshes = [(body.vertices, body.faces, BODY_COLOR)]
+    files = []
+    for k, layer in enumerate(result.layers):
+        g = layer.garment
+        path = out / f"{_safe(g.name)}.bolt.json"
+        write_garment(path, g)
+        meshes.append((g.vertices, g.triangles, LAYER_COLORS[k % len(LAYER_COLORS)]))
+        views = [render(meshes, view=v, height=640) for v in ("front", "side", "back")]
+        png = out / f"layer-{k}-{_safe(g.name)}.png"
+        save_png(png, np.concatenate(views, axis=1))
+        files += [path.name, png.name]
+    report = {"body": body.name, "load_seconds": round(load_s, 3), **result.report(), "files": files}
+    write_text_atomic(out / "report.json", json.dumps(report, indent=2))
+    for g in report["garments"]:
+        sim = g["simulation"]
+        click.echo(f"{g['name']}: {sim['steps']} steps, {sim['seconds']:.1f} s, settled={sim['settled']}, "
+                   f"inside body {g['penetration']['count']}, self-intersections {g['self_intersections']}, "
+                   f"seam gap {g['seam_gap_max_m'] * 1000:.2f} mm")
+    click.echo(f"wrote {len(result.layers)} draped garments, pictures and report.json to {out}/")
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "garment"
