@@ -111,3 +111,9 @@ def _components(faces: np.ndarray, n: int) -> np.ndarray:
 @pytest.fixture(scope="session")
 def female_shell(female_body):
     return shell_garment(female_body)
+
+
+@pytest.fixture(scope="session")
+def make_shell():
+    """The :func:`shell_garment` factory, for tests that need another offset."""
+    return shell_garment

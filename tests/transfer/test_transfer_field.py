@@ -178,3 +178,12 @@ def test_multigrid_and_jacobi_preconditioners_give_the_same_field(female_body, o
                                  dataclasses.replace(config, preconditioner="multigrid"))
     assert np.abs(jacobi.vertices[0] - multigrid.vertices[0]).max() < 1e-5
     assert multigrid.solves[0].cg_iterations[0] < jacobi.solves[0].cg_iterations[0]
+
+
+def test_garment_inside_the_source_body_is_carried_along(female_body, make_shell):
+    sunk = make_shell(female_body, offset=-0.006, name="sunk")  # every vertex 6 mm under the skin
+    assert body_penetration(female_body.vertices, female_body.faces, sunk.vertices).percent > 90
+    t = np.array([0.02, 0.0, -0.03])
+    result = transfer_garment(female_body, female_body.with_vertices(female_body.vertices + t), sunk, EXACT)
+    assert result.solves[0].band_inside > 0.006
+    assert np.abs(result.vertices[0] - (sunk.vertices + t)).max() < 1e-5
