@@ -94,11 +94,10 @@ def main() -> None:
     parser.add_argument("--set", nargs="*", default=[], help="TransferConfig overrides, name=value")
     args = parser.parse_args()
 
-    from conftest import shell_garment
-
     from bolt.bodies import make_preset
     from bolt.transfer import TransferConfig, transfer_garment
     from bolt.transfer.field import naive_transfer
+    from conftest import shell_garment
 
     overrides = {}
     for item in args.set:
