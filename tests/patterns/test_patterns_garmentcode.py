@@ -75,9 +75,12 @@ def test_circle_curvature_becomes_an_arc_of_the_given_radius():
     assert mid[1] == pytest.approx(0.4 + sagitta, abs=1e-9)
 
 
+@pytest.mark.parametrize("wrap", [True, False])
 @pytest.mark.parametrize("name", SAMPLES)
-def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, female_body):
-    result = read_garmentcode(DATA / f"{name}_specification.json", body=female_body)
+def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, wrap, female_body):
+    result = read_garmentcode(DATA / f"{name}_specification.json", body=female_body, wrap=wrap)
+    parts = {p.placement.part for p in result.pattern.panels}
+    assert parts == ({"torso", "rigid"} if wrap and name == "shirt_mean" else {"torso"} if wrap else {"rigid"})
     garment, _ = mesh_pattern(result.pattern, edge_length=0.025, body=female_body)
     assert len(garment.seams) == SAMPLES[name][1]
     assert all(len(s.side_a) == len(s.side_b) for s in garment.seams)
@@ -90,6 +93,16 @@ def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, fe
         straight = np.linalg.norm(a[[0, -1]] - b[[0, -1]], axis=1).sum()
         crossed = np.linalg.norm(a[[0, -1]] - b[[-1, 0]], axis=1).sum()
         assert straight <= crossed + 1e-9
+
+
+def test_wrapped_torso_panels_bring_their_seams_closer_than_flat_ones(female_body):
+    gaps = {}
+    for wrap in (True, False):
+        pattern = read_garmentcode(DATA / "dress_pencil_specification.json", body=female_body, wrap=wrap).pattern
+        garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
+        gaps[wrap] = max(np.linalg.norm(garment.vertices[s.side_a] - garment.vertices[s.side_b], axis=1).max()
+                         for s in garment.seams)
+    assert gaps[True] < 0.2 < gaps[False]
 
 
 def test_dress_darts_and_gathered_stitches_are_reported():

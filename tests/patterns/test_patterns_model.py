@@ -164,7 +164,8 @@ def sample_pattern():
     patch = PatternPanel("patch", "pocket", [cubic("sewn", (-0.05, 0.1), (-0.05, -0.03), (0.05, -0.03), (0.05, 0.1)),
                                              line("top", (0.05, 0.1), (-0.05, 0.1))],
                          placement=Placement("on-panel", host="host", host_offset=(0.25, 0.2, 0.0)))
-    round_ = PatternPanel("round", "trim", [arc("arc", (0.2, 0.0), (-0.2, 0.0), 1.0), line("flat", (-0.2, 0.0), (0.2, 0.0))])
+    round_ = PatternPanel("round", "trim", [arc("arc", (0.2, 0.0), (-0.2, 0.0), 1.0),
+                                            line("flat", (-0.2, 0.0), (0.2, 0.0))])
     path = patch.edge("sewn").points_at_fractions(np.linspace(0, 1, 33)) + (0.25, 0.2)
     seams = (PatternSeam(SeamSide("patch", "sewn"), SeamSide("host", path=path), name="pocket"),)
     return Pattern("sample", (host, patch, round_), seams, layer=2, description="a test")

@@ -16,7 +16,9 @@ centimetres (``properties.units_in_meter: 100``), edges over vertex indices with
 - placement: ``translation`` (cm) and ``rotation`` (XYZ Euler, degrees) place each flat panel
   around a Y-up body facing +Z, as in Bolt; the translation is scaled from GarmentCode's body
   (172 cm; bust 99.8 cm) to the target body's height and girth, then :func:`place` pushes it
-  clear of the skin;
+  clear of the skin.  By default (``wrap=True``) unrotated front and back panels are wrapped
+  around the torso instead (centre line where GarmentCode's x = 0 falls, height from the
+  translation), which brings their seams much closer together than flat panels;
 - stitches → seams: each stitch runs its sides in the direction that brings the 3D end points
   together (a dart's two edges meet at their shared apex).  GarmentCode has no gathering
   ratio: a stitch whose sides differ by more than 1 % gets the ratio of their lengths, and
@@ -116,8 +118,23 @@ def _edges(panel_name, spec, scale, file) -> list[Edge]:
     return edges
 
 
+def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height_scale: float) -> Placement | None:
+    """A torso wrap for an unrotated panel in front of or behind the body: its centre line is
+    where GarmentCode's x = 0 falls in the panel (u0), its v = 0 at the scaled translation
+    height.  A panel reaching the centre line from one side is half a front or back (a quarter
+    of the girth); one straddling it, a whole front or back."""
+    tx, ty, tz = gc_translation
+    if abs(tz) < 1e-3:
+        return None
+    xs = np.concatenate([e.polyline()[:, 0] for e in edges])
+    world_x = (-xs if mirrored else xs) + tx
+    straddles = world_x.min() < -0.02 and world_x.max() > 0.02
+    return Placement("torso", angle=90.0 if tz > 0 else -90.0, v0=float(ty * height_scale),
+                     u0=float(tx if mirrored else -tx), girth_share=0.5 if straddles else 0.25)
+
+
 def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = "garmentcode",
-                           file: str | None = None) -> GarmentCodeImport:
+                           file: str | None = None, wrap: bool = True) -> GarmentCodeImport:
     """Convert a parsed GarmentCode specification (see the module docstring).
 
     Args:
@@ -125,6 +142,9 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         body: the body the pattern will be placed on; the panels' translations are scaled from
             GarmentCode's body to it.  None keeps GarmentCode's translations.
         name: the pattern's name.
+        wrap: wrap unrotated front and back panels around the torso (as the library's are)
+            instead of holding them flat where GarmentCode puts them; rotated panels (sleeves)
+            keep GarmentCode's transform either way.
     """
     f = file or "<garmentcode>"
     try:
@@ -165,6 +185,10 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         transforms[pname] = matrix
         vertex_index[pname] = [tuple(int(x) for x in e["endpoints"]) for e in ps["edges"]]
         placement = Placement("rigid", matrix=tuple(tuple(float(x) for x in row) for row in matrix))
+        if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
+            placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
+                                                                               dtype=np.float64) * scale,
+                                        mirrored=area < 0, height_scale=sy) or placement
         try:
             result_panels.append(PatternPanel(pname, _label(pname, ps.get("label")), edges, placement=placement))
         except BoltInputError as err:
@@ -208,7 +232,7 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
     return GarmentCodeImport(out, mirrored, notes)
 
 
-def read_garmentcode(path, *, body: Body | None = None) -> GarmentCodeImport:
+def read_garmentcode(path, *, body: Body | None = None, wrap: bool = True) -> GarmentCodeImport:
     """Read a GarmentCode ``*_specification.json`` (see :func:`garmentcode_to_pattern`)."""
     path = Path(path)
     try:
@@ -218,4 +242,4 @@ def read_garmentcode(path, *, body: Body | None = None) -> GarmentCodeImport:
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise FileFormatError(f"not valid JSON: {err}", file=str(path), fix="give a GarmentCode specification") from err
     name = path.name.removesuffix(".json").removesuffix("_specification")
-    return garmentcode_to_pattern(spec, body=body, name=name, file=str(path))
+    return garmentcode_to_pattern(spec, body=body, name=name, file=str(path), wrap=wrap)

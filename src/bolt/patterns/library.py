@@ -116,7 +116,8 @@ def torso_block(body: Body, *, ease: float, hem_y: float, neck_depth_front: floa
 _SIDE_NAMES = {1: ["side"], 2: ["side-low", "side"], 3: ["side-low", "side-mid", "side"]}
 
 
-def torso_panel(name: str, block: TorsoBlock, *, front: bool, label: str, fabric=None, clearance: float = 0.0) -> PatternPanel:
+def torso_panel(name: str, block: TorsoBlock, *, front: bool, label: str, fabric=None,
+                clearance: float = 0.0) -> PatternPanel:
     """A front (u → the character's left) or back (u → the character's right) torso panel."""
     b = block
     plus = "L" if front else "R"
@@ -202,7 +203,8 @@ def band(name: str, label: str, bottom: list[tuple[str, float]], height: float, 
     for piece, length in bottom:
         edges.append(line(piece, (u, 0.0), (u + length, 0.0)))
         u += length
-    edges += [line("end.a", (total / 2, 0.0), (total / 2, height)), line("top", (total / 2, height), (-total / 2, height)),
+    edges += [line("end.a", (total / 2, 0.0), (total / 2, height)),
+              line("top", (total / 2, height), (-total / 2, height)),
               line("end.b", (-total / 2, height), (-total / 2, 0.0))]
     return PatternPanel(name, label, edges, grain_angle=0.0, fabric=fabric,
                         placement=Placement(part, angle=angle, v0=v0, clearance=clearance, girth_share=1.0))
@@ -281,7 +283,8 @@ def t_shirt(body: Body, *, ease: float = 0.10, length: float = 0.0, sleeve_lengt
     """T-shirt: front, back and short sleeves.  ``length`` lowers (or raises, < 0) the hem [m]."""
     hem = _y(body, "hips") + 0.02 - length
     block = torso_block(body, ease=ease, hem_y=hem)
-    panels = [torso_panel("front", block, front=True, label="front"), torso_panel("back", block, front=False, label="back")]
+    panels = [torso_panel("front", block, front=True, label="front"),
+              torso_panel("back", block, front=False, label="back")]
     seams = _torso_seams("front", "back", block)
     _add_sleeves(panels, seams, body, "front", "back", length=sleeve_length, ease=0.06, hem_ease=0.06)
     return Pattern("t-shirt", tuple(panels), tuple(seams), layer=0, fabric=FABRICS["cotton-jersey"],
@@ -368,14 +371,14 @@ def hi_vis_vest(body: Body, *, ease: float = 0.24, length: float = 0.0, strap_wi
             half = min(-lo[0], lo[1], -hi[0], hi[1]) - 0.015
             name = f"strap-{host.name}-{k}"
             edges = [line("bottom", (-half, 0.0), (half, 0.0)), line("end.a", (half, 0.0), (half, strap_width)),
-                     line("top", (half, strap_width), (-half, strap_width)), line("end.b", (-half, strap_width), (-half, 0.0))]
+                     line("top", (half, strap_width), (-half, strap_width)),
+                     line("end.b", (-half, strap_width), (-half, 0.0))]
             panels.append(PatternPanel(name, "strap", edges, grain_angle=0.0, fabric=tape,
                                        placement=Placement("on-panel", host=host.name, host_offset=(0.0, v, 0.0))))
-            seams.append(PatternSeam(SeamSide(name, "bottom"),
-                                     SeamSide(host.name, path=np.array([(-half, v), (half, v)])), name=f"{name}-bottom"))
-            seams.append(PatternSeam(SeamSide(name, "top"),
-                                     SeamSide(host.name, path=np.array([(half, v + strap_width), (-half, v + strap_width)])),
-                                     name=f"{name}-top"))
+            bottom = np.array([(-half, v), (half, v)])
+            top = np.array([(half, v + strap_width), (-half, v + strap_width)])
+            seams.append(PatternSeam(SeamSide(name, "bottom"), SeamSide(host.name, path=bottom), name=f"{name}-bottom"))
+            seams.append(PatternSeam(SeamSide(name, "top"), SeamSide(host.name, path=top), name=f"{name}-top"))
     # patch pockets below the lower strap, left and right of the front opening line
     w, h = pocket_size, pocket_size * 1.1
     v_top = v_pocket + h
