@@ -1,4 +1,19 @@
-"""Sewing patterns: representation, meshing, the garment library, placement, file formats."""
+"""Sewing patterns: representation, meshing, the garment library, placement, file formats.
+
+    from bolt.bodies import make_preset
+    from bolt.patterns import build_pattern, mesh_pattern, read_garmentcode, read_pattern
+
+    body = make_preset("female-average")
+    pattern = build_pattern("t-shirt", body, ease=0.12)        # or read_pattern(path),
+    #   read_garmentcode(path, body=body).pattern
+    garment, info = mesh_pattern(pattern, edge_length=0.015, body=body)
+
+``garment`` is a :class:`bolt.model.Garment`: panels laid out side by side in pattern space
+(metres), 3D positions placed around the body (nothing inside it), one ``Seam`` per pattern seam
+with exactly paired vertices (side a on an outline; side b on an outline or, for pieces sewn
+onto a face, inside the host panel).  ``info`` (:class:`MeshInfo`) maps panels and edges to
+vertex indices.  ``list_garments()`` lists the library for ``bolt sew --list``.
+"""
 
 from .garmentcode import GarmentCodeImport, garmentcode_to_pattern, read_garmentcode
 from .library import GARMENTS, build_pattern, garment_names, list_garments
