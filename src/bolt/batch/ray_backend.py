@@ -1,0 +1,108 @@
+"""The Ray backend: the same attempts as Ray tasks on a cluster (``bolt batch MANIFEST --ray ADDRESS``).
+
+Each attempt is one task running :func:`bolt.batch.worker.execute`, asking for one GPU when the
+cluster has GPUs (one CPU otherwise).  Ray's own task retries are off (``max_retries=0``): the
+driver's :class:`~bolt.batch.store.RetryPolicy` decides, the same as locally.  At the timeout
+the task is cancelled with ``force=True`` (Ray kills its worker process).  The driver keeps at
+most ``slots`` tasks in flight (the cluster's GPUs, or CPUs), so a task's clock starts when it
+can start rather than while it queues.
+
+The output root must be on a filesystem every node shares with the driver (NFS, Lustre, or a
+single machine): workers write the job folders, the driver writes the status files.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+
+def _ray_execute(task: dict) -> dict:
+    from .worker import execute, single_thread_env
+
+    single_thread_env()
+    return execute(task)
+
+
+class RayExecutor:
+    """Run attempts as tasks on the Ray cluster at ``address``.
+
+    Args:
+        address: the cluster (``host:port`` of the head's GCS, or ``"auto"``); None starts a
+            local Ray instance.
+        slots: tasks in flight at once; None = the cluster's GPUs if it has any, else its CPUs.
+    """
+
+    name = "ray"
+
+    def __init__(self, address: str | None, *, slots: int | None = None) -> None:
+        import ray
+
+        from ..model import BoltInputError
+
+        self._ray = ray
+        if not ray.is_initialized():
+            try:
+                ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+            except (ConnectionError, RuntimeError, ValueError) as err:
+                raise BoltInputError(f"cannot connect to the Ray cluster at {address!r}: {err}", element="--ray",
+                                     fix="start it with `ray start --head` and give its address (host:port)") from err
+        resources = ray.cluster_resources()
+        self.gpus = int(resources.get("GPU", 0))
+        self.cpus = int(resources.get("CPU", 1))
+        per_task = {"num_gpus": 1, "num_cpus": 1} if self.gpus else {"num_cpus": 1}
+        self.slots = max(1, int(slots or self.gpus or self.cpus))
+        self._remote = ray.remote(_ray_execute).options(max_retries=0, retry_exceptions=False, **per_task)
+        self._inflight: dict = {}  # ObjectRef -> (job_id, deadline, timeout)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def submit(self, task: dict, timeout: float | None = None) -> None:
+        ref = self._remote.remote(task)
+        deadline = None if timeout is None else time.monotonic() + float(timeout)
+        self._inflight[ref] = (task["job_id"], deadline, timeout)
+
+    def poll(self, wait: float = 0.2) -> list[dict]:
+        """Finished attempts (done, error, crash, timeout); waits up to ``wait`` seconds for one."""
+        ray = self._ray
+        if not self._inflight:
+            return []
+        now = time.monotonic()
+        deadlines = [d for _, d, _ in self._inflight.values() if d is not None]
+        wait = max(0.0, min([wait] + [d - now for d in deadlines]))
+        refs = list(self._inflight)
+        ready, rest = ray.wait(refs, num_returns=1, timeout=wait)
+        if ready and rest:
+            more, _ = ray.wait(rest, num_returns=len(rest), timeout=0)
+            ready += more
+        events = []
+        for ref in ready:
+            job_id, _, _ = self._inflight.pop(ref)
+            try:
+                event = {"job_id": job_id, **ray.get(ref)}
+            except ray.exceptions.RayTaskError as err:  # execute() catches the job's errors: this is Ray's
+                event = {"job_id": job_id, "outcome": "error", "error": f"{type(err).__name__}: {err}"}
+            except ray.exceptions.RayError as err:  # worker or node died, object lost
+                event = {"job_id": job_id, "outcome": "crash",
+                         "error": f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}"}
+            events.append(event)
+        now = time.monotonic()
+        for ref, (job_id, deadline, timeout) in list(self._inflight.items()):
+            if deadline is not None and now >= deadline:
+                ray.cancel(ref, force=True)
+                del self._inflight[ref]
+                events.append({"job_id": job_id, "outcome": "timeout",
+                               "error": f"timed out: still running after {timeout:g} s, Ray task cancelled (killed)"})
+        return events
+
+    def close(self) -> None:
+        """Cancel what is still in flight and disconnect from the cluster."""
+        for ref in list(self._inflight):
+            self._ray.cancel(ref, force=True)
+        self._inflight = {}
+        if self._ray.is_initialized():
+            self._ray.shutdown()
