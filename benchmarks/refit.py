@@ -79,9 +79,10 @@ def main() -> None:
     import warp as wp
 
     wp.config.log_level = logging.WARNING
+    from tests.refit.refit_garments import body_tube, bulge
+
     from bolt.transfer import RefitConfig, refit_pattern
     from bolt.transfer.refit import pattern_quality
-    from tests.refit.refit_garments import body_tube, bulge
 
     print(f"device {wp.get_device(args.device)}, median of {args.repeat} runs after a warm-up")
     warm = garment_with(500)

@@ -71,14 +71,14 @@ def main() -> None:
     args = ap.parse_args()
 
     import warp as wp
+    from tests.conftest import tube_garment
+    from tests.rig.arm_sleeves import PINCH, arm_frame, arm_sleeve, descendants
 
     from bolt.bodies import make_preset
     from bolt.render import View, render, save_png
     from bolt.rig import ARMS_DOWN, WALK, RigConfig, posed_report, transfer_weights
     from bolt.rig.pictures import captioned, heat_meshes
     from bolt.rig.pose import rebind
-    from tests.conftest import tube_garment
-    from tests.rig.arm_sleeves import PINCH, arm_frame, arm_sleeve, descendants
 
     wp.config.log_level = 30
     args.out.mkdir(parents=True, exist_ok=True)

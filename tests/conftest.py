@@ -15,7 +15,7 @@ def grid_panel(width: float, height: float, nu: int, nv: int):
     """
     us, vs = np.linspace(0, width, nu), np.linspace(0, height, nv)
     uv = np.array([(u, v) for v in vs for u in us])
-    idx = lambda i, j: j * nu + i  # noqa: E731
+    idx = lambda i, j: j * nu + i
     tris = []
     for j in range(nv - 1):
         for i in range(nu - 1):

@@ -10,6 +10,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from tests.conftest import tube_garment
 
 from bolt.cli import EXIT_INPUT, main
 from bolt.io import load_asset, write_body_glb, write_body_obj, write_garment, write_garment_obj
@@ -25,7 +26,6 @@ from bolt.model import (
     SeamError,
     UnitsError,
 )
-from tests.conftest import tube_garment
 
 TETRA = "v 0 0 0\nv 0.5 0 0\nv 0 1.7 0\nv 0 0 0.5\n"
 TETRA_F = "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"

@@ -93,7 +93,8 @@ def body(preset, list_, out, phenotype, local_change, influences, png):
         raise click.UsageError("give --out FILE.glb (or --list)")
     if out.suffix.lower() not in (".glb", ".obj"):
         raise click.UsageError("--out must end in .glb or .obj")
-    from .bodies import make_body, preset as get_preset
+    from .bodies import make_body
+    from .bodies import preset as get_preset
     from .io import write_body_glb, write_body_obj
 
     pheno = _parse_pairs(phenotype, "--phenotype")
@@ -179,7 +180,13 @@ def info(file, as_json, png):
               help="Output: .bolt.json or .obj for a garment; .obj (or .glb for a rigged body) for a body.")
 def convert(file, out):
     """Validate FILE and write it in another format (nothing is written if FILE is bad)."""
-    from .io import load_asset, write_body_glb, write_body_obj, write_garment, write_garment_obj
+    from .io import (
+        load_asset,
+        write_body_glb,
+        write_body_obj,
+        write_garment,
+        write_garment_obj,
+    )
     from .model import Body
 
     asset = load_asset(file)
@@ -213,7 +220,8 @@ def demo(out, presets):
     """
     from tqdm import tqdm
 
-    from .bodies import make_preset, preset as get_preset
+    from .bodies import make_preset
+    from .bodies import preset as get_preset
     from .io import write_body_glb, write_text_atomic
     from .render import render_bodies_side_by_side, save_png
 

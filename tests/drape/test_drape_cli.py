@@ -3,10 +3,10 @@
 import json
 
 from click.testing import CliRunner
+from tests.conftest import torso_tube
 
 from bolt.cli import main
 from bolt.io import write_garment
-from tests.conftest import torso_tube
 
 
 def test_drape_command_writes_garments_pictures_and_report(tmp_path, female_body):

@@ -6,12 +6,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trimesh
+from tests.conftest import tube_garment
 
 from bolt.drape import ClothConfig, CollisionField, FieldConfig
 from bolt.drape.draper import DrapeConfig, drape, layer_order
 from bolt.metrics import mesh_intersections
 from bolt.model import BoltInputError
-from tests.conftest import tube_garment
 
 
 def horizontal(g, y_axis=0.5):

@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
-
-from bolt.drape import ClothConfig, ClothSolver, CollisionField, FieldConfig, simulate
-from bolt.drape.sewing import SewConfig, seam_pair_gaps, sew
-from bolt.metrics import mesh_intersections, self_intersections
-from bolt.model import FABRICS, BoltInputError, Fabric, Garment, Panel, Seam
 from tests.conftest import box_corner_garment, grid_panel, tube_garment
+
+from bolt.drape import ClothConfig, ClothSolver, CollisionField, simulate
+from bolt.drape.sewing import SewConfig, seam_pair_gaps, sew
+from bolt.metrics import self_intersections
+from bolt.model import FABRICS, BoltInputError, Fabric, Garment, Panel, Seam
 
 FAST = ClothConfig(max_steps=120)
 

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from tests.validators import assert_gltf_clean
 
 from bolt.io import read_body_glb, read_glb, write_body_glb
 from bolt.model import FileFormatError
-from tests.validators import assert_gltf_clean
 
 
 def dense_weights(body):
@@ -69,9 +69,10 @@ def test_non_glb_is_rejected(tmp_path):
 
 @pytest.fixture(scope="module")
 def outfit(female_body):
-    from bolt.rig import transfer_weights
     from tests.conftest import tube_garment
     from tests.rig.arm_sleeves import arm_sleeve
+
+    from bolt.rig import transfer_weights
 
     garments = [tube_garment(radius=0.19, height=0.3, nu=17, nv=9, y0=1.0, name="top"),
                 arm_sleeve(female_body, 0.02, start=0.3, end=0.9, name="sleeve", layer=1)]

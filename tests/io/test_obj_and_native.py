@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from tests.conftest import box_corner_garment
 
 from bolt.io import (
     load_asset,
@@ -15,7 +16,6 @@ from bolt.io import (
     write_garment_obj,
 )
 from bolt.model import FileFormatError, NonFiniteError, PatternError
-from tests.conftest import box_corner_garment
 
 
 def assert_same_garment(a, b):

@@ -14,9 +14,10 @@ from bolt.model import FileFormatError
 
 @pytest.fixture(scope="module")
 def character(female_body):
-    from bolt.rig import transfer_weights
     from tests.conftest import tube_garment
     from tests.rig.arm_sleeves import arm_sleeve
+
+    from bolt.rig import transfer_weights
 
     garments = [tube_garment(radius=0.19, height=0.3, nu=17, nv=9, y0=1.0, name="top"),
                 arm_sleeve(female_body, 0.02, start=0.3, end=0.9, name="sleeve", layer=1)]

@@ -5,9 +5,9 @@ import igl.predicates
 import numpy as np
 import pytest
 import trimesh
+from tests.conftest import tube_garment
 
 from bolt.metrics import body_penetration, mesh_intersections, self_intersections
-from tests.conftest import tube_garment
 
 
 def igl_pairs(found, *, coplanar_ok=False):

@@ -4,9 +4,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from tests.conftest import box_corner_garment
 
 from bolt.model import FABRICS, Fabric, Panel, PatternError, Seam, SeamError, UnitsError
-from tests.conftest import box_corner_garment
 
 
 def replace(g, **kw):

@@ -13,8 +13,8 @@ from bolt.model import (
     NonFiniteError,
     NonManifoldError,
     UnitsError,
+    mesh,
 )
-from bolt.model import mesh
 
 TETRA = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
 TETRA_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])

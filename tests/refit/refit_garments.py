@@ -116,7 +116,6 @@ def body_tube(source_body, target_body, vertex_count: int = 5000, *, y_lo=0.86, 
     """
     from scipy.ndimage import gaussian_filter, map_coordinates
     from scipy.spatial import cKDTree
-
     from tests.conftest import tube_garment
 
     bv = source_body.vertices

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from tests.refit.refit_garments import body_tube
 
 from bolt.transfer import refit_pattern
-from tests.refit.refit_garments import body_tube
 
 
 def test_torso_tube_refit_from_average_to_obese_body(female_body, obese_body):

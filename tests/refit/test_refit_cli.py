@@ -7,11 +7,11 @@ import json
 import ezdxf
 import numpy as np
 from click.testing import CliRunner
+from tests.conftest import tube_garment
+from tests.refit.refit_garments import bulge
 
 from bolt.io import read_garment, write_garment
 from bolt.transfer.refit_cli import command
-from tests.conftest import tube_garment
-from tests.refit.refit_garments import bulge
 
 
 def test_refit_command_writes_the_refit_garment_and_patterns(tmp_path):

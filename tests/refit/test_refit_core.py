@@ -7,12 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 import scipy.linalg
+from tests.conftest import box_corner_garment, grid_panel, tube_garment
+from tests.refit.refit_garments import arched_tube_garment, bulge, pocket_garment
 
 from bolt.model import FABRICS, Garment, Panel
 from bolt.transfer import RefitConfig, refit_pattern
 from bolt.transfer.refit import PatternRefitter, cotan_laplacian, signed_areas
-from tests.conftest import box_corner_garment, grid_panel, tube_garment
-from tests.refit.refit_garments import arched_tube_garment, bulge, pocket_garment
 
 QUADRATIC_ONLY = RefitConfig(edge_weight=0.0, tidy_up=False)
 

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from tests.conftest import tube_garment
 
 from bolt.model import (
     BoltInputError,
@@ -17,7 +18,6 @@ from bolt.model import (
 )
 from bolt.transfer import RefitConfig, refit_pattern
 from bolt.transfer.refit import check_same_garment
-from tests.conftest import tube_garment
 
 
 @pytest.fixture

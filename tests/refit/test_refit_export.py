@@ -9,6 +9,7 @@ import ezdxf
 import numpy as np
 import pytest
 from PIL import Image
+from tests.refit.refit_garments import arched_tube_garment, bulge
 
 from bolt.io.pattern_export import (
     loop_area,
@@ -20,7 +21,6 @@ from bolt.io.pattern_export import (
     write_pattern_svg,
 )
 from bolt.transfer import refit_pattern
-from tests.refit.refit_garments import arched_tube_garment, bulge
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -122,8 +122,9 @@ def test_pocket_placement_line_is_exported_as_an_internal_line(tmp_path):
 
 
 def test_panel_with_a_hole_exports_the_hole_as_an_internal_cut_out(tmp_path):
-    from bolt.model import FABRICS, Garment, Panel
     from tests.conftest import grid_panel
+
+    from bolt.model import FABRICS, Garment, Panel
 
     uv, tris, idx = grid_panel(0.3, 0.3, 7, 7)
     centre = {idx(i, j) for i in (3,) for j in (3,)}

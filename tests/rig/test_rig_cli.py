@@ -4,12 +4,12 @@ import json
 
 import pytest
 from click.testing import CliRunner
+from tests.rig.arm_sleeves import arm_sleeve
+from tests.validators import assert_gltf_clean
 
 from bolt.io import write_body_glb, write_body_obj, write_garment, write_garment_obj
 from bolt.io.usd import usd_compliance_problems
 from bolt.rig.cli import command
-from tests.rig.arm_sleeves import arm_sleeve
-from tests.validators import assert_gltf_clean
 
 
 @pytest.fixture(scope="module")

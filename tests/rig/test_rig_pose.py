@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from tests.rig.arm_sleeves import PINCH, arm_sleeve
 
 from bolt.model import Skeleton
 from bolt.rig import (
@@ -21,7 +22,6 @@ from bolt.rig.pose import (
     skin_points,
     skinning_matrices,
 )
-from tests.rig.arm_sleeves import PINCH, arm_sleeve
 
 
 @pytest.fixture(scope="module")

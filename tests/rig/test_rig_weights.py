@@ -4,6 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from tests.conftest import grid_panel, tube_garment
+from tests.rig.arm_sleeves import PINCH, arm_frame, arm_sleeve, descendants
 
 from bolt.model import (
     FABRICS,
@@ -22,8 +24,6 @@ from bolt.rig.weights import (
     GarmentGraph,
     _inpaint,
 )
-from tests.conftest import grid_panel, tube_garment
-from tests.rig.arm_sleeves import PINCH, arm_frame, arm_sleeve, descendants
 
 
 @pytest.fixture(scope="module")

@@ -40,8 +40,8 @@ def anny_model():
     Anny itself caches the expensive construction on disk (``~/.cache/anny``, or
     ``ANNY_CACHE_DIR``), so only the first process on a machine pays about a minute.
     """
-    import torch  # noqa: F401  (Anny needs it; imported here so `import bolt` stays light)
     import anny
+    import torch  # noqa: F401  (Anny needs it; imported here so `import bolt` stays light)
 
     return anny.Anny(local_changes="default")
 

@@ -4,4 +4,4 @@ progressive layered draper (Algorithm 1)."""
 from .field import CollisionField, FieldConfig
 from .solver import ClothConfig, ClothSolver, SimulationResult, simulate
 
-__all__ = ["CollisionField", "FieldConfig", "ClothConfig", "ClothSolver", "SimulationResult", "simulate"]
+__all__ = ["ClothConfig", "ClothSolver", "CollisionField", "FieldConfig", "SimulationResult", "simulate"]

@@ -42,7 +42,7 @@ class FieldConfig:
     accuracy: float = 2.0
 
 
-def outward_faces(vertices: np.ndarray, faces: np.ndarray, face_group: np.ndarray, reference: "CollisionField") -> np.ndarray:
+def outward_faces(vertices: np.ndarray, faces: np.ndarray, face_group: np.ndarray, reference: CollisionField) -> np.ndarray:
     """``faces`` with every group (panel) turned to face away from ``reference`` (the body).
 
     The winding number of an open garment is +1 inside only if its faces point outwards; a
@@ -96,7 +96,7 @@ class CollisionField:
     def layers(self) -> int:
         return len(self._meshes)
 
-    def union(self, other: "CollisionField") -> "CollisionField":
+    def union(self, other: CollisionField) -> CollisionField:
         """A field over this field's colliders and ``other``'s (meshes are shared, not copied)."""
         out = CollisionField.__new__(CollisionField)
         out.config = self.config

@@ -274,7 +274,7 @@ class ClothSolver:
         tp = g.triangle_panel
         k_stretch = np.array([[f.stretch_warp, f.stretch_weft, f.stretch_shear] for f in fabrics])[tp]
         k_bend = np.array([[f.bend_warp, f.bend_weft, f.bend_shear] for f in fabrics])[tp]
-        per_vertex = lambda values, reduce: _per_vertex(tri, np.array(values)[tp], V, reduce)  # noqa: E731
+        per_vertex = lambda values, reduce: _per_vertex(tri, np.array(values)[tp], V, reduce)
         vertex_area = _per_vertex(tri, rest_area / 3, V, np.add)
         mass = _per_vertex(tri, rest_area * np.array([f.density for f in fabrics])[tp] / 3, V, np.add)
         thickness = per_vertex([f.thickness for f in fabrics], np.maximum)
@@ -328,13 +328,13 @@ class ClothSolver:
         self._indptr = np.searchsorted(rows, np.arange(N + 1)).astype(np.int32)
         self._indices = cols.astype(np.int32)
         self._block_rows, self._block_cols = rows, cols
-        slot = lambda k: np.where(k >= 0, np.searchsorted(pattern, np.maximum(k, 0)), -1).astype(np.int32)  # noqa: E731
+        slot = lambda k: np.where(k >= 0, np.searchsorted(pattern, np.maximum(k, 0)), -1).astype(np.int32)
         pin_block = (pinned_node[rows] | pinned_node[cols]).astype(np.int32)
         pin_block[(rows == cols) & (pinned_node[rows] != 0)] = 2
         self.nnz_blocks = len(pattern)
 
         d = self.device
-        arr = lambda a, dt: wp.array(np.ascontiguousarray(a), dtype=dt, device=d)  # noqa: E731
+        arr = lambda a, dt: wp.array(np.ascontiguousarray(a), dtype=dt, device=d)
         cl = kernels.Cloth()
         cl.tri = arr(tri.astype(np.int32), wp.vec3i)
         cl.dm = arr(dm_inv.astype(np.float32), wp.mat22)
