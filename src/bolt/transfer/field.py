@@ -435,8 +435,8 @@ def _solve_field(body, faces, displacement, points, config: TransferConfig, devi
     u = wp.zeros(node_count, dtype=wp.vec3d, device=device)
     jac = jacobian(u)
     e = energy(u, jac)
-    cg_iterations, changes, energies, compressed, iterations = [], [], [e], 0, 0
-    for iterations in range(1, config.fixed_point_iterations + 1):
+    cg_iterations, changes, energies, compressed = [], [], [e], 0
+    for _ in range(config.fixed_point_iterations):
         rhs = wp.clone(rhs_bc)
         if config.compression:
             if config.unilateral:
@@ -481,9 +481,10 @@ def _solve_field(body, faces, displacement, points, config: TransferConfig, devi
     u_body = _evaluate(u_field, domain, body, device)
     timer.lap("interpolate")
     stats = {"band_outside": band_out, "band_inside": band_in, "cell_count": int(cell_count),
-                 "boundary_cell_count": int(boundary.sum()), "dof_count": 3 * int(node_count),
-                 "fixed_point_iterations": iterations, "fixed_point_changes": tuple(changes), "energies": tuple(energies),
-                 "cg_iterations": tuple(cg_iterations), "compressed_cells": compressed, "seconds": timer.seconds}
+             "boundary_cell_count": int(boundary.sum()), "dof_count": 3 * int(node_count),
+             "fixed_point_iterations": len(cg_iterations), "fixed_point_changes": tuple(changes),
+             "energies": tuple(energies), "cg_iterations": tuple(cg_iterations), "compressed_cells": compressed,
+             "seconds": timer.seconds}
     return u_points, u_body, stats
 
 
