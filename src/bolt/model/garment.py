@@ -65,14 +65,19 @@ class Fabric:
             )
 
 
-#: A few common fabrics (orders of magnitude from Marvelous-Designer-style measurements).
+#: Fabric presets.  Where each number comes from is in docs/fabrics.md: stretch and shear from
+#: the initial slopes of KES-F tensile and shear curves, bending from KES-F bending rigidity B,
+#: typical of each fabric class (not measurements of one specific cloth).
 FABRICS = {
     f.name: f
     for f in (
         Fabric("cotton-jersey", 800.0, 500.0, 60.0, 2e-6, 1.5e-6, 1e-6, 0.16, 0.0008, 0.35),
         Fabric("cotton-poplin", 3000.0, 2200.0, 150.0, 6e-6, 5e-6, 3e-6, 0.12, 0.0005, 0.3),
         Fabric("denim", 9000.0, 6000.0, 400.0, 3e-5, 2.5e-5, 1.5e-5, 0.40, 0.0012, 0.4),
+        Fabric("silk", 4000.0, 3000.0, 25.0, 2e-6, 1.5e-6, 1e-6, 0.06, 0.0002, 0.2),
+        Fabric("wool-coat", 6000.0, 5000.0, 100.0, 5e-5, 4e-5, 2e-5, 0.50, 0.0020, 0.45),
         Fabric("polyester", 2500.0, 2500.0, 120.0, 4e-6, 4e-6, 2e-6, 0.10, 0.0004, 0.25),
+        Fabric("spandex", 300.0, 250.0, 30.0, 1e-6, 1e-6, 5e-7, 0.20, 0.0006, 0.5),
         Fabric("fleece", 600.0, 500.0, 50.0, 1e-5, 1e-5, 6e-6, 0.30, 0.0025, 0.45),
         Fabric("reflective-tape", 20000.0, 20000.0, 2000.0, 4e-5, 4e-5, 2e-5, 0.25, 0.0006, 0.3),
     )
