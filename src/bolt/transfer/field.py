@@ -156,8 +156,9 @@ class FieldSolve:
             condition, scalar displacement unknowns.
         fixed_point_iterations: fixed-point iterations of eq. (2) done.
         fixed_point_changes: largest change of the field [m] at each fixed-point iteration.
-        energies: the discrete energy before the first and after each fixed-point iteration
-            (non-increasing: each step is halved until it does not increase).
+        energies: the discrete energy before the first and after each accepted fixed-point
+            step (non-increasing: a step is halved, down to 1/16, until the energy does not
+            increase; the iterations stop when no such step is found).
         cg_iterations: CG iterations of each fixed-point iteration.
         compressed_cells: cells with det(∇u + I) < 1 at the last linearization.
         seconds: wall time per stage [s] (grid, assemble, preconditioner, solve, interpolate).
@@ -465,13 +466,16 @@ def _solve_field(body, faces, displacement, points, config: TransferConfig, devi
             u_try = wp.array(u.numpy() + step * step_dir, dtype=wp.vec3d, device=device)
             jac_try = jacobian(u_try)
             e_try = energy(u_try, jac_try)
-            if e_try <= e or step <= 0.125:
+            if e_try <= e or step <= 1.0 / 16.0:
                 break
             step *= 0.5
+        timer.lap("solve")
+        if e_try > e:  # no step lowers the energy: the linearization has nothing more to give
+            changes.append(0.0)
+            break
         u, jac, e = u_try, jac_try, e_try
         changes.append(step * float(np.abs(step_dir).max()))
         energies.append(e)
-        timer.lap("solve")
         if changes[-1] <= config.fixed_point_tol:
             break
 
