@@ -80,7 +80,10 @@ def test_circle_curvature_becomes_an_arc_of_the_given_radius():
 def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, wrap, female_body):
     result = read_garmentcode(DATA / f"{name}_specification.json", body=female_body, wrap=wrap)
     parts = {p.placement.part for p in result.pattern.panels}
-    assert parts == ({"torso", "rigid"} if wrap and name == "shirt_mean" else {"torso"} if wrap else {"rigid"})
+    if not wrap:
+        assert parts == {"rigid"}
+    else:
+        assert parts == ({"torso", "arm.L", "arm.R"} if name == "shirt_mean" else {"torso"})
     garment, _ = mesh_pattern(result.pattern, edge_length=0.025, body=female_body)
     assert len(garment.seams) == SAMPLES[name][1]
     assert all(len(s.side_a) == len(s.side_b) for s in garment.seams)
@@ -95,14 +98,31 @@ def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, wr
         assert straight <= crossed + 1e-9
 
 
-def test_wrapped_torso_panels_bring_their_seams_closer_than_flat_ones(female_body):
+@pytest.mark.parametrize("name", SAMPLES)
+def test_wrapped_panels_bring_their_seams_closer_than_flat_ones(name, female_body):
     gaps = {}
     for wrap in (True, False):
-        pattern = read_garmentcode(DATA / "dress_pencil_specification.json", body=female_body, wrap=wrap).pattern
+        pattern = read_garmentcode(DATA / f"{name}_specification.json", body=female_body, wrap=wrap).pattern
         garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
         gaps[wrap] = max(np.linalg.norm(garment.vertices[s.side_a] - garment.vertices[s.side_b], axis=1).max()
                          for s in garment.seams)
     assert gaps[True] < 0.2 < gaps[False]
+
+
+def test_a_turned_sleeve_keeps_its_shape_and_its_stitch_lengths():
+    from bolt.bodies import make_preset
+
+    body = make_preset("female-average")
+    flat = read_garmentcode(DATA / "shirt_mean_specification.json").pattern
+    turned = read_garmentcode(DATA / "shirt_mean_specification.json", body=body).pattern
+    for name in ("left_sleeve_f", "left_sleeve_b", "right_sleeve_f", "right_sleeve_b"):
+        a, b = flat.panel(name), turned.panel(name)
+        assert b.placement.part == f"arm.{name[0].upper()}"
+        assert b.area == pytest.approx(a.area, rel=1e-12)
+        assert [e.length for e in b.edges] == pytest.approx([e.length for e in a.edges], rel=1e-12)
+        # +v runs up the arm: the cap (sewn to the torso) is at the top of the turned panel
+        cap = max(b.edges, key=lambda e: e.polyline()[:, 1].mean())
+        assert any(s.a.panel == name and s.a.edge == cap.name and "torso" in s.b.panel for s in turned.seams)
 
 
 def test_dress_darts_and_gathered_stitches_are_reported():

@@ -133,6 +133,52 @@ def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height_sca
                      u0=float(tx if mirrored else -tx), girth_share=0.5 if straddles else 0.25)
 
 
+def _quarter_turn(k: int) -> np.ndarray:
+    c, s = np.round(np.cos(k * np.pi / 2)), np.round(np.sin(k * np.pi / 2))
+    return np.array([[c, -s], [s, c]])
+
+
+def _sleeve_placement(edges, matrix, body: Body):
+    """A tube around the nearer arm for a sleeve panel: its 2D frame is turned by a multiple of
+    90° so that +v runs up the arm toward the shoulder (GarmentCode draws sleeves lengthwise
+    along u), its cap end 2 cm down the arm from the shoulder joint as the library's sleeves.
+
+    Returns (turned edges, placement, quarter turns, 2D shift), or None when no turn lines up
+    with the arm.
+    """
+    from .placement import limb_proximal_length
+
+    a = matrix[:3, :3]
+    centre = np.concatenate([e.polyline() for e in edges]).mean(axis=0)
+    world = a @ np.array([*centre, 0.0]) + matrix[:3, 3]
+    side = "L" if world[0] > 0 else "R"
+    lm = body.landmarks
+    if f"shoulder.{side}" not in lm or f"elbow.{side}" not in lm:
+        return None
+    up_arm = lm[f"shoulder.{side}"] - lm[f"elbow.{side}"]
+    up_arm = up_arm / np.linalg.norm(up_arm)
+    best, best_dot = None, 0.7
+    for k in range(4):
+        # pattern frame turned by k quarter turns: old = R(-k) new, so new +v is old R(-k) e_v
+        v_old = _quarter_turn(-k) @ np.array([0.0, 1.0])
+        d = a @ np.array([*v_old, 0.0])
+        dot = float(d @ up_arm / np.linalg.norm(d))
+        if dot > best_dot:
+            best, best_dot = k, dot
+    if best is None:
+        return None
+    r = _quarter_turn(best)
+    turned = [e.transformed(r, np.zeros(2)) for e in edges]
+    pts = np.concatenate([e.polyline() for e in turned])
+    shift = np.array([-0.5 * (pts[:, 0].min() + pts[:, 0].max()), -pts[:, 1].min()])
+    turned = [e.transformed(np.eye(2), shift) for e in turned]
+    length = float(pts[:, 1].max() - pts[:, 1].min())
+    front = (a @ np.array([0.0, 0.0, 1.0]) * np.sign(np.linalg.det(a)))[2] > 0
+    part = f"arm.{side}"
+    v0 = limb_proximal_length(body, part) - length - 0.02
+    return turned, Placement(part, angle=90.0 if front else -90.0, v0=v0), best, shift
+
+
 def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = "garmentcode",
                            file: str | None = None, wrap: bool = True) -> GarmentCodeImport:
     """Convert a parsed GarmentCode specification (see the module docstring).
@@ -185,12 +231,25 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         transforms[pname] = matrix
         vertex_index[pname] = [tuple(int(x) for x in e["endpoints"]) for e in ps["edges"]]
         placement = Placement("rigid", matrix=tuple(tuple(float(x) for x in row) for row in matrix))
+        grain = np.pi / 2
         if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
             placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
                                                                                dtype=np.float64) * scale,
                                         mirrored=area < 0, height_scale=sy) or placement
+        elif wrap and body is not None and _label(pname, ps.get("label")) == "sleeve":
+            sleeve = _sleeve_placement(edges, matrix, body)
+            if sleeve is not None:
+                edges, placement, quarter_turns, shift = sleeve
+                # the panel's 2D frame turned by quarter_turns × 90° and shifted (new = R old +
+                # shift): the 3D panel is unchanged, old = Rᵀ (new − shift)
+                back = np.eye(4)
+                back[:2, :2] = _quarter_turn(quarter_turns).T
+                back[:2, 3] = -_quarter_turn(quarter_turns).T @ shift
+                transforms[pname] = matrix @ back
+                grain += quarter_turns * np.pi / 2
         try:
-            result_panels.append(PatternPanel(pname, _label(pname, ps.get("label")), edges, placement=placement))
+            result_panels.append(PatternPanel(pname, _label(pname, ps.get("label")), edges, grain_angle=grain,
+                                              placement=placement))
         except BoltInputError as err:
             raise err.with_file(f) from None
     by_name = {p.name: p for p in result_panels}
