@@ -18,12 +18,15 @@ anything, so a test can count executions and find a worker's pid.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
-from bolt.batch import Job
+from bolt.batch import DONE, QUARANTINED, Job
 from bolt.model import BoltInputError
 
 TARGET = "tests.batch.batch_faults:fault_job"
@@ -66,3 +69,73 @@ def attempts(marks: Path, job_id: str) -> list[int]:
     """The pids of every attempt of ``job_id`` so far, in order."""
     path = marks / f"{job_id}.attempts"
     return [int(p) for p in path.read_text().split()] if path.exists() else []
+
+
+def alive(pid: int) -> bool:
+    """True if process ``pid`` runs (a zombie waiting for its reaper does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+
+
+def wait_dead(pids, seconds: float = 5.0) -> list[int]:
+    """The pids still alive after up to ``seconds``."""
+    deadline = time.monotonic() + seconds
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return [p for p in pids if alive(p)]
+
+
+def assert_nothing_lost(root: Path, census: dict, statuses: dict) -> None:
+    """outputs + quarantined = inputs; no temporaries; every output complete; no output for quarantined."""
+    assert census["ok"], census
+    assert census["done"] + census["quarantined"] == census["inputs"]
+    assert sorted(p.name for p in (root / "jobs").iterdir()) == sorted(
+        i for i, s in statuses.items() if s.state == DONE)
+    for job_id, st in statuses.items():
+        folder = root / "jobs" / job_id
+        if st.state == DONE:
+            assert sorted(os.listdir(folder)) == ["out.txt"]  # the attempt's partial file never shows
+            assert (folder / "out.txt").read_text() == f"{job_id}\n"
+        else:
+            assert st.state == QUARANTINED and st.reason and not folder.exists()
+
+
+def fault_manifest(tmp_path, names, **settings) -> Path:
+    """A manifest of fault jobs (one per name) writing to out/ beside it."""
+    bodies = "\n".join(f"  - {{name: {n}, phenotype: {{}}}}" for n in names)
+    settings = json.dumps({"marks": str(tmp_path / "marks"), **settings})
+    (tmp_path / "marks").mkdir(exist_ok=True)
+    path = tmp_path / "manifest.yaml"
+    path.write_text(f"job: tests.batch.batch_faults:fault_job\noutput: out\ntimeout: 20\nworkers: 2\n"
+                    f"settings: {settings}\nbodies:\n{bodies}\n")
+    return path
+
+
+def done_jobs(root: Path) -> set[str]:
+    """Ids of the jobs whose status file says done."""
+    status = root / "status"
+    files = status.glob("*.json") if status.exists() else []
+    return {p.stem for p in files if json.loads(p.read_text())["state"] == DONE}
+
+
+def kill_driver_mid_batch(manifest: Path, *args: str, after_done: int = 2, env=None) -> set[str]:
+    """Start ``bolt batch MANIFEST ARGS`` as a process, SIGKILL it once ``after_done`` jobs are done.
+
+    Returns the ids of the jobs done when it died.
+    """
+    repo = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": str(repo), **(env or {})}
+    driver = subprocess.Popen([sys.executable, "-c", "from bolt.batch.cli import command; command()",
+                               str(manifest), "--no-progress", *args], env=env, cwd=manifest.parent,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    root = manifest.parent / "out"
+    deadline = time.monotonic() + 90
+    try:
+        while time.monotonic() < deadline and len(done_jobs(root)) < after_done and driver.poll() is None:
+            time.sleep(0.05)
+    finally:
+        driver.kill()
+        driver.wait()
+    return done_jobs(root)

@@ -3,17 +3,22 @@
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from tests.batch.batch_faults import (
+    assert_nothing_lost,
+    attempts,
+    fault_jobs,
+    fault_manifest,
+    kill_driver_mid_batch,
+    wait_dead,
+)
 
 from bolt.batch import DONE, QUARANTINED, JobStore, LocalExecutor, RetryPolicy, run_batch, write_report
 from bolt.batch.cli import command
-from tests.batch.batch_faults import attempts, fault_jobs
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -22,37 +27,6 @@ def run_local(jobs, root, *, workers=2, timeout=None, policy=RetryPolicy()):
     with JobStore(root, policy) as store, LocalExecutor(workers) as pool:
         run_batch(jobs, store, pool, timeout=timeout, poll_seconds=0.05)
         return store.census(jobs), {j.job_id: store.status(j.job_id) for j in jobs}
-
-
-def alive(pid: int) -> bool:
-    """True if process ``pid`` runs (a zombie waiting for its reaper does not)."""
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-
-
-def wait_dead(pids, seconds: float = 5.0) -> list[int]:
-    """The pids still alive after up to ``seconds``."""
-    deadline = time.monotonic() + seconds
-    while any(alive(p) for p in pids) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    return [p for p in pids if alive(p)]
-
-
-def assert_nothing_lost(root: Path, census: dict, statuses: dict) -> None:
-    """outputs + quarantined = inputs; no temporaries; every output complete; no output for quarantined."""
-    assert census["ok"], census
-    assert census["done"] + census["quarantined"] == census["inputs"]
-    assert sorted(p.name for p in (root / "jobs").iterdir()) == sorted(
-        i for i, s in statuses.items() if s.state == DONE)
-    for job_id, st in statuses.items():
-        folder = root / "jobs" / job_id
-        if st.state == DONE:
-            assert sorted(os.listdir(folder)) == ["out.txt"]  # the attempt's partial file never shows
-            assert (folder / "out.txt").read_text() == f"{job_id}\n"
-        else:
-            assert st.state == QUARANTINED and st.reason and not folder.exists()
 
 
 def test_small_batch_completes_once_per_job_and_writes_the_report(tmp_path):
@@ -135,35 +109,12 @@ def test_a_hung_job_is_killed_at_the_timeout(tmp_path):
     assert wait_dead(attempts(tmp_path / "marks", "hang-b")) == []  # the hung workers are gone
 
 
-def _manifest(tmp_path, names, **settings) -> Path:
-    bodies = "\n".join(f"  - {{name: {n}, phenotype: {{}}}}" for n in names)
-    settings = json.dumps({"marks": str(tmp_path / "marks"), **settings})
-    (tmp_path / "marks").mkdir(exist_ok=True)
-    path = tmp_path / "manifest.yaml"
-    path.write_text(f"job: tests.batch.batch_faults:fault_job\noutput: out\ntimeout: 20\nworkers: 2\n"
-                    f"settings: {settings}\nbodies:\n{bodies}\n")
-    return path
-
-
 def test_driver_killed_and_resumed_loses_nothing_and_repeats_only_interrupted_jobs(tmp_path):
     names = [f"slow-{i}" for i in range(6)]
-    manifest = _manifest(tmp_path, names, sleep=1.0)
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    driver = subprocess.Popen([sys.executable, "-c", "from bolt.batch.cli import command; command()",
-                               str(manifest), "--no-progress"], env=env, cwd=tmp_path,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    status = tmp_path / "out" / "status"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        done = [p for p in status.glob("*.json") if json.loads(p.read_text())["state"] == DONE] if status.exists() else []
-        if len(done) >= 2:
-            break
-        time.sleep(0.05)
-    driver.kill()
-    driver.wait()
-    assert 2 <= len(done) < 6, "the driver should be killed mid-batch"
+    manifest = fault_manifest(tmp_path, names, sleep=1.0)
+    finished_before = kill_driver_mid_batch(manifest)
+    assert 2 <= len(finished_before) < 6, "the driver should be killed mid-batch"
     assert wait_dead([p for n in names for p in attempts(tmp_path / "marks", n)]) == []  # died with the driver
-    finished_before = {p.stem for p in done}
 
     result = CliRunner().invoke(command, [str(manifest), "--no-progress"])
     assert result.exit_code == 0, result.output
@@ -180,7 +131,7 @@ def test_driver_killed_and_resumed_loses_nothing_and_repeats_only_interrupted_jo
 
 
 def test_cli_exit_codes_and_summary(tmp_path):
-    manifest = _manifest(tmp_path, ["ok-a", "bad-b"])
+    manifest = fault_manifest(tmp_path, ["ok-a", "bad-b"])
     result = CliRunner().invoke(command, [str(manifest), "--no-progress"])
     assert result.exit_code == 5, result.output
     assert "quarantined bad-b: bad input" in result.output

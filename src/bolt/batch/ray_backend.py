@@ -24,6 +24,17 @@ def _ray_execute(task: dict) -> dict:
     return execute(task)
 
 
+def task_resources(cluster: dict, slots: int | None = None) -> tuple[dict, int]:
+    """What each task asks for and how many run at once, from ``ray.cluster_resources()``.
+
+    One GPU (and one CPU) per task when the cluster has GPUs, and as many in flight as GPUs;
+    otherwise one CPU per task and as many as CPUs.  ``slots`` overrides the count.
+    """
+    gpus, cpus = int(cluster.get("GPU", 0)), int(cluster.get("CPU", 1))
+    per_task = {"num_gpus": 1, "num_cpus": 1} if gpus else {"num_cpus": 1}
+    return per_task, max(1, int(slots or gpus or cpus))
+
+
 class RayExecutor:
     """Run attempts as tasks on the Ray cluster at ``address``.
 
@@ -49,9 +60,7 @@ class RayExecutor:
                                      fix="start it with `ray start --head` and give its address (host:port)") from err
         resources = ray.cluster_resources()
         self.gpus = int(resources.get("GPU", 0))
-        self.cpus = int(resources.get("CPU", 1))
-        per_task = {"num_gpus": 1, "num_cpus": 1} if self.gpus else {"num_cpus": 1}
-        self.slots = max(1, int(slots or self.gpus or self.cpus))
+        per_task, self.slots = task_resources(resources, slots)
         self._remote = ray.remote(_ray_execute).options(max_retries=0, retry_exceptions=False, **per_task)
         self._inflight: dict = {}  # ObjectRef -> (job_id, deadline, timeout)
 
