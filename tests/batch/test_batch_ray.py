@@ -159,3 +159,20 @@ def test_ray_driver_killed_and_resumed_loses_nothing(cluster, tmp_path):
     assert all(statuses[n].state == DONE for n in names)
     for n in finished_before:
         assert len(attempts(tmp_path / "marks", n)) == 1
+
+
+def test_ray_body_job_rerun_gives_byte_identical_outputs(cluster, tmp_path):
+    from bolt.batch import load_manifest
+    from bolt.batch.ray_backend import RayExecutor
+
+    (tmp_path / "m.yaml").write_text("output: out\nbodies: [child]\nsettings: {png_height: 96}\n")
+    m = load_manifest(tmp_path / "m.yaml")
+    folder = m.output / "jobs" / "child"
+    with JobStore(m.output) as store, RayExecutor(cluster) as executor:
+        run_batch(m.jobs(), store, executor, timeout=600)
+        assert store.status("child").state == DONE, store.status("child").reason
+        before = {p.name: p.read_bytes() for p in folder.iterdir()}
+        store.status_path("child").unlink()  # forget it was done: the same worker runs it again
+        assert [j.job_id for j in run_batch(m.jobs(), store, executor, timeout=600)] == ["child"]
+        after = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert sorted(before) == ["body.glb", "body.png", "measurements.json"] and before == after

@@ -68,7 +68,8 @@ def _run(manifest_path, out, ray_address, workers, requeue_quarantined, progress
             from .ray_backend import RayExecutor
 
             backend = RayExecutor(ray_address, slots=workers)
-            where = f"Ray at {ray_address}: {backend.slots} at once" + (f", {backend.gpus} GPUs" if backend.gpus else "")
+            where = f"Ray at {ray_address}: {backend.slots} at once"
+            where += f", a GPU each ({backend.gpus} GPUs)" if backend.gpus else ""
         else:
             from .local import LocalExecutor
 

@@ -143,7 +143,7 @@ def body_from_spec(spec: Mapping) -> object:
         if not isinstance(body, Body):
             raise BoltInputError("this file holds a garment, not a body", file=b["file"],
                                  element=f"body {b['name']!r}", fix="give a body file (.glb, .obj)")
-        return body
+        return _with_measurements(body)
     base_pheno, base_changes = {}, {}
     if "preset" in b:
         from ..bodies import preset
@@ -152,6 +152,25 @@ def body_from_spec(spec: Mapping) -> object:
         base_pheno, base_changes = dict(p.phenotype), dict(p.local_changes)
     return make_body({**base_pheno, **b.get("phenotype", {})}, {**base_changes, **b.get("local_changes", {})},
                      name=b["name"])
+
+
+def _with_measurements(body):
+    """A body read from a file, measured the way Bolt measures its own bodies when its rig names
+    Anny's joints (the landmarks come from the bind pose); otherwise only its height."""
+    import dataclasses
+
+    from ..bodies import measure_body
+    from ..bodies.anny_adapter import LANDMARK_JOINTS
+
+    if body.measurements:
+        return body
+    sk = body.skeleton
+    if sk is not None and all(j in sk.joint_names for j in LANDMARK_JOINTS.values()):
+        landmarks = {k: sk.bind_matrices[sk.joint_names.index(j), :3, 3] for k, j in LANDMARK_JOINTS.items()}
+        measurements, _ = measure_body(body.vertices, body.faces, landmarks)
+    else:
+        measurements = {"height": float(body.vertices[:, 1].max() - body.vertices[:, 1].min())}
+    return dataclasses.replace(body, measurements=measurements)
 
 
 def body_job(spec: dict, out_dir: Path) -> dict:

@@ -31,7 +31,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..model import FileFormatError
+from ..model import BoltInputError, FileFormatError
 from .jobs import Job, JobKind, job_kind
 
 
@@ -126,7 +126,10 @@ def parse_manifest(data, *, path: str | Path = "manifest.yaml") -> Manifest:
     job = data.get("job", "body")
     if not isinstance(job, str):
         fail("the job kind must be a name", "job", "write e.g. job: body")
-    kind = job_kind(job, file=file)
+    try:
+        kind = job_kind(job, file=file)
+    except BoltInputError as err:
+        fail(err.problem, "job", err.fix)
 
     output = data.get("output")
     if output is not None:
@@ -135,11 +138,11 @@ def parse_manifest(data, *, path: str | Path = "manifest.yaml") -> Manifest:
         output = (base / output).resolve()
 
     bodies = _bodies(data.get("bodies"), base, fail)
+    if kind.needs_outfit is False and data.get("outfits"):
+        fail(f"the {job!r} job takes no outfits", "outfits", "remove 'outfits:' or use a job that fits outfits")
     outfits = _outfits(data.get("outfits") or [], base, fail)
     if kind.needs_outfit is True and not outfits:
         fail(f"the {job!r} job needs outfits", "outfits", "list at least one outfit under 'outfits:'")
-    if kind.needs_outfit is False and outfits:
-        fail(f"the {job!r} job takes no outfits", "outfits", "remove 'outfits:' or use a job that fits outfits")
     characters = _characters(data.get("characters", "cross"), bodies, outfits, fail)
     settings = _settings(data.get("settings") or {}, kind, job, fail)
 
@@ -236,7 +239,8 @@ def _bodies(entries, base: Path, fail) -> list[dict]:
             if not f.is_file():
                 fail(f"no such body file {str(f)!r}", f"{key}.file", "check the path (relative to the manifest)")
             if f.suffix.lower() not in (".glb", ".obj"):
-                fail(f"a body file must be .glb or .obj, not {f.suffix!r}", f"{key}.file", "convert it with bolt convert")
+                fail(f"a body file must be .glb or .obj, not {f.suffix!r}", f"{key}.file",
+                     "convert it with bolt convert")
             if extra:
                 fail("a body file takes no phenotype or local changes", key, "remove them or use a preset")
             out.append({"name": _name(entry.get("name", f.stem), f"{key}.name", fail), "file": str(f)})
