@@ -155,3 +155,10 @@ def test_a_body_without_measurements_or_landmarks_is_rejected(female_body):
     pattern = build_pattern("skirt", female_body)
     with pytest.raises(PatternError, match="no landmark 'crotch'"):
         mesh_pattern(pattern, edge_length=0.05, body=Body(vertices=v, faces=f, name="box"))
+
+
+def test_placement_is_deterministic(female_body):
+    pattern = build_pattern("trousers", female_body)
+    a, _ = mesh_pattern(pattern, edge_length=0.04, body=female_body)
+    b, _ = mesh_pattern(pattern, edge_length=0.04, body=female_body)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.triangles, b.triangles)
