@@ -251,10 +251,12 @@ def demo(out, presets):
 def _register_stage_commands() -> None:
     """Stage commands live beside their packages; the group only lists them."""
     from .drape.cli import command as drape_command
+    from .patterns.sew import command as sew_command
     from .rig.cli import command as rig_command
     from .transfer.refit_cli import command as refit_command
 
     main.add_command(drape_command, "drape")
+    main.add_command(sew_command, "sew")
     main.add_command(rig_command, "rig")
     main.add_command(refit_command, "refit")
 

@@ -88,7 +88,7 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
     for i, g in enumerate(order):
         if progress is not None:
             progress(g, i, len(order))
-        obstacles = np.concatenate([f.vertices for f in frozen]) if frozen else None
+        obstacles = np.concatenate([body.vertices] + [f.vertices for f in frozen])
         sim = ClothSolver(g, collider, config.cloth, obstacles=obstacles, device=device).run()
         draped = g.with_vertices(sim.positions)
         report = garment_report(draped, body, frozen, device=device)

@@ -153,6 +153,7 @@ class Params:
     friction_eps: float
     self_k: float
     self_radius: float
+    obstacle_radius: float
     sew_k: float
     reg: float  # Levenberg–Marquardt term of the step's matrix, in units of the inertia m/h²
 
@@ -419,12 +420,14 @@ def self_contact_kernel(
     q = x[tv[0]] * b[0] + x[tv[1]] * b[1] + x[tv[2]] * b[2]
     area = (cl.vertex_area[tv[0]] + cl.vertex_area[tv[1]] + cl.vertex_area[tv[2]]) / 3.0
     xp = wp.vec3(0.0)
+    radius = p.self_radius
     if pt >= 0:
         xp = x[pt]
         area = 0.5 * (area + cl.vertex_area[pt])
     else:
         xp = c.obstacle[-pt - 1]
-    d = wp.dot(n, xp - q) - p.self_radius
+        radius = p.obstacle_radius
+    d = wp.dot(n, xp - q) - radius
     if d >= 0.0:
         return
     k = p.self_k * area
@@ -572,13 +575,15 @@ def self_filter_kernel(
     pt = c.point[i]
     q = x[tv[0]] * b[0] + x[tv[1]] * b[1] + x[tv[2]] * b[2]
     xp = wp.vec3(0.0)
+    radius = p.self_radius
     move = -(dx[cl.node_of[tv[0]]] * b[0] + dx[cl.node_of[tv[1]]] * b[1] + dx[cl.node_of[tv[2]]] * b[2])
     if pt >= 0:
         xp = x[pt]
         move += dx[cl.node_of[pt]]
     else:
         xp = c.obstacle[-pt - 1]
-    d = wp.dot(n, xp - q) - p.self_radius
+        radius = p.obstacle_radius
+    d = wp.dot(n, xp - q) - radius
     room = wp.max(d + slack, 0.0)
     dn = wp.dot(n, move)
     if dn < -room:

@@ -32,6 +32,12 @@ class SewConfig:
         sew_damping: velocity damping while sewing [-] (the paper's 90 % keeps the pull gentle).
         sew_friction_scale: friction while sewing, relative to the fabric's [-]: without it the
             seams pull the cloth round the body instead of gripping it (a capstan).
+        sew_self_collision: cloth–cloth and cloth-face-against-obstacle contact while the seams
+            close.  Off by default: a sleeve cap must slide past the armhole's cloth to reach its
+            seam, which contact forbids; the settling phase has both on.
+        stall_steps: steps without the largest gap shrinking by 2 % before the seam springs are
+            made four times stiffer [-] (a tight panel holds a seam open against weak springs).
+        max_sew_stiffness: the springs' stiffness cap [N/m].
     """
 
     cloth: ClothConfig = ClothConfig()
@@ -39,6 +45,9 @@ class SewConfig:
     sew_steps: int = 200
     sew_damping: float = 0.9
     sew_friction_scale: float = 0.0
+    sew_self_collision: bool = False
+    stall_steps: int = 4
+    max_sew_stiffness: float = 1.0e5
 
 
 @dataclass
@@ -68,6 +77,27 @@ def seam_pair_gaps(garment: Garment, positions: np.ndarray, offsets: np.ndarray 
     if offsets is not None:
         d = d - offsets
     return np.linalg.norm(d, axis=1)
+
+
+def attachment_offsets(garment: Garment) -> np.ndarray:
+    """Target x_a − x_b per seam pair: zero for outline-to-outline seams, the current offset for
+    pieces sewn onto a panel's face (side b inside the host), which placement put at the right
+    distance above the host."""
+    pairs = garment.seam_pairs
+    edges, edge_faces, _ = garment.topology
+    boundary = np.zeros(garment.vertex_count, dtype=bool)
+    boundary[edges[edge_faces[:, 1] < 0].reshape(-1)] = True
+    out = np.zeros((len(pairs), 3))
+    onto = ~boundary[pairs[:, 1]] if len(pairs) else np.zeros(0, dtype=bool)
+    # a whole seam is an attachment when any of its side-b vertices is interior
+    start = 0
+    for seam in garment.seams:
+        n = len(seam.side_a)
+        if onto[start:start + n].any():
+            sl = slice(start, start + n)
+            out[sl] = garment.vertices[pairs[sl, 0]] - garment.vertices[pairs[sl, 1]]
+        start += n
+    return out
 
 
 def snap_seams(garment: Garment, positions: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
@@ -101,6 +131,7 @@ def sew(
     config: SewConfig = SewConfig(),
     *,
     offsets: np.ndarray | None = None,
+    obstacles: np.ndarray | None = None,
     device=None,
 ) -> SewResult:
     """Close the seams of ``garment`` (placed around the body, seams open) and settle it.
@@ -109,20 +140,36 @@ def sew(
         garment: placed panels with their seams; its vertices are the start state.
         collider: the body (and lower layers) as a :class:`CollisionField`.
         config: :class:`SewConfig`.
-        offsets: target x_a − x_b per seam pair [n,3]; zeros (plain seams) by default.
+        offsets: target x_a − x_b per seam pair [n,3]; by default zero for plain seams and the
+            placed offset for pieces sewn onto a face (:func:`attachment_offsets`).
+        obstacles: points the cloth's faces must not pass through (the body's vertices).
 
     Returns:
         The sewn garment (seam groups coincide, or sit at their offsets) and both phases' stats.
     """
     t0 = time.perf_counter()
     cloth = config.cloth
+    if offsets is None:
+        offsets = attachment_offsets(garment)
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
-                                      friction_scale=config.sew_friction_scale)
-    solver = ClothSolver(garment, collider, closing_cfg, sew=True, sew_offsets=offsets, device=device)
+                                      friction_scale=config.sew_friction_scale,
+                                      self_collision=cloth.self_collision and config.sew_self_collision)
+    solver = ClothSolver(garment, collider, closing_cfg, sew=True, sew_offsets=offsets,
+                         obstacles=obstacles if config.sew_self_collision else None, device=device)
     tol = config.gap_tolerance
+    state = {"best": np.inf, "since": 0}
 
     def closed(s: ClothSolver) -> bool:
-        return bool(seam_pair_gaps(garment, s.positions(), offsets).max(initial=0.0) < tol)
+        # springs that a tight panel holds open are stiffened until the seam shuts
+        gap = float(seam_pair_gaps(garment, s.positions(), offsets).max(initial=0.0))
+        if gap < 0.98 * state["best"]:
+            state["best"], state["since"] = gap, 0
+        else:
+            state["since"] += 1
+        if state["since"] >= config.stall_steps and s._p.sew_k < config.max_sew_stiffness:
+            s._p.sew_k = min(4.0 * s._p.sew_k, config.max_sew_stiffness)
+            state["best"], state["since"] = gap, 0
+        return gap < tol
 
     closing = solver.run(until=closed)
     x = closing.positions
@@ -131,7 +178,7 @@ def sew(
     if gap >= tol:
         notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
-    settling_solver = ClothSolver(sewn, collider, cloth, device=device)
+    settling_solver = ClothSolver(sewn, collider, cloth, obstacles=obstacles, device=device)
     settling = settling_solver.run()
     return SewResult(
         garment=garment.with_vertices(settling.positions), closing=closing, settling=settling,

@@ -65,6 +65,9 @@ class ClothConfig:
         contact_offset: extra clearance from the collider [m], added to half the thickness.
         self_collision: detect and resolve cloth–cloth contact.
         self_radius: cloth–cloth clearance [m].
+        obstacle_radius: clearance [m] of the cloth's faces from obstacle points (the body's and
+            the lower layers' vertices); below the collision field's offset, so that cloth
+            resting on the field is not also pushed by its obstacles.
         self_stiffness: cloth–cloth penalty [N/m³].
         self_capacity: contacts kept per vertex [-]; overflow is counted in the result.
         seam_bend_scale: seam bending stiffness relative to the fabric's bending [-].
@@ -98,6 +101,7 @@ class ClothConfig:
     contact_offset: float = 0.0
     self_collision: bool = True
     self_radius: float = 0.003
+    obstacle_radius: float = 0.001
     self_stiffness: float = 2.5e6
     self_capacity: int = 24
     seam_bend_scale: float = 1.0
@@ -143,7 +147,7 @@ class SimulationResult:
         moving_fraction: per step, fraction of vertices that moved more than ``settle_move``.
         max_move: per step, the largest vertex displacement [m].
         self_contacts: per step, cloth–cloth contact pairs found.
-        contact_overflow: contacts dropped because a vertex's list was full (0 is expected).
+        contact_overflow: contacts dropped (0: the contact arrays grow when they fill up).
     """
 
     positions: np.ndarray
@@ -373,6 +377,7 @@ class ClothSolver:
         p.friction_eps = c.friction_eps
         p.self_k = c.self_stiffness
         p.self_radius = c.self_radius
+        p.obstacle_radius = c.obstacle_radius
         p.sew_k = c.sew_stiffness
         p.reg = 0.0
         self._p = p
@@ -420,7 +425,8 @@ class ClothSolver:
         self.rejected_steps = 0
         self.vertex_count, self.node_count = V, N
         self.self_contacts = 0
-        self.contact_overflow = 0
+        self.contact_overflow = 0  # kept for the result's schema: the arrays grow instead
+        self.contact_capacity_grown = 0
         self._last_move = c.max_step_move
 
     # -- set-up pieces -----------------------------------------------------------------------
@@ -551,6 +557,33 @@ class ClothSolver:
             self.rejected_steps += 1
         return False
 
+    def _detect_contacts(self) -> int:
+        """Cloth–cloth and obstacle–face pairs near enough to touch within this step; the pair
+        arrays grow when they overflow, so no contact is dropped."""
+        c, d, V = self.config, self.device, self.vertex_count
+        # look ahead by what the cloth may move this step: twice the last step's largest move,
+        # at least 1 mm, at most the step's move limit
+        ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
+        while True:
+            self._c.count.zero_()
+            if c.self_collision:
+                wp.launch(kernels.detect_self_kernel, dim=V, device=d,
+                          inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
+                                  c.self_radius + 2.0 * ahead, self._c])
+            if self._c.obstacle.shape[0]:
+                wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
+                          inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
+                                  self._c])
+            found = int(self._c.count.numpy()[0])
+            if found <= self._c.point.shape[0]:
+                return found
+            cap = int(1.5 * found)
+            self._c.point = wp.zeros(cap, dtype=int, device=d)
+            self._c.tri = wp.zeros(cap, dtype=int, device=d)
+            self._c.bary = wp.zeros(cap, dtype=wp.vec3, device=d)
+            self._c.cnormal = wp.zeros(cap, dtype=wp.vec3, device=d)
+            self.contact_capacity_grown += 1
+
     def step(self) -> tuple[float, float, int]:
         """One implicit Euler step; returns (moving fraction, largest move [m], self-contacts)."""
         c, d, V = self.config, self.device, self.vertex_count
@@ -564,22 +597,7 @@ class ClothSolver:
         self.self_contacts = 0
         if self._self_mesh is not None:
             self._self_mesh.refit()
-            self._c.count.zero_()
-            # look ahead by what the cloth may move this step: twice the last step's largest
-            # move, at least 1 mm, at most the step's move limit
-            ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
-            radius = c.self_radius + 2.0 * ahead
-            if c.self_collision:
-                wp.launch(kernels.detect_self_kernel, dim=V, device=d,
-                          inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
-                                  radius, self._c])
-            if self._c.obstacle.shape[0]:
-                wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
-                          inputs=[self._self_mesh.id, self.x, self._cl.tri, radius, self._c])
-            found = int(self._c.count.numpy()[0])
-            cap = self._c.point.shape[0]
-            self.contact_overflow += max(0, found - cap)
-            self.self_contacts = min(found, cap)
+            self.self_contacts = self._detect_contacts()
         for _ in range(c.newton_iterations):
             self._newton_iteration()
         self._stats.zero_()

@@ -12,13 +12,16 @@ import importlib
 _EXPORTS = {
     "TransferConfig": "field",
     "TransferResult": "field",
+    "FieldSolve": "field",
+    "GarmentOutsideBandError": "field",
+    "naive_transfer": "field",
     "transfer_garment": "field",
     "RefitConfig": "refit",
     "RefitResult": "refit",
     "refit_pattern": "refit",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = list(_EXPORTS)
 
 
 def __getattr__(name: str):

@@ -1,0 +1,150 @@
+"""Sewing a pattern onto a body: the *source garment* the rest of the pipeline starts from.
+
+    pattern (library name, native pattern file or GarmentCode JSON)
+      → mesh_pattern (matching seam vertices) → placement around the body
+      → bolt.drape.sewing.sew: seams pulled shut, joined into seam groups, settled
+
+and the ``bolt sew`` command.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import click
+
+from ..model import Body, Garment
+
+EXIT_INPUT, EXIT_OUTPUT = 3, 4
+
+
+@dataclass
+class SewnGarment:
+    garment: Garment
+    report: dict = field(default_factory=dict)
+
+
+def load_pattern(spec: str, body: Body, **options):
+    """A Pattern from a library name (with keyword options), a native pattern file or a
+    GarmentCode specification JSON."""
+    from ..model import FileFormatError
+    from . import garment_names, read_garmentcode, read_pattern
+    from .library import build_pattern
+
+    path = Path(spec)
+    if spec in garment_names():
+        return build_pattern(spec, body, **options)
+    if not path.is_file():
+        raise FileFormatError(f"{spec!r} is neither a library garment nor a file", file=spec,
+                              fix=f"use one of {', '.join(garment_names())} or a pattern file")
+    if options:
+        raise click.UsageError("garment options apply to library garments only")
+    text = path.read_text(encoding="utf-8", errors="replace")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise FileFormatError(f"not JSON ({err.msg} at line {err.lineno})", file=str(path),
+                              fix="give a bolt-pattern JSON or a GarmentCode specification") from None
+    if isinstance(data, dict) and data.get("format") == "bolt-pattern":
+        return read_pattern(path)
+    return read_garmentcode(path, body=body).pattern
+
+
+def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, device=None) -> SewnGarment:
+    """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures."""
+    from ..drape import CollisionField
+    from ..drape.sewing import SewConfig, sew
+    from ..metrics import garment_report
+    from .meshing import mesh_pattern
+
+    t0 = time.perf_counter()
+    placed, _info = mesh_pattern(pattern, edge_length=edge_length, body=body)
+    mesh_s = time.perf_counter() - t0
+    field = CollisionField([(body.vertices, body.faces)], device=device)
+    result = sew(placed, field, config or SewConfig(), obstacles=body.vertices, device=device)
+    report = garment_report(result.garment, body, device=device)
+    report["sewing"] = result.summary()
+    report["mesh_seconds"] = round(mesh_s, 3)
+    return SewnGarment(result.garment, report)
+
+
+@click.command()
+@click.argument("pattern", required=False)
+@click.option("--list", "list_", is_flag=True, help="List the library garments and exit.")
+@click.option("--body", "body_spec", default="female-average", show_default=True, metavar="BODY",
+              help="A body preset name or a body file (.glb, .obj).")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
+              help="Output garment file (.bolt.json); a PNG and report.json are written beside it.")
+@click.option("--edge-length", default=0.015, show_default=True, help="Target mesh edge length [m].")
+@click.option("--option", "options", multiple=True, metavar="KEY=VALUE",
+              help="A library garment option, e.g. ease=0.12 (repeatable).")
+@click.option("--layer", type=int, help="Override the garment's layer number.")
+def command(pattern, list_, body_spec, out, edge_length, options, layer):
+    """Sew a pattern onto a body: PATTERN is a library name, a pattern file or a GarmentCode JSON."""
+    from ..model import BoltInputError
+
+    if list_:
+        from . import list_garments
+
+        for name, description in list_garments():
+            click.echo(f"{name:14s} {description}")
+        return
+    if not pattern or out is None:
+        raise click.UsageError("give PATTERN and --out (or --list)")
+    try:
+        _run(pattern, body_spec, out, edge_length, options, layer)
+    except BoltInputError as err:
+        click.echo(f"bolt: error: {err}", err=True)
+        sys.exit(EXIT_INPUT)
+    except OSError as err:
+        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
+        sys.exit(EXIT_OUTPUT)
+
+
+def _parse_options(options) -> dict:
+    out = {}
+    for item in options:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise click.UsageError(f"--option {item!r} must look like key=value")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError:
+            out[key.strip()] = value
+    return out
+
+
+def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> None:
+    import dataclasses
+
+    import numpy as np
+
+    from ..cli_args import load_body
+    from ..io import write_garment, write_text_atomic
+    from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
+
+    if not out.name.endswith(".json"):
+        raise click.UsageError("--out must be a .bolt.json garment file")
+    body = load_body(body_spec)
+    pattern = load_pattern(pattern_spec, body, **_parse_options(options))
+    if layer is not None:
+        pattern = dataclasses.replace(pattern, layer=layer)
+    t0 = time.perf_counter()
+    sewn = sew_pattern(pattern, body, edge_length=edge_length)
+    g = sewn.garment
+    write_garment(out, g)
+    views = [render([(body.vertices, body.faces, BODY_COLOR), (g.vertices, g.triangles, GARMENT_COLOR)], view=v,
+                    height=640) for v in ("front", "side", "back")]
+    png = out.with_name(out.name.split(".")[0] + ".png")
+    save_png(png, np.concatenate(views, axis=1))
+    report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,
+              "seconds": round(time.perf_counter() - t0, 3), **sewn.report}
+    write_text_atomic(out.with_name("report.json"), json.dumps(report, indent=2))
+    pen = report["penetration"]
+    click.echo(f"{g.name}: {g.vertex_count} vertices, inside body {pen['count']}, self-intersections "
+               f"{report['self_intersections']}, seam gap {report['seam_gap_max_m'] * 1000:.2f} mm; "
+               f"wrote {out}, {png.name}, report.json")
