@@ -101,7 +101,7 @@ def torso_block(body: Body, *, ease: float, hem_y: float, neck_depth_front: floa
     sw = _m(body, "shoulder_width")
     y_sh = _y(body, "shoulder.L")
     y_neck = _y(body, "neck")
-    y_ah = y_sh - 0.42 * sw - armhole_drop
+    y_ah = y_sh - 0.46 * sw - armhole_drop
     hem_girth = max(bust, hips if hem_y < _y(body, "waist") else bust) + ease
     chest = bust + ease
     shoulder_u = 0.5 * sw + 0.04 + extra_shoulder
@@ -137,8 +137,9 @@ def torso_panel(name: str, block: TorsoBlock, *, front: bool, label: str, fabric
     for k in range(len(side) - 1):
         edges.append(line(f"{names[k]}.{plus}", side[k], side[k + 1]))
     dv = vt - va
-    edges.append(cubic(f"armhole.{plus}", (xa, va), (xt + 0.3 * (xa - xt), va + 0.05 * dv),
-                       (xt, va + 0.55 * dv), (xt, vt)))
+    # the armhole scoops in from the underarm point and rises straight to the shoulder tip
+    edges.append(cubic(f"armhole.{plus}", (xa, va), (xt + 0.2 * (xa - xt), va),
+                       (xt - 0.01, va + 0.4 * dv), (xt, vt)))
     edges.append(line(f"shoulder.{plus}", (xt, vt), (xn, vn)))
     edges.append(cubic(f"neck.{plus}", (xn, vn), (xn, vn - 0.6 * depth), (0.45 * xn, vn - depth), (0.0, vn - depth)))
     right_half = edges[1:]
@@ -168,19 +169,26 @@ def sleeve_half(name: str, *, top_on_plus: bool, width_cap: float, width_hem: fl
     The over-arm edge ``top`` runs along the arm's top, ``under`` along its underside; the cap
     rises from the underarm corner to the top corner at v = ``length``.
     """
+    def cap(height, half_width):
+        return cubic("cap", (half_width, length), (0.1 * half_width, length),
+                     (-0.7 * half_width, length - height * 0.9), (-half_width, length - height))
+
     hw_c, hw_h = width_cap / 2, width_hem / 2
-
-    def cap(height):
-        return cubic("cap", (hw_c, length), (0.1 * hw_c, length), (-0.7 * hw_c, length - height * 0.9),
-                     (-hw_c, length - height))
-
-    lo, hi = 1e-3, 0.6 * length
-    if cap(lo).length > cap_length or cap(hi).length < cap_length:
+    lo, hi = 1e-3, 0.7 * length
+    if cap(hi, hw_c).length < cap_length:
+        # a short sleeve cannot rise that high: widen it until the cap reaches at 70 % height
+        if cap(hi, cap_length).length < cap_length:
+            raise PatternError(f"cannot draft a sleeve cap {cap_length * 100:.1f} cm long on a "
+                               f"{length * 100:.1f} cm long sleeve", element=f"panel {name!r}",
+                               fix="give a longer sleeve")
+        hw_c = brentq(lambda w: cap(hi, w).length - cap_length, hw_c, cap_length, xtol=1e-12)
+        hw_h = max(hw_h, hw_c * width_hem / width_cap)
+    if cap(lo, hw_c).length > cap_length:
         raise PatternError(f"cannot draft a sleeve cap {cap_length * 100:.1f} cm long on a "
-                           f"{width_cap * 100:.1f} cm wide sleeve", element=f"panel {name!r}",
+                           f"{2 * hw_c * 100:.1f} cm wide sleeve", element=f"panel {name!r}",
                            fix="use a smaller sleeve ease or a larger armhole")
-    height = brentq(lambda h: cap(h).length - cap_length, lo, hi, xtol=1e-12)
-    c = cap(height)
+    height = brentq(lambda h: cap(h, hw_c).length - cap_length, lo, hi, xtol=1e-12)
+    c = cap(height, hw_c)
     edges = [
         line("hem", (-hw_h, 0.0), (hw_h, 0.0)),
         line("top", (hw_h, 0.0), (hw_c, length)),
@@ -231,7 +239,7 @@ def _add_sleeves(panels, seams, body, front, back, *, length: float, ease: float
             cap_length = host.edge(f"armhole.{s}").length
             top_on_plus = (s == "L") == (face == "front")
             name = f"sleeve-{face}.{s}"
-            panels.append(sleeve_half(name, top_on_plus=top_on_plus, width_cap=min(arm_girth / 2, 0.92 * cap_length),
+            panels.append(sleeve_half(name, top_on_plus=top_on_plus, width_cap=min(arm_girth / 2, 0.85 * cap_length),
                                       width_hem=hem_girth / 2, length=length, cap_length=cap_length, part=part,
                                       front=face == "front", v0=v0, fabric=fabric, clearance=clearance))
             seams.append(_sew(name, "cap", host.name, f"armhole.{s}", f"armhole-{face}-{s}"))
