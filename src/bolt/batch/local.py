@@ -17,7 +17,7 @@ import time
 from multiprocessing.connection import wait as wait_ready
 from typing import Self
 
-from .worker import execute, single_thread_env
+from .worker import THREAD_VARS, execute, single_thread_env
 
 
 def _die_with_parent() -> None:
@@ -71,7 +71,16 @@ class _Worker:
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(target=_worker_main, args=(child, os.getpid()), daemon=True,
                                    name="bolt-batch-worker")
-        self.process.start()
+        saved = {k: os.environ.get(k) for k in THREAD_VARS}
+        single_thread_env()  # the child inherits it before it imports numpy or torch (read once)
+        try:
+            self.process.start()
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
         child.close()
 
     def kill(self) -> None:

@@ -20,6 +20,7 @@ def job_rows(jobs, store: JobStore) -> list[dict]:
         row = {"job_id": job.job_id, "body": job.body, "outfit": job.outfit or "", "state": st.state,
                "attempts": len(st.attempts), "crashes": st.crashes, "interrupted": st.interrupted,
                "seconds": last.get("seconds"), "job_seconds": last.get("job_seconds"),
+               "cpu_seconds": last.get("cpu_seconds"),
                "host": last.get("host") or "", "reason": st.reason or ""}
         result = st.result or {}
         for k, v in (result.get("metrics") or {}).items():

@@ -215,7 +215,8 @@ class JobStore:
         outcome = event["outcome"]
         attempt = {"attempt": len(st.attempts) + 1, "outcome": outcome, "backend": backend,
                    "started": started, "seconds": round(time.time() - started, 4),
-                   "job_seconds": event.get("seconds"), "host": event.get("host"), "pid": event.get("pid")}
+                   "job_seconds": event.get("seconds"), "cpu_seconds": event.get("cpu_seconds"),
+                   "host": event.get("host"), "pid": event.get("pid")}
         if outcome != "done":
             attempt["reason"] = event.get("error") or outcome
         st.attempts.append(attempt)

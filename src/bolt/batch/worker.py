@@ -16,11 +16,13 @@ import time
 import traceback
 from pathlib import Path
 
+THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
 
 def single_thread_env() -> None:
     """One compute thread per worker: Warp's CPU kernels are single-threaded, and so must torch be
     when there is a process per core (otherwise N processes fight over N cores with N² threads)."""
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    for var in THREAD_VARS:
         os.environ[var] = "1"
 
 
@@ -58,7 +60,7 @@ def execute(task: dict) -> dict:
             filesystem the worker shares with the driver).
 
     Returns:
-        ``{"outcome": "done", "result": {...}, "seconds", "host", "pid"}`` or
+        ``{"outcome": "done", "result": {...}, "seconds", "cpu_seconds", "host", "pid"}`` or
         ``{"outcome": "error", "error": "Type: message", "input_error": bool, "traceback", ...}``.
     """
     from ..model import BoltInputError
@@ -67,7 +69,7 @@ def execute(task: dict) -> dict:
     final = Path(task["job_dir"])
     tmp = Path(task["tmp_dir"])
     info = {"host": socket.gethostname(), "pid": os.getpid()}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         if tmp.exists():
             shutil.rmtree(tmp)
@@ -80,9 +82,10 @@ def execute(task: dict) -> dict:
             raise TypeError(f"job function {task['target']} returned {type(result).__name__}, not a dict")
         result = json.loads(json.dumps(result))  # JSON-able, and a plain copy
         commit_dir(tmp, final)
-        return {"outcome": "done", "result": result, "seconds": time.perf_counter() - t0, **info}
+        return {"outcome": "done", "result": result, "seconds": time.perf_counter() - t0,
+                "cpu_seconds": time.process_time() - c0, **info}
     except Exception as err:  # noqa: BLE001  (the job's own failure: reported, retried or quarantined by the driver)
         shutil.rmtree(tmp, ignore_errors=True)
         return {"outcome": "error", "error": f"{type(err).__name__}: {err}",
                 "input_error": isinstance(err, BoltInputError), "traceback": traceback.format_exc(limit=20),
-                "seconds": time.perf_counter() - t0, **info}
+                "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0, **info}
