@@ -52,6 +52,9 @@ def test_rerun_skips_finished_jobs(tmp_path):
     census, statuses = run_local(jobs, tmp_path / "out")
     assert census["done"] == 2
     assert [len(attempts(tmp_path / "marks", j.job_id)) for j in jobs] == [1, 1]
+    changed = fault_jobs(["ok-a", "ok-b"], tmp_path / "marks", extra="changed settings")
+    census, statuses = run_local(changed, tmp_path / "out")  # a changed spec makes a done job run again
+    assert census["ok"] and [len(attempts(tmp_path / "marks", j.job_id)) for j in jobs] == [2, 2]
 
 
 def test_a_job_that_raises_is_retried_and_one_that_always_raises_is_quarantined(tmp_path):
@@ -136,6 +139,11 @@ def test_cli_exit_codes_and_summary(tmp_path):
     assert result.exit_code == 5, result.output
     assert "quarantined bad-b: bad input" in result.output
     assert "outputs + quarantined = inputs: yes" in result.output
+    result = CliRunner().invoke(command, [str(manifest), "--no-progress"])  # quarantined stays so
+    assert result.exit_code == 5 and len(attempts(tmp_path / "marks", "bad-b")) == 1
+    result = CliRunner().invoke(command, [str(manifest), "--no-progress", "--requeue-quarantined"])
+    assert result.exit_code == 5 and "1 already finished" in result.output
+    assert len(attempts(tmp_path / "marks", "bad-b")) == 2 and len(attempts(tmp_path / "marks", "ok-a")) == 1
     bad = tmp_path / "bad.yaml"
     bad.write_text("bodies: [{preset: nobody}]\noutput: out\n")
     result = CliRunner().invoke(command, [str(bad)])
