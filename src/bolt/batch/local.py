@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import pickle
 import signal
 import threading
 import time
@@ -143,7 +144,7 @@ class LocalExecutor:
                 try:
                     event = {"job_id": job_id, **worker.conn.recv()}
                     self._idle.append(worker)
-                except (EOFError, OSError):
+                except (EOFError, OSError, pickle.UnpicklingError):  # died mid-send
                     worker.process.join(5)
                     event = {"job_id": job_id, "outcome": "crash", "error": _death_reason(worker.process.exitcode)}
                     worker.kill()
