@@ -113,10 +113,11 @@ def test_the_vest_has_straps_and_pockets_sewn_onto_its_faces(female_body):
     pattern = build_pattern("hi-vis-vest", female_body)
     labels = [p.label for p in pattern.panels]
     assert labels.count("strap") == 4 and labels.count("pocket") == 2
-    garment, _ = mesh_pattern(pattern, edge_length=0.02, body=female_body)
+    garment, info = mesh_pattern(pattern, edge_length=0.02, body=female_body)
     names = [p.name for p in garment.panels]
     attached = [s for s in garment.seams if "strap" in s.name or "pocket" in s.name]
     assert len(attached) == 10
+    assert [garment.seams[i] for i in info.attachment_seams] == attached
     for seam in attached:
         host = names[garment.vertex_panel[seam.side_b[0]]]
         assert host in ("front", "back")

@@ -37,7 +37,10 @@ class MeshInfo:
         edge_vertices: per (panel, edge) the vertex indices along the edge, start to end.
         path_vertices: per seam index, the host vertex indices along an interior path.
         seam_fractions: per seam index, the arc-length fractions of its vertex pairs, [n].
-        seam_index: garment seam index per pattern seam index.
+        attachment_seams: indices of the seams whose side b runs inside a panel (pieces sewn
+            onto a face): after placement their sides are exactly the intended seam offset
+            apart (``PlacementConfig.attach_offset`` along the host's normal); every other seam
+            is meant to close (offset 0).  Garment seam i is pattern seam i.
     """
 
     edge_length: float
@@ -46,6 +49,7 @@ class MeshInfo:
     edge_vertices: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
     path_vertices: dict[int, np.ndarray] = field(default_factory=dict)
     seam_fractions: dict[int, np.ndarray] = field(default_factory=dict)
+    attachment_seams: tuple[int, ...] = ()
 
     def local_pattern(self, garment: Garment, panel: str) -> np.ndarray:
         """The panel's vertices in its own 2D frame [m], shape [n, 2]."""
@@ -201,6 +205,7 @@ def mesh_pattern(pattern: Pattern, *, edge_length: float = 0.015, body=None, pla
             a, b, frac = a[keep], b[keep], frac[keep]
         info.seam_fractions[i] = frac
         seams.append(Seam(a, b, gathering=float(s.gathering), name=s.name or f"seam-{i}"))
+    info.attachment_seams = tuple(i for i, s in enumerate(pattern.seams) if s.b.is_interior)
     uv = np.concatenate(all_uv)
     flat = np.concatenate([uv, np.zeros((len(uv), 1))], axis=1)
     garment = Garment(
