@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import Garment, Panel, PatternError, Seam, tol
-from .pattern import Edge, Pattern, PatternPanel, SeamSide, path_length
+from .pattern import Pattern, PatternPanel, SeamSide, path_length
 
 #: Ratio of the mean edge length triangle produces to the edge of an equilateral triangle of
 #: the area bound (MEASURED.md: ~20 % shorter), used to pick the area bound.
@@ -223,6 +223,3 @@ def _side_ids(info: MeshInfo, side: SeamSide, seam_index: int) -> np.ndarray:
     ids = info.path_vertices[seam_index] if side.is_interior else info.edge_vertices[(side.panel, side.edge)]
     return ids[::-1].copy() if side.reverse else ids.copy()
 
-
-def edge_of(pattern: Pattern, panel: str, edge: str) -> Edge:
-    return pattern.panel(panel).edge(edge)
