@@ -16,16 +16,26 @@ import numpy as np
 
 from ..metrics import garment_report
 from ..model import Body, BoltInputError, Garment
+from ..model.mesh import vertex_normals
 from .field import CollisionField, FieldConfig, outward_faces
 from .solver import ClothConfig, ClothSolver, SimulationResult
 
 
 @dataclass(frozen=True)
 class DrapeConfig:
-    """Progressive-drape settings: the cloth solver's and the collision field's."""
+    """Progressive-drape settings: the cloth solver's and the collision field's.
+
+    Attributes:
+        body_obstacles: also keep the body's vertices off the cloth's faces (the field keeps the
+            cloth's vertices out of the body; on coarse cloth a convex body part can still poke
+            between them).  Off by default: it slows the solver's convergence markedly (steps
+            rejected by the line search), and at 1.5 cm edges the gap is below the collision
+            offset.  The lower layers' vertices are always obstacles of the upper layers.
+    """
 
     cloth: ClothConfig = ClothConfig()
     field: FieldConfig = FieldConfig()
+    body_obstacles: bool = False
 
 
 @dataclass
@@ -85,10 +95,17 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
     collider = body_field
     result = DrapeResult()
     frozen: list[Garment] = []
+    frozen_normals: list[np.ndarray] = []
+    body_normals = vertex_normals(body.vertices, body.faces)
     for i, g in enumerate(order):
         if progress is not None:
             progress(g, i, len(order))
-        obstacles = np.concatenate([body.vertices] + [f.vertices for f in frozen])
+        first = [body.vertices] if config.body_obstacles else []
+        first_n = [body_normals] if config.body_obstacles else []
+        obstacles = None
+        if first or frozen:
+            obstacles = (np.concatenate(first + [f.vertices for f in frozen]),
+                         np.concatenate(first_n + frozen_normals))
         sim = ClothSolver(g, collider, config.cloth, obstacles=obstacles, device=device).run()
         draped = g.with_vertices(sim.positions)
         report = garment_report(draped, body, frozen, device=device)
@@ -96,6 +113,7 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
         result.layers.append(LayerResult(draped, sim, report))
         frozen.append(draped)
         faces = outward_faces(draped.vertices, draped.triangles, draped.triangle_panel, body_field)
+        frozen_normals.append(vertex_normals(draped.vertices, faces))
         collider = collider.union(CollisionField([(draped.vertices, faces)], config.field, device=device))
     result.seconds = time.perf_counter() - t0
     return result

@@ -171,6 +171,7 @@ class Contacts:
     count: wp.array(dtype=int)
     # frozen lower-layer vertices: point −(j+1) of a pair is obstacle[j], not a cloth vertex
     obstacle: wp.array(dtype=wp.vec3)
+    obstacle_normal: wp.array(dtype=wp.vec3)
 
 
 @wp.func
@@ -516,6 +517,10 @@ def detect_obstacle_kernel(
         n = c.normal[tv[0]] * w[0] + c.normal[tv[1]] * w[1] + c.normal[tv[2]] * w[2]
         ln = wp.length(n)
         if ln < 1.0e-6:
+            continue
+        # only a surface facing the way the cloth rests on it is beneath the cloth: an arm beside
+        # a torso garment faces the garment and is not an obstacle of it
+        if wp.dot(c.obstacle_normal[j], n) <= 0.0:
             continue
         k = wp.atomic_add(c.count, 0, 1)
         if k < cap:

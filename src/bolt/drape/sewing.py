@@ -142,7 +142,8 @@ def sew(
         config: :class:`SewConfig`.
         offsets: target x_a − x_b per seam pair [n,3]; by default zero for plain seams and the
             placed offset for pieces sewn onto a face (:func:`attachment_offsets`).
-        obstacles: points the cloth's faces must not pass through (the body's vertices).
+        obstacles: (points, outward normals) the cloth's faces must not pass through (the body's
+            vertices and their normals).
 
     Returns:
         The sewn garment (seam groups coincide, or sit at their offsets) and both phases' stats.

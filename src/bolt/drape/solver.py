@@ -77,6 +77,7 @@ class ClothConfig:
         newton_iterations: Newton iterations per step [-].
         contact_slack: depth [m] into the collider's offset surface a Newton move may reach
             before it is cut back (the next iteration's Hessian holds the new contact).
+        filter_passes: passes of the contact filters over a Newton move [-].
         line_search_steps: step lengths tried (1, ½, ¼, …) before a Newton step is rejected [-].
         max_retries: rejected steps retried with a stronger Levenberg–Marquardt term [-].
         linear_solver: ``"cg"`` (block-Jacobi preconditioned conjugate gradients in Warp, CPU
@@ -109,6 +110,7 @@ class ClothConfig:
     max_step_move: float = 0.01
     newton_iterations: int = 1
     contact_slack: float = 0.0001
+    filter_passes: int = 3
     line_search_steps: int = 6
     max_retries: int = 6
     linear_solver: str = "cg"
@@ -247,8 +249,9 @@ class ClothSolver:
             ``sew_offsets``; otherwise each seam group moves as one (its current offsets kept).
         sew_offsets: target x_a − x_b per seam pair [n,3] (default zeros) in sewing mode.
         pinned: vertex indices held in place.
-        obstacles: frozen points [M,3] (the lower layers' vertices) the cloth's faces must not
-            pass through.
+        obstacles: (points [M,3], outward normals [M,3]) the cloth's faces must not pass
+            through: the body's and the lower layers' vertices.  A point counts only where its
+            surface faces the way the cloth rests (an arm beside a torso garment does not).
         device: Warp device (None = default).
     """
 
@@ -391,8 +394,14 @@ class ClothSolver:
         ct.bary = wp.zeros(cap, dtype=wp.vec3, device=d)
         ct.cnormal = wp.zeros(cap, dtype=wp.vec3, device=d)
         ct.count = wp.zeros(1, dtype=int, device=d)
-        obstacles = np.zeros((0, 3)) if obstacles is None else np.asarray(obstacles, dtype=np.float64).reshape(-1, 3)
-        ct.obstacle = arr(obstacles.astype(np.float32), wp.vec3)
+        if obstacles is None:
+            obstacles = (np.zeros((0, 3)), np.zeros((0, 3)))
+        points, normals = (np.asarray(a, dtype=np.float64).reshape(-1, 3) for a in obstacles)
+        if points.shape != normals.shape:
+            raise BoltInputError(f"{len(points)} obstacle points but {len(normals)} normals",
+                                 element=f"garment {g.name!r}", fix="give one outward normal per obstacle point")
+        ct.obstacle = arr(points.astype(np.float32), wp.vec3)
+        ct.obstacle_normal = arr(normals.astype(np.float32), wp.vec3)
         self._c = ct
         self._distance = wp.zeros(V, dtype=float, device=d)
 
@@ -411,7 +420,7 @@ class ClothSolver:
         seam_group = g.seam_group_of.astype(np.int64)
         self._seam_group = arr(seam_group.astype(np.int32), int)
         self._near_groups = arr(_near_groups(edges, seam_group, V), int)
-        if c.self_collision or len(obstacles):
+        if c.self_collision or len(points):
             self._self_mesh = wp.Mesh(points=self.x, indices=arr(tri.astype(np.int32).reshape(-1), int))
         self._indptr_wp = arr(self._indptr, int)
         self._indices_wp = arr(self._indices, int)
@@ -531,16 +540,19 @@ class ClothSolver:
         for _ in range(c.max_retries + 1):
             e0 = self._evaluate(self.x, assemble=True)
             self.cg_iterations += self._solve()
-            self._scale.fill_(1.0)
-            if self.collider is not None:
-                wp.launch(kernels.contact_filter_kernel, dim=V, device=d,
-                          inputs=[self._dx, self._cl.node_of, self._node_size, self._c, self.x, self._x_step,
-                                  c.contact_slack, self._scale])
-            if self.self_contacts:
-                wp.launch(kernels.self_filter_kernel, dim=self.self_contacts, device=d,
-                          inputs=[self._cl, p, self._c, self.x, self._dx, c.contact_slack, self._scale])
-            wp.launch(kernels.clamp_kernel, dim=self.node_count, device=d,
-                      inputs=[self._dx, self._scale, c.max_step_move])
+            # the filters cut moves per node; a pair whose nodes were cut by different amounts
+            # can still overshoot, so they run again on the cut move
+            for _ in range(c.filter_passes):
+                self._scale.fill_(1.0)
+                if self.collider is not None:
+                    wp.launch(kernels.contact_filter_kernel, dim=V, device=d,
+                              inputs=[self._dx, self._cl.node_of, self._node_size, self._c, self.x, self._x_step,
+                                      c.contact_slack, self._scale])
+                if self.self_contacts:
+                    wp.launch(kernels.self_filter_kernel, dim=self.self_contacts, device=d,
+                              inputs=[self._cl, p, self._c, self.x, self._dx, c.contact_slack, self._scale])
+                wp.launch(kernels.clamp_kernel, dim=self.node_count, device=d,
+                          inputs=[self._dx, self._scale, c.max_step_move])
             wp.copy(self._x0, self.x)
             alpha = 1.0
             for _ in range(c.line_search_steps):

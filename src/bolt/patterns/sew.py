@@ -54,18 +54,24 @@ def load_pattern(spec: str, body: Body, **options):
     return read_garmentcode(path, body=body).pattern
 
 
-def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, device=None) -> SewnGarment:
-    """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures."""
+def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = False,
+                device=None) -> SewnGarment:
+    """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
+
+    ``body_obstacles`` also keeps the body's vertices off the cloth's faces (see
+    :class:`bolt.drape.draper.DrapeConfig`)."""
     from ..drape import CollisionField
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report
+    from ..model.mesh import vertex_normals
     from .meshing import mesh_pattern
 
     t0 = time.perf_counter()
     placed, _info = mesh_pattern(pattern, edge_length=edge_length, body=body)
     mesh_s = time.perf_counter() - t0
     field = CollisionField([(body.vertices, body.faces)], device=device)
-    result = sew(placed, field, config or SewConfig(), obstacles=body.vertices, device=device)
+    obstacles = (body.vertices, vertex_normals(body.vertices, body.faces)) if body_obstacles else None
+    result = sew(placed, field, config or SewConfig(), obstacles=obstacles, device=device)
     report = garment_report(result.garment, body, device=device)
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
