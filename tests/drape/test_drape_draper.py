@@ -80,8 +80,8 @@ def test_two_tubes_on_a_body_end_ordered(female_body):
     # every outer vertex ends outside the inner garment (the paper's vertex-against-field
     # guarantee); triangle pairs can still cross where the inner's vertices poke between the
     # outer's (edge-edge contact is not modelled): a few, at the outer's rim, are tolerated
-    crossing = result.report()["garments"][1]["lower_layer_intersections"]["inner"]
-    assert crossing <= 0.05 * len(g_out.triangles), crossing
+    pairs = mesh_intersections(g_in.vertices, g_in.triangles, g_out.vertices, g_out.triangles)
+    assert len(np.unique(pairs[:, 1])) <= 0.03 * len(g_out.triangles), len(pairs)
     inner_field = CollisionField([(g_in.vertices, g_in.triangles)], FieldConfig(eps_sdf=0.0))
     body_field = CollisionField([(female_body.vertices, female_body.faces)])
     from bolt.drape.field import outward_faces
