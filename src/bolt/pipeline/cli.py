@@ -1,0 +1,127 @@
+"""``bolt fit`` and ``bolt demo``: one character, or the built-in demo gallery."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+EXIT_INTERNAL, EXIT_INPUT, EXIT_OUTPUT = 1, 3, 4
+
+
+def _fail(err: BaseException) -> None:
+    """One line on stderr and the documented exit code."""
+    from ..model import BoltInputError
+    from .fit import FitError
+
+    cause = err.cause if isinstance(err, FitError) else err
+    click.echo(f"bolt: error: {err}", err=True)
+    if isinstance(cause, BoltInputError):
+        sys.exit(EXIT_INPUT)
+    if isinstance(cause, OSError):
+        sys.exit(EXIT_OUTPUT)
+    sys.exit(EXIT_INTERNAL)
+
+
+@click.command("fit")
+@click.option("--source", "source_spec", default=None, metavar="BODY",
+              help="The body the outfit's garments were fitted on (preset or .glb/.obj); garments may name "
+                   "their own in the outfit file.")
+@click.option("--outfit", "outfit_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Outfit YAML: garment files, layers, source bodies (docs/outfit.md).")
+@click.option("--target", "target_spec", required=True, metavar="BODY",
+              help="The body to dress (preset or rigged .glb).")
+@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
+@click.option("--cell-size", type=float, default=None, help="Transfer grid cell [m] (default 0.02).")
+@click.option("--max-steps", type=int, default=None, help="Drape step budget per layer (default 300).")
+@click.option("--render-height", type=int, default=640, show_default=True, help="PNG height [px].")
+def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps, render_height):
+    """Fit an OUTFIT from its source body onto --target and write the rigged character.
+
+    \b
+    Stages: validate, proxy (§6), transfer (§4.1), refit (§4.2), progressive drape (§5),
+    restore the decorative pieces, rig (§7), export.  Writes to --out: character.glb,
+    character.usda, patterns/<garment>.pattern.{json,svg,dxf}, garments/<garment>.bolt.json,
+    render-{front,side,back}.png and report.json (per stage its time and warnings, per garment
+    its metrics).  A failed stage is recorded in report.json; no GLB is left behind.
+    Exit codes: 0 ok, 1 internal error, 3 bad input, 4 output not written.
+    """
+    from tqdm import tqdm
+
+    from .fit import STAGES, FitConfig, FitError, fit_character, with_overrides
+    from .outfit import load_outfit_items
+
+    config = with_overrides(FitConfig(), cell_size=cell_size, max_steps=max_steps, render_height=render_height)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        target, items = _load_or_report(source_spec, outfit_path, target_spec, out, config, load_outfit_items)
+        bar = tqdm(total=len(STAGES), desc="stages", unit="stage", file=sys.stderr, leave=True)
+        try:
+            result = fit_character(target, items, out, config, name=target.name, progress=_stage_bar(bar))
+        finally:
+            bar.close()
+    except (FitError, Exception) as err:  # noqa: BLE001 -- one line and an exit code
+        if isinstance(err, click.ClickException):
+            raise
+        _fail(err)
+    report = result.report
+    for name, g in report["garments"].items():
+        d = g["drape"]
+        click.echo(f"{name}: inside body {d['penetration']['count']}, self-intersections {d['self_intersections']}, "
+                   f"lower-layer intersections {sum(d['lower_layer_intersections'].values())}, "
+                   f"seam gap {d['seam_gap_max_m'] * 1000:.1f} mm, {d['simulation']['steps']} drape steps")
+    times = ", ".join(f"{k} {v['seconds']:.1f} s" for k, v in report["stages"].items())
+    click.echo(f"stages: {times}")
+    click.echo(f"wrote {out / 'character.glb'}, {report['files']['usd']}, renders, patterns and report.json "
+               f"to {out}/")
+
+
+def _stage_bar(bar):
+    state = {"stage": None}
+
+    def tell(stage: str, detail: str) -> None:
+        if stage != state["stage"]:
+            if state["stage"] is not None:
+                bar.update(1)
+            state["stage"] = stage
+        bar.set_postfix_str(f"{stage} {detail}".strip()[:60])
+
+    return tell
+
+
+def _load_or_report(source_spec, outfit_path, target_spec, out, config, loader):
+    """Load the inputs; a bad one is written into report.json as a failed validate stage."""
+    from ..cli_args import load_body
+    from .fit import FitError, write_failure
+
+    try:
+        target = load_body(target_spec)
+        items = loader(outfit_path, source_spec)
+    except Exception as err:  # noqa: BLE001 -- recorded, then re-raised as FitError
+        path = write_failure(out, "validate", err, character=str(target_spec), config=config)
+        raise FitError("validate", err, path) from err
+    return target, items
+
+
+@click.command("demo")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("bolt-demo"),
+              show_default=True, help="Output folder.")
+@click.option("--quick", is_flag=True, help="A small, fast version (two targets, coarse settings), for tests.")
+@click.option("--targets", default=None, help="Comma-separated target presets (default: the four demo targets).")
+def demo_command(out, quick, targets):
+    """Fit the built-in outfit (t-shirt, trousers, hi-vis vest, sewn on female-average) to four
+    target bodies and write a gallery, OUT/index.html."""
+    from .demo import run_demo
+
+    names = [t.strip() for t in targets.split(",") if t.strip()] if targets else None
+    try:
+        summary = run_demo(out, quick=quick, targets=names, echo=click.echo)
+    except Exception as err:  # noqa: BLE001 -- one line and an exit code
+        _fail(err)
+    failed = [n for n, ok in summary["status"].items() if ok != "ok"]
+    click.echo(f"open {summary['index'].resolve()} in a browser ({len(summary['status']) - len(failed)} of "
+               f"{len(summary['status'])} characters fitted, {summary['seconds']:.0f} s)")
+    if failed:
+        click.echo(f"bolt: error: failed characters: {', '.join(failed)} (see their report.json)", err=True)
+        sys.exit(EXIT_INTERNAL)

@@ -1,0 +1,435 @@
+"""One character end to end (``bolt fit``): validate → proxy → transfer → refit → progressive
+drape → restore → rig → export.
+
+This module is the only place that knows the order of the stages (DESIGN.md).  Every stage is
+timed and its warnings collected; a stage that fails writes its error into ``report.json`` and
+raises :class:`FitError`, and no GLB or USD is left behind.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..drape.draper import DrapeConfig
+from ..model import Body, BoltError, BoltInputError, Garment
+from ..rig import RigConfig
+from ..transfer import RefitConfig, TransferConfig
+
+#: Stage names, in order.
+STAGES = ("validate", "proxy", "transfer", "refit", "drape", "restore", "rig", "export")
+
+#: Render colours per layer order (linear RGB); decorative panels (straps, pockets) get TRIM_COLOR.
+GARMENT_PALETTE = ((0.22, 0.42, 0.78), (0.30, 0.30, 0.36), (0.93, 0.78, 0.10), (0.75, 0.30, 0.25),
+                   (0.30, 0.62, 0.38), (0.55, 0.35, 0.70))
+TRIM_COLOR = (0.82, 0.84, 0.86)
+RENDER_BODY_COLOR = (0.80, 0.64, 0.54)
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    """Settings of one character fit; each stage's own config with its documented defaults.
+
+    Attributes:
+        transfer: the displacement-field transfer (§4.1); ``cell_size`` [m] sets its cost.
+        refit: the pattern refit (§4.2).
+        drape: the progressive drape (§5); ``cloth.max_steps`` bounds each layer's steps.
+        rig: the skin-weight transfer (§7).
+        render_height: height of each PNG view [px].
+        usd_format: ``"usda"`` (text) or ``"usdc"`` (binary).
+    """
+
+    transfer: TransferConfig = TransferConfig()
+    refit: RefitConfig = RefitConfig()
+    drape: DrapeConfig = DrapeConfig()
+    rig: RigConfig = RigConfig()
+    render_height: int = 640
+    usd_format: str = "usda"
+
+
+@dataclass(frozen=True)
+class OutfitItem:
+    """One garment to fit: the garment on its source body, with the source body's name/spec."""
+
+    garment: Garment
+    source: Body
+    source_spec: str
+
+
+class FitError(BoltError):
+    """A stage of ``bolt fit`` failed; ``report.json`` holds the details."""
+
+    def __init__(self, stage: str, cause: BaseException, report_path: Path):
+        self.stage, self.cause, self.report_path = stage, cause, report_path
+        first = str(cause).splitlines()[0] if str(cause) else type(cause).__name__
+        super().__init__(f"stage {stage} failed: {first} (details in {report_path})")
+
+
+@dataclass
+class FitResult:
+    """What :func:`fit_character` wrote: ``report`` is report.json's content, ``files`` its paths."""
+
+    report: dict
+    out: Path
+    garments: list[Garment] = field(default_factory=list)
+    body: Body | None = None
+
+
+Progress = Callable[[str, str], None]
+
+
+class _Report:
+    """report.json under construction: per stage its time, warnings and (on failure) error."""
+
+    def __init__(self, out: Path, character: str):
+        self.out = out
+        self.data: dict = {"character": character, "status": "running", "stages": {}, "garments": {}, "files": {}}
+
+    def stage(self, name: str) -> dict:
+        return self.data["stages"].setdefault(name, {"seconds": 0.0, "warnings": []})
+
+    def warn(self, stage: str, text: str) -> None:
+        self.stage(stage)["warnings"].append(text)
+
+    def write(self) -> Path:
+        from ..io import write_text_atomic
+
+        path = self.out / "report.json"
+        write_text_atomic(path, json.dumps(self.data, indent=1, default=_json_default))
+        return path
+
+
+def _json_default(value):
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.floating,)):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def fit_character(target: Body, items: list[OutfitItem], out: str | Path, config: FitConfig = FitConfig(), *,
+                  name: str | None = None, progress: Progress | None = None) -> FitResult:
+    """Fit an outfit (garments, each on its own source body) to ``target`` and write the character.
+
+    Writes to ``out``: ``character.glb``, ``character.usda``, per garment
+    ``patterns/<garment>.pattern.{json,svg,dxf}``, ``render-{front,side,back}.png`` and
+    ``report.json`` (per stage seconds and warnings, per garment the metrics).
+
+    Args:
+        progress: optional callable(stage, detail) told when a stage (or a drape layer) starts.
+
+    Raises:
+        FitError: a stage failed; report.json has ``status: failed`` and the error.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = _Report(out, name or target.name)
+    report.data["target"] = target.name
+    state = _State(target=target, items=list(items), config=config)
+    tell = progress or (lambda stage, detail: None)
+    for stage in STAGES:
+        tell(stage, "")
+        t0 = time.perf_counter()
+        try:
+            getattr(state, f"run_{stage}")(report, tell)
+        except BaseException as err:  # noqa: BLE001 -- recorded, then re-raised as FitError
+            entry = report.stage(stage)
+            entry["seconds"] = round(entry["seconds"] + time.perf_counter() - t0, 3)
+            entry["error"] = {"type": type(err).__name__, "message": str(err),
+                              "input_error": isinstance(err, BoltInputError),
+                              "traceback": traceback.format_exc(limit=8)}
+            report.data["status"] = "failed"
+            report.data["failed_stage"] = stage
+            _remove_character_files(out, config)
+            report.data["files"] = {}
+            path = report.write()
+            if isinstance(err, (KeyboardInterrupt, SystemExit)):
+                raise
+            raise FitError(stage, err, path) from err
+        entry = report.stage(stage)
+        entry["seconds"] = round(entry["seconds"] + time.perf_counter() - t0, 3)
+    report.data["status"] = "ok"
+    report.data["seconds"] = round(sum(s["seconds"] for s in report.data["stages"].values()), 3)
+    report.write()
+    return FitResult(report=report.data, out=out, garments=state.final, body=target)
+
+
+def _remove_character_files(out: Path, config: FitConfig) -> None:
+    for path in (out / "character.glb", out / f"character.{config.usd_format}"):
+        path.unlink(missing_ok=True)
+
+
+@dataclass
+class _State:
+    """The data flowing between the stages of one character."""
+
+    target: Body
+    items: list[OutfitItem]
+    config: FitConfig
+    proxies: list = field(default_factory=list)
+    transferred: list[Garment] = field(default_factory=list)
+    refits: list = field(default_factory=list)
+    final: list[Garment] = field(default_factory=list)
+    rigs: list = field(default_factory=list)
+    sim_reports: dict = field(default_factory=dict)
+
+    # -- validate ---------------------------------------------------------------------------
+
+    def run_validate(self, report: _Report, tell) -> None:
+        from ..model import Outfit, SkinWeightError, check_same_topology
+
+        if not self.items:
+            raise BoltInputError("the outfit has no garments", fix="list at least one garment")
+        Outfit(tuple(i.garment for i in self.items), name=report.data["character"])  # unique names
+        if not self.target.is_rigged:
+            raise SkinWeightError("the target body has no rig", file=self.target.file,
+                                  fix="give a preset or a rigged body (.glb with skin weights)")
+        for item in self.items:
+            try:
+                check_same_topology(item.source, self.target)
+            except BoltInputError as err:
+                raise BoltInputError(f"garment {item.garment.name!r}: {err.problem}", file=err.file,
+                                     element=err.element, fix=err.fix) from err
+            if not item.garment.seams:
+                report.warn("validate", f"{item.garment.name}: no seams (each panel drapes on its own)")
+        report.data["sources"] = {i.garment.name: i.source_spec for i in self.items}
+        report.data["target_measurements"] = dict(self.target.measurements)
+
+    # -- proxy (§6) ---------------------------------------------------------------------------
+
+    def run_proxy(self, report: _Report, tell) -> None:
+        from ..proxy import make_proxy
+
+        device = self.config.transfer.device
+        self.proxies = [make_proxy(i.garment, device=device) for i in self.items]
+        for item, px in zip(self.items, self.proxies):
+            report.data["garments"].setdefault(item.garment.name, {})["proxy"] = px.summary()
+
+    # -- transfer (§4.1) ----------------------------------------------------------------------
+
+    def run_transfer(self, report: _Report, tell) -> None:
+        from ..transfer import transfer_garment
+
+        groups: dict[str, list[int]] = {}
+        for k, item in enumerate(self.items):
+            groups.setdefault(item.source_spec, []).append(k)
+        self.transferred = [None] * len(self.items)
+        summaries = {}
+        for spec, members in groups.items():
+            tell("transfer", f"from {spec}")
+            source = self.items[members[0]].source
+            result = transfer_garment(source, self.target, [self.proxies[k].garment for k in members],
+                                      self.config.transfer)
+            for k, moved in zip(members, result.garments):
+                self.transferred[k] = self.proxies[k].restored(moved)
+            s = result.summary()
+            s.pop("solves", None)
+            summaries[spec] = {**s, "garments": [self.items[k].garment.name for k in members]}
+            if not result.converged:
+                report.warn("transfer", f"field from {spec} did not converge: body discrepancy "
+                                        f"{result.discrepancy * 1000:.1f} mm (95th percentile)")
+        report.stage("transfer")["fields"] = summaries
+
+    # -- refit (§4.2) -------------------------------------------------------------------------
+
+    def run_refit(self, report: _Report, tell) -> None:
+        from ..transfer import refit_pattern
+
+        self.refits = []
+        for item, moved in zip(self.items, self.transferred):
+            tell("refit", item.garment.name)
+            result = refit_pattern(item.garment, moved.vertices, self.config.refit)
+            _ = result.garment  # validates the refit seams now, inside this stage
+            self.refits.append(result)
+            q = result.quality
+            report.data["garments"][item.garment.name]["refit"] = {
+                "admm_iterations": result.iterations, **{k: float(v) for k, v in q.items()}}
+            if q.get("inverted_triangles", 0):
+                report.warn("refit", f"{item.garment.name}: {int(q['inverted_triangles'])} inverted pattern triangles")
+
+    # -- progressive drape (§5) with proxies, lower layers as detailed meshes (§6) ------------
+
+    def run_drape(self, report: _Report, tell) -> None:
+        from ..drape import ClothSolver, CollisionField
+        from ..drape.field import outward_faces
+        from ..metrics import garment_report
+        from ..model.mesh import vertex_normals
+
+        cfg = self.config.drape
+        body = self.target
+        order = sorted(range(len(self.items)), key=lambda k: self.items[k].garment.layer)
+        body_field = CollisionField([(body.vertices, body.faces)], cfg.field)
+        collider = body_field
+        frozen: list[Garment] = []
+        frozen_normals: list[np.ndarray] = []
+        self.final = [None] * len(self.items)
+        restore_s = 0.0
+        for i, k in enumerate(order):
+            refit = self.refits[k].garment
+            px = self.proxies[k]
+            sim_garment = px.proxy_of(refit)
+            tell("drape", f"layer {refit.layer} ({i + 1}/{len(order)}): {refit.name}, "
+                          f"{sim_garment.vertex_count} vertices")
+            obstacles = None
+            if frozen:
+                obstacles = (np.concatenate([f.vertices for f in frozen]), np.concatenate(frozen_normals))
+            sim = ClothSolver(sim_garment, collider, cfg.cloth, obstacles=obstacles).run()
+            t0 = time.perf_counter()
+            detailed = refit.with_vertices(px.restore(sim.positions))
+            restore_s += time.perf_counter() - t0
+            metrics = garment_report(detailed, body, frozen)
+            metrics["strain_vs_source"] = _strain_vs_source(detailed, self.items[k].garment)
+            metrics["simulation"] = sim.summary()
+            report.data["garments"][refit.name]["drape"] = metrics
+            if not sim.summary().get("settled", True):
+                report.warn("drape", f"{refit.name}: not settled after {sim.summary().get('steps')} steps")
+            self.final[k] = detailed
+            frozen.append(detailed)  # the detailed mesh collides with the upper layers (§6)
+            faces = outward_faces(detailed.vertices, detailed.triangles, detailed.triangle_panel, body_field)
+            frozen_normals.append(vertex_normals(detailed.vertices, faces))
+            collider = collider.union(CollisionField([(detailed.vertices, faces)], cfg.field))
+        report.stage("restore")["seconds"] = round(restore_s, 4)
+        report.stage("drape")["seconds"] = -round(restore_s, 4)  # counted under restore instead
+
+    def run_restore(self, report: _Report, tell) -> None:
+        """Restoring happens per layer inside the drape (the upper layers collide with the
+        detailed lower ones); here the restored decorative vertices are checked."""
+        from ..metrics import body_penetration
+
+        for k, (item, g) in enumerate(zip(self.items, self.final)):
+            px = self.proxies[k]
+            if px.is_identity:
+                continue
+            inside = body_penetration(self.target.vertices, self.target.faces, g.vertices[px.removed]).summary()
+            report.data["garments"][item.garment.name]["proxy"]["restored_inside_body"] = inside
+            if inside.get("count", 0):
+                report.warn("restore", f"{item.garment.name}: {inside['count']} restored decorative vertices "
+                                       "inside the body")
+
+    # -- rig (§7) -----------------------------------------------------------------------------
+
+    def run_rig(self, report: _Report, tell) -> None:
+        from ..rig import transfer_weights
+
+        self.rigs = []
+        for g in self.final:
+            tell("rig", g.name)
+            rig = transfer_weights(g, self.target, self.config.rig)
+            self.rigs.append(rig)
+            report.data["garments"][g.name]["rig"] = rig.summary()
+
+    # -- export -------------------------------------------------------------------------------
+
+    def run_export(self, report: _Report, tell) -> None:
+        from ..io import write_garment
+        from ..io.glb import write_character_glb
+        from ..io.pattern_export import write_pattern_dxf, write_pattern_json, write_pattern_svg
+        from ..io.usd import write_character_usd
+        from ..render import save_png
+
+        out = report.out
+        files: dict = {"patterns": {}, "garments": {}, "renders": {}}
+        (out / "patterns").mkdir(exist_ok=True)
+        (out / "garments").mkdir(exist_ok=True)
+        for item, g in zip(self.items, self.final):
+            stem = safe_name(g.name)
+            src = item.garment.pattern
+            paths = {"json": f"patterns/{stem}.pattern.json", "svg": f"patterns/{stem}.pattern.svg",
+                     "dxf": f"patterns/{stem}.pattern.dxf"}
+            write_pattern_json(out / paths["json"], g, src)
+            write_pattern_svg(out / paths["svg"], g, src)
+            write_pattern_dxf(out / paths["dxf"], g)
+            files["patterns"][g.name] = paths
+            gpath = f"garments/{stem}.bolt.json"
+            write_garment(out / gpath, dataclasses.replace(g, file=None))
+            files["garments"][g.name] = gpath
+        tell("export", "renders")
+        for view, image in render_views(self.target, self.final, height=self.config.render_height).items():
+            save_png(out / f"render-{view}.png", image)
+            files["renders"][view] = f"render-{view}.png"
+        tell("export", "USD and GLB")
+        usd = f"character.{self.config.usd_format}"
+        influences = self.config.rig.max_influences
+        write_character_usd(out / usd, self.target, self.final, self.rigs, max_influences=influences)
+        # the GLB last: a failure before this leaves none behind (and a failure of it, none partial)
+        write_character_glb(out / "character.glb", self.target, self.final, self.rigs, max_influences=influences)
+        files["usd"] = usd
+        files["glb"] = "character.glb"
+        report.data["files"] = files
+
+
+def _strain_vs_source(draped: Garment, source: Garment) -> dict:
+    """Strain of the draped garment measured against the source garment's pattern (how much
+    the fitted garment is stretched relative to the original cut, not to its refit pattern)."""
+    from ..metrics import strain_summary
+
+    return strain_summary(source, draped.vertices)
+
+
+def garment_colors(garments: list[Garment]) -> list[np.ndarray]:
+    """Per-triangle render colours: one palette colour per garment (in layer order), decorative
+    panels (straps, pockets) in a light grey so that they read as trim."""
+    order = sorted(range(len(garments)), key=lambda k: garments[k].layer)
+    out = [None] * len(garments)
+    for rank, k in enumerate(order):
+        g = garments[k]
+        base = np.array(GARMENT_PALETTE[rank % len(GARMENT_PALETTE)])
+        deco = np.array([p.is_decorative for p in g.panels])[g.triangle_panel]
+        colors = np.tile(base, (len(g.triangles), 1))
+        colors[deco] = TRIM_COLOR
+        out[k] = colors
+    return out
+
+
+def render_views(body: Body, garments: list[Garment], *, height: int = 640,
+                 views=("front", "side", "back")) -> dict[str, np.ndarray]:
+    """Front/side/back images of the body in its garments, each garment in its own colour.
+
+    The renderer colours per mesh, so each garment is split into one mesh per colour."""
+    from ..render import render
+
+    meshes = [(body.vertices, body.faces, RENDER_BODY_COLOR)]
+    for g, colors in zip(garments, garment_colors(garments)):
+        for color in np.unique(colors, axis=0):
+            mask = (colors == color).all(axis=1)
+            meshes.append((g.vertices, g.triangles[mask], tuple(float(c) for c in color)))
+    return {v: render(meshes, view=v, height=height) for v in views}
+
+
+def safe_name(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "garment"
+
+
+def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_steps: int | None = None,
+                   render_height: int | None = None) -> FitConfig:
+    """``config`` with the command-line overrides that are given (None keeps the default)."""
+    if cell_size is not None:
+        config = dataclasses.replace(config, transfer=dataclasses.replace(config.transfer, cell_size=cell_size))
+    if max_steps is not None:
+        drape = config.drape
+        config = dataclasses.replace(config, drape=dataclasses.replace(
+            drape, cloth=dataclasses.replace(drape.cloth, max_steps=max_steps)))
+    if render_height is not None:
+        config = dataclasses.replace(config, render_height=render_height)
+    return config
+
+
+def write_failure(out: Path, stage: str, err: BaseException, *, character: str, config: FitConfig) -> Path:
+    """report.json for a fit that failed before the stages ran (e.g. an unreadable input)."""
+    report = _Report(Path(out), character)
+    report.stage(stage)["error"] = {"type": type(err).__name__, "message": str(err),
+                                    "input_error": isinstance(err, BoltInputError),
+                                    "traceback": traceback.format_exc(limit=8)}
+    report.data["status"] = "failed"
+    report.data["failed_stage"] = stage
+    _remove_character_files(Path(out), config)
+    return report.write()
