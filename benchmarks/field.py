@@ -41,9 +41,10 @@ def main() -> None:
     ap.add_argument("--voxel", type=float, default=0.005)
     args = ap.parse_args()
 
+    from tests.conftest import torso_tube
+
     from bolt.bodies import make_preset
     from bolt.drape import CollisionField
-    from tests.conftest import torso_tube
 
     body = make_preset("female-average")
     layers = [torso_tube(body, nu=120, nv=30, offset=0.012 + 0.015 * k, squeeze=1.0 + 0.1 * k) for k in range(3)]

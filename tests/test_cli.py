@@ -3,13 +3,12 @@
 import json
 
 import numpy as np
-
 from click.testing import CliRunner
+from tests.validators import assert_gltf_clean
 
 from bolt.bodies import PRESETS
 from bolt.cli import EXIT_INPUT, EXIT_USAGE, main
 from bolt.io import read_body_glb, write_garment
-from tests.validators import assert_gltf_clean
 
 
 def run(*args):
