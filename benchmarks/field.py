@@ -66,7 +66,7 @@ def main() -> None:
     for k in range(len(layers) + 1):
         field = CollisionField(meshes)
         field.query_wp(p, d, n)  # warm-up (kernel load)
-        t = _median_time(lambda: field.query_wp(p, d, n), args.repeat)
+        t = _median_time(lambda f=field: f.query_wp(p, d, n), args.repeat)
         direct.append(t)
         print(f"| body + {k} layers | {t * 1e3:.1f} | {t * 1e3 / (k + 1):.1f} |")
         if k < len(layers):
