@@ -155,6 +155,7 @@ class Params:
     self_radius: float
     obstacle_radius: float
     sew_k: float
+    margin: float  # contacts this close [m] stiffen the step's matrix before they touch
     reg: float  # Levenberg–Marquardt term of the step's matrix, in units of the inertia m/h²
 
 
@@ -375,6 +376,9 @@ def vertex_kernel(
         n = c.normal[v]
         dx = xv - x_step[v]
         phi = c.depth[v] + wp.dot(n, dx)
+        if phi >= 0.0 and phi < p.margin and assemble == 1:
+            # near but not touching: the stiffness alone (see self_contact_kernel)
+            H += wp.outer(n, n) * (p.contact_k * cl.vertex_area[v])
         if phi < 0.0:
             a = cl.vertex_area[v]
             k = p.contact_k * a
@@ -429,19 +433,26 @@ def self_contact_kernel(
         xp = c.obstacle[-pt - 1]
         radius = p.obstacle_radius
     d = wp.dot(n, xp - q) - radius
-    if d >= 0.0:
+    if d >= p.margin:
         return
     k = p.self_k * area
-    wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
+    active = d < 0.0
+    if active:
+        wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
     if assemble == 1:
         # diagonal majorizer of k·JᵀJ, J = (1, −b0, −b1, −b2)⊗n: diag(|J_i|·Σ|J_j|) = 2k·(1, b_i),
-        # so that a triangle vertex with a small weight is not thrown by 1/b_i
+        # so that a triangle vertex with a small weight is not thrown by 1/b_i; pairs within the
+        # margin but not yet touching contribute the stiffness alone, so that the step does not
+        # drive them in (the filter would then have to cut it)
         nn = wp.outer(n, n) * (2.0 * k)
+        g = float(0.0)
+        if active:
+            g = k * d
         if pt >= 0:
-            wp.atomic_add(grad, cl.node_of[pt], n * (k * d))
+            wp.atomic_add(grad, cl.node_of[pt], n * g)
             add_block(values, cl.diag_slot[pt], nn)
         for r in range(3):
-            wp.atomic_add(grad, cl.node_of[tv[r]], n * (-k * d * b[r]))
+            wp.atomic_add(grad, cl.node_of[tv[r]], n * (-g * b[r]))
             add_block(values, cl.diag_slot[tv[r]], nn * b[r])
 
 

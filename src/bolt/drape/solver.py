@@ -78,6 +78,8 @@ class ClothConfig:
         contact_slack: depth [m] into the collider's offset surface a Newton move may reach
             before it is cut back (the next iteration's Hessian holds the new contact).
         filter_passes: passes of the contact filters over a Newton move [-].
+        contact_margin: contacts closer than this [m] add their stiffness to the step's matrix
+            before they touch, so that the Newton move itself stops short of them.
         line_search_steps: step lengths tried (1, ½, ¼, …) before a Newton step is rejected [-].
         max_retries: rejected steps retried with a stronger Levenberg–Marquardt term [-].
         linear_solver: ``"cg"`` (block-Jacobi preconditioned conjugate gradients in Warp, CPU
@@ -110,6 +112,7 @@ class ClothConfig:
     max_step_move: float = 0.01
     newton_iterations: int = 1
     contact_slack: float = 0.0001
+    contact_margin: float = 0.0005
     filter_passes: int = 3
     line_search_steps: int = 6
     max_retries: int = 6
@@ -383,6 +386,7 @@ class ClothSolver:
         p.obstacle_radius = c.obstacle_radius
         p.sew_k = c.sew_stiffness
         p.reg = 0.0
+        p.margin = c.contact_margin
         self._p = p
 
         ct = kernels.Contacts()
