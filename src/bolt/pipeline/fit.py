@@ -27,8 +27,8 @@ from ..transfer import RefitConfig, TransferConfig
 STAGES = ("validate", "proxy", "transfer", "refit", "drape", "restore", "rig", "export")
 
 #: Render colours per layer order (linear RGB); decorative panels (straps, pockets) get TRIM_COLOR.
-GARMENT_PALETTE = ((0.22, 0.42, 0.78), (0.30, 0.30, 0.36), (0.93, 0.78, 0.10), (0.75, 0.30, 0.25),
-                   (0.30, 0.62, 0.38), (0.55, 0.35, 0.70))
+GARMENT_PALETTE = ((0.20, 0.30, 0.55), (0.78, 0.26, 0.22), (0.93, 0.78, 0.10), (0.30, 0.62, 0.38),
+                   (0.55, 0.35, 0.70), (0.30, 0.65, 0.70))
 TRIM_COLOR = (0.82, 0.84, 0.86)
 RENDER_BODY_COLOR = (0.80, 0.64, 0.54)
 
@@ -137,6 +137,7 @@ def fit_character(target: Body, items: list[OutfitItem], out: str | Path, config
     state = _State(target=target, items=list(items), config=config)
     tell = progress or (lambda stage, detail: None)
     for stage in STAGES:
+        report.stage(stage)  # report.json lists the stages in their order
         tell(stage, "")
         t0 = time.perf_counter()
         try:
@@ -297,8 +298,9 @@ class _State:
             faces = outward_faces(detailed.vertices, detailed.triangles, detailed.triangle_panel, body_field)
             frozen_normals.append(vertex_normals(detailed.vertices, faces))
             collider = collider.union(CollisionField([(detailed.vertices, faces)], cfg.field))
-        report.stage("restore")["seconds"] = round(restore_s, 4)
-        report.stage("drape")["seconds"] = -round(restore_s, 4)  # counted under restore instead
+        # restoring ran inside the drape loop: its time is counted under its own stage
+        report.stage("drape")["seconds"] -= restore_s
+        report.stage("restore")["seconds"] += restore_s
 
     def run_restore(self, report: _Report, tell) -> None:
         """Restoring happens per layer inside the drape (the upper layers collide with the

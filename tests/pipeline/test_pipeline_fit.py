@@ -1,0 +1,129 @@
+"""``bolt fit`` end to end at low resolution, and its failure path."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from bolt.io import read_garment, read_glb, write_garment
+from bolt.pipeline.cli import fit_command
+from bolt.pipeline.outfit import OutfitEntry, OutfitSpec, write_outfit
+
+FAST = ["--cell-size", "0.04", "--max-steps", "40", "--render-height", "96"]
+
+
+@pytest.fixture(scope="module")
+def small_outfit(tmp_path_factory, female_body):
+    """A t-shirt (layer 0) and the hi-vis vest (layer 1, with straps and pockets) sewn on
+    female-average at 4 cm edges, written with their outfit file."""
+    from bolt.patterns import build_pattern
+    from bolt.patterns.sew import sew_pattern
+
+    folder = tmp_path_factory.mktemp("outfit")
+    entries = []
+    for name, layer in (("t-shirt", 0), ("hi-vis-vest", 1)):
+        sewn = sew_pattern(build_pattern(name, female_body), female_body, edge_length=0.04)
+        write_garment(folder / f"{name}.bolt.json", dataclasses.replace(sewn.garment, file=None))
+        entries.append(OutfitEntry(f"{name}.bolt.json", layer=layer))
+    write_outfit(folder / "outfit.yaml", OutfitSpec(name="small", garments=tuple(entries)))
+    return folder
+
+
+def _fit(args):
+    return CliRunner().invoke(fit_command, args, catch_exceptions=False)
+
+
+def test_fit_writes_a_rigged_character_with_patterns_renders_and_report(small_outfit, tmp_path):
+    out = tmp_path / "char"
+    res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
+                "--target", "female-slim", "--out", str(out), *FAST])
+    assert res.exit_code == 0, res.output
+    report = json.loads((out / "report.json").read_text())
+    assert report["status"] == "ok"
+    assert list(report["stages"]) == ["validate", "proxy", "transfer", "refit", "drape", "restore", "rig",
+                                      "export"]
+    assert all(s["seconds"] >= 0 and isinstance(s["warnings"], list) for s in report["stages"].values())
+    # the GLB holds the body and both garments on one skeleton, at the draped garments' sizes
+    scene = read_glb(out / "character.glb")
+    sizes = sorted(len(m.vertices) for m in scene.meshes)
+    tee = read_garment(out / "garments" / "t-shirt.bolt.json")
+    vest = read_garment(out / "garments" / "hi-vis-vest.bolt.json")
+    assert sorted([tee.vertex_count, vest.vertex_count]) == sizes[:2]
+    assert (out / "character.usda").is_file()
+    for g in ("t-shirt", "hi-vis-vest"):
+        for ext in ("json", "svg", "dxf"):
+            assert (out / "patterns" / f"{g}.pattern.{ext}").stat().st_size > 0
+        m = report["garments"][g]["drape"]
+        assert m["penetration"]["percent"] < 2.0  # draped on the target, not inside it
+        assert m["seam_gap_max_m"] < 0.02
+        assert {"stretch_max_p95", "warp_mean"} <= set(m["strain_vs_source"])
+    assert "t-shirt" in report["garments"]["hi-vis-vest"]["drape"]["lower_layer_intersections"]
+    for view in ("front", "side", "back"):
+        assert (out / f"render-{view}.png").stat().st_size > 0
+    # the vest's straps and pockets were dropped for the simulation and restored onto the drape
+    px = report["garments"]["hi-vis-vest"]["proxy"]
+    assert px["removed_vertices"] > 0 and set(px["removed_panels"]) >= {"pocket.L", "pocket.R"}
+    assert report["garments"]["t-shirt"]["proxy"]["removed_vertices"] == 0
+    deco = np.array([p.is_decorative for p in vest.panels])[vest.vertex_panel]
+    assert deco.sum() == px["removed_vertices"]
+    # a restored strap vertex lies within its bind offset of the draped vest surface
+    import igl
+
+    structural = ~np.array([p.is_decorative for p in vest.panels])[vest.triangle_panel]
+    d2, _, _ = igl.point_mesh_squared_distance(vest.vertices[deco], vest.vertices, vest.triangles[structural])
+    assert np.sqrt(d2).max() <= px["offset_max_m"] + 1e-4
+    # the body was the slim target, and the garments moved onto it
+    src = read_garment(small_outfit / "t-shirt.bolt.json")
+    assert np.abs(tee.vertices - src.vertices).max() > 0.005
+
+
+def test_bad_input_writes_the_error_and_leaves_no_glb(small_outfit, tmp_path):
+    """A garment 1 m away from its source body fails the transfer: report.json says so, the
+    command exits 3 with one line, and a GLB left from an earlier run is removed."""
+    g = read_garment(small_outfit / "t-shirt.bolt.json")
+    write_garment(tmp_path / "far.bolt.json", g.with_vertices(g.vertices + np.array([1.0, 0.0, 0.0])))
+    write_outfit(tmp_path / "o.yaml", OutfitSpec(name="far", garments=(OutfitEntry("far.bolt.json"),)))
+    out = tmp_path / "char"
+    out.mkdir()
+    (out / "character.glb").write_bytes(b"stale")
+    res = _fit(["--source", "female-average", "--outfit", str(tmp_path / "o.yaml"), "--target", "child",
+                "--out", str(out), *FAST])
+    assert res.exit_code == 3
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("bolt: error")]
+    assert len(lines) == 1 and "stage transfer failed" in lines[0]
+    report = json.loads((out / "report.json").read_text())
+    assert report["status"] == "failed" and report["failed_stage"] == "transfer"
+    assert report["stages"]["transfer"]["error"]["input_error"]
+    assert report["stages"]["validate"]["seconds"] >= 0
+    assert not (out / "character.glb").exists() and not (out / "character.usda").exists()
+
+
+def test_unreadable_outfit_is_reported_before_any_stage(tmp_path):
+    (tmp_path / "o.yaml").write_text("garments:\n  - file: missing.bolt.json\n")
+    out = tmp_path / "char"
+    res = _fit(["--source", "female-average", "--outfit", str(tmp_path / "o.yaml"), "--target", "child",
+                "--out", str(out)])
+    assert res.exit_code == 3 and "no such garment file" in res.output
+    report = json.loads((out / "report.json").read_text())
+    assert report["failed_stage"] == "validate" and not (out / "character.glb").exists()
+
+
+def test_target_of_another_topology_is_refused_by_validate(small_outfit, tmp_path):
+    import trimesh
+
+    from bolt.io import write_body_obj
+    from bolt.model import Body
+
+    box = trimesh.creation.box(extents=(0.4, 1.6, 0.3))
+    body = Body(name="box", vertices=np.asarray(box.vertices) + [0, 0.8, 0], faces=np.asarray(box.faces))
+    write_body_obj(tmp_path / "box.obj", body)
+    out = tmp_path / "char"
+    res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
+                "--target", str(tmp_path / "box.obj"), "--out", str(out), *FAST])
+    assert res.exit_code == 3
+    report = json.loads((out / "report.json").read_text())
+    assert report["failed_stage"] == "validate" and "rig" in report["stages"]["validate"]["error"]["message"]
