@@ -36,15 +36,39 @@ def manifest(names, root: Path, prefix: str):
                           path=root / "manifest.yaml")
 
 
-def timed_pool(make_backend, workers: int, names, scratch: Path, run: int) -> dict:
+def sleep_job(spec: dict, out_dir: Path) -> dict:
+    """A job that uses no CPU: sleeps ``settings["sleep"]`` seconds and writes one small file.
+
+    With it, 2 workers / 1 worker measures the executor's own ceiling (dispatch, status files,
+    renames), whatever else the machine's cores are doing."""
+    t0 = time.perf_counter()
+    time.sleep(float(spec["settings"]["sleep"]))
+    (out_dir / "out.txt").write_text(spec["job_id"] + "\n")
+    return {"metrics": {}, "times": {"sleep": time.perf_counter() - t0}}
+
+
+def sleep_manifest(count: int, root: Path, prefix: str, seconds: float):
+    bodies = [{"name": f"{prefix}-{i}", "phenotype": {}} for i in range(count)]
+    return parse_manifest({"job": "batch:sleep_job", "bodies": bodies, "output": str(root),
+                           "settings": {"sleep": seconds}}, path=root / "manifest.yaml")
+
+
+def timed_pool(make_backend, workers: int, names, scratch: Path, run: int, sleep: float | None = None) -> dict:
     """Start a pool, warm it up, time one batch; returns wall times and the jobs' stage times."""
     t0 = time.perf_counter()
     backend = make_backend(workers)
-    warm = manifest(PRESETS[:workers], scratch / f"warm-{workers}-{run}", "warm")
+    tag = "sleep" if sleep else "body"
+    if sleep:
+        warm = sleep_manifest(workers, scratch / f"warm-{tag}-{workers}-{run}", "warm", sleep)
+    else:
+        warm = manifest(PRESETS[:workers], scratch / f"warm-{tag}-{workers}-{run}", "warm")
     with JobStore(warm.output) as store:
         run_batch(warm.jobs(), store, backend)
     startup = time.perf_counter() - t0
-    m = manifest(names, scratch / f"run-{workers}-{run}", "job")
+    if sleep:
+        m = sleep_manifest(len(names), scratch / f"run-{tag}-{workers}-{run}", "job", sleep)
+    else:
+        m = manifest(names, scratch / f"run-{tag}-{workers}-{run}", "job")
     with JobStore(m.output) as store:
         t0 = time.perf_counter()
         run_batch(m.jobs(), store, backend, poll_seconds=0.02)
@@ -79,6 +103,8 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=8, help="body jobs per timed batch")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--ray", metavar="ADDRESS", help="also time the Ray backend on this cluster")
+    ap.add_argument("--sleep", type=float, default=0.5, metavar="SECONDS",
+                    help="also time jobs that only sleep this long (the executor's ceiling); 0 = skip")
     ap.add_argument("--wait-idle", type=float, default=0.0, metavar="MINUTES",
                     help="first wait up to this long for the 1-minute load average to fall below 0.7")
     args = ap.parse_args()
@@ -101,12 +127,15 @@ def main() -> None:
 
             backends["ray"] = lambda w: RayExecutor(args.ray, slots=w)
         results = {(name, w): [] for name in backends for w in (1, 2)}
+        sleeps = {w: [] for w in (1, 2)}
         base = []
         for r in range(args.repeats):  # interleaved, so every configuration sees the same load
             for name, make in backends.items():
                 for w in (1, 2):
                     results[(name, w)].append(timed_pool(make, w, names, scratch, r))
             base.append(in_process(names, scratch, r))
+            for w in (1, 2) if args.sleep else ():
+                sleeps[w].append(timed_pool(LocalExecutor, w, names, scratch, r, sleep=args.sleep)["wall"])
         print(f"load average {os.getloadavg()[0]:.2f} at end")
 
         one = results[("local", 1)]
@@ -129,7 +158,12 @@ def main() -> None:
                       f"{job:>9.3f}{busy:>12.2f}")
         ratio = statistics.median(r["wall"] for r in results[("local", 1)]) / statistics.median(
             r["wall"] for r in results[("local", 2)])
-        print(f"\nthroughput ratio, 2 workers / 1 worker (local): {ratio:.2f}x (goal >= 1.8x)")
+        print(f"\nthroughput ratio, 2 workers / 1 worker (local, body jobs): {ratio:.2f}x (goal >= 1.8x)")
+        if args.sleep:
+            s1, s2 = statistics.median(sleeps[1]), statistics.median(sleeps[2])
+            print(f"executor ceiling ({args.jobs} jobs sleeping {args.sleep:g} s, no CPU): 1 worker {s1:.2f} s, "
+                  f"2 workers {s2:.2f} s, ratio {s1 / s2:.2f}x (ideal 2.00x; overhead per job "
+                  f"{(s1 - args.jobs * args.sleep) / args.jobs * 1000:.0f} ms)")
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 

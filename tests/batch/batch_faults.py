@@ -6,7 +6,7 @@ workers' ``sys.path``: spawned local workers inherit the driver's; a Ray cluster
 A job's behaviour is the first word of its body name:
 
     ok      write out.txt and return
-    slow    sleep settings["sleep"] seconds, then as ok
+    slow    sleep settings["sleep"] seconds (appending "pid start end" to <job id>.times), then as ok
     raise1  raise on the first attempt, then as ok         raise   raise every time
     crash1  SIGKILL itself on the first attempt, then ok   crash   SIGKILL itself every time
     hang1   sleep an hour on the first attempt, then ok    hang    sleep an hour every time
@@ -51,7 +51,10 @@ def fault_job(spec: dict, out_dir: Path) -> dict:
         time.sleep(3600)
     t0 = time.perf_counter()
     if mode == "slow":
+        start = time.time()
         time.sleep(float(settings.get("sleep", 1.0)))
+        with open(marks / f"{spec['job_id']}.times", "a") as fh:
+            fh.write(f"{os.getpid()} {start} {time.time()}\n")
     (out_dir / "partial.txt").unlink()
     (out_dir / "out.txt").write_text(f"{spec['job_id']}\n")
     return {"metrics": {"attempt": attempt}, "times": {"work": time.perf_counter() - t0}, "files": ["out.txt"]}

@@ -46,6 +46,17 @@ def test_small_batch_completes_once_per_job_and_writes_the_report(tmp_path):
     assert report["census"]["ok"] and len(report["jobs"]) == 5 == summary["census"]["done"]
 
 
+def test_two_workers_run_two_jobs_at_once(tmp_path):
+    marks = tmp_path / "marks"
+    jobs = fault_jobs([f"slow-{i}" for i in range(4)], marks, sleep=0.8)
+    census, _ = run_local(jobs, tmp_path / "out", workers=2)
+    assert census["done"] == 4
+    lines = [line for j in jobs for line in (marks / f"{j.job_id}.times").read_text().splitlines()]
+    spans = [tuple(map(float, line.split())) for line in lines]
+    overlaps = [min(a[2], b[2]) - max(a[1], b[1]) for i, a in enumerate(spans) for b in spans[i + 1:] if a[0] != b[0]]
+    assert len({s[0] for s in spans}) == 2 and max(overlaps) > 0.6  # two processes, sleeping side by side
+
+
 def test_rerun_skips_finished_jobs(tmp_path):
     jobs = fault_jobs(["ok-a", "ok-b"], tmp_path / "marks")
     run_local(jobs, tmp_path / "out")
