@@ -127,3 +127,32 @@ def test_target_of_another_topology_is_refused_by_validate(small_outfit, tmp_pat
     assert res.exit_code == 3
     report = json.loads((out / "report.json").read_text())
     assert report["failed_stage"] == "validate" and "rig" in report["stages"]["validate"]["error"]["message"]
+
+
+def test_garments_from_different_source_bodies_are_each_transferred_from_their_own(small_outfit, tmp_path):
+    """A vest sewn on male-average and a t-shirt sewn on female-average, in one outfit: two field
+    solves, each garment ends on the target."""
+    from bolt.bodies import make_preset
+    from bolt.patterns import build_pattern
+    from bolt.patterns.sew import sew_pattern
+
+    male = make_preset("male-average")
+    sewn = sew_pattern(build_pattern("hi-vis-vest", male), male, edge_length=0.05)
+    write_garment(tmp_path / "vest-m.bolt.json", dataclasses.replace(sewn.garment, file=None))
+    tee = read_garment(small_outfit / "t-shirt.bolt.json")
+    write_garment(tmp_path / "tee.bolt.json", tee)
+    write_outfit(tmp_path / "mixed.yaml", OutfitSpec(name="mixed", source="female-average", garments=(
+        OutfitEntry("tee.bolt.json", layer=0), OutfitEntry("vest-m.bolt.json", layer=1, source="male-average"))))
+    out = tmp_path / "char"
+    res = _fit(["--outfit", str(tmp_path / "mixed.yaml"), "--target", "female-slim", "--out", str(out),
+                "--max-steps", "10", "--cell-size", "0.05", "--render-height", "64"])
+    assert res.exit_code == 0, res.output
+    report = json.loads((out / "report.json").read_text())
+    fields = report["stages"]["transfer"]["fields"]
+    assert fields["female-average"]["garments"] == ["t-shirt"]
+    assert fields["male-average"]["garments"] == ["hi-vis-vest"]
+    assert report["sources"] == {"t-shirt": "female-average", "hi-vis-vest": "male-average"}
+    # the male vest moved onto the slimmer woman: its girth shrank
+    vest = read_garment(out / "garments" / "hi-vis-vest.bolt.json")
+    width = lambda v: np.ptp(v[:, 0])  # noqa: E731
+    assert width(vest.vertices) < width(sewn.garment.vertices) - 0.02

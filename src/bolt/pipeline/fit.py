@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..drape import ClothConfig
 from ..drape.draper import DrapeConfig
 from ..model import Body, BoltError, BoltInputError, Garment
 from ..rig import RigConfig
@@ -40,18 +41,25 @@ class FitConfig:
     Attributes:
         transfer: the displacement-field transfer (§4.1); ``cell_size`` [m] sets its cost.
         refit: the pattern refit (§4.2).
-        drape: the progressive drape (§5); ``cloth.max_steps`` bounds each layer's steps.
+        drape: the progressive drape (§5); ``cloth.max_steps`` bounds each layer's steps.  The
+            pipeline's default takes at least 60 steps per layer (the drape stage's own default
+            is 5): a transferred layer often starts crossing the one below it with few vertices
+            moving, and stopping at the first quiet step leaves those crossings in (on the demo's
+            child, vest/t-shirt crossings 411 → 78 triangle pairs).
         rig: the skin-weight transfer (§7).
         render_height: height of each PNG view [px].
         usd_format: ``"usda"`` (text) or ``"usdc"`` (binary).
+        use_proxy: simulate the semantic proxy (§6) and restore the decorative panels; False
+            simulates every panel (the baseline of benchmarks/character.py).
     """
 
     transfer: TransferConfig = TransferConfig()
     refit: RefitConfig = RefitConfig()
-    drape: DrapeConfig = DrapeConfig()
+    drape: DrapeConfig = DrapeConfig(cloth=ClothConfig(min_steps=60))
     rig: RigConfig = RigConfig()
     render_height: int = 640
     usd_format: str = "usda"
+    use_proxy: bool = True
 
 
 @dataclass(frozen=True)
@@ -208,10 +216,13 @@ class _State:
     # -- proxy (§6) ---------------------------------------------------------------------------
 
     def run_proxy(self, report: _Report, tell) -> None:
-        from ..proxy import make_proxy
+        from ..proxy import identity_proxy, make_proxy
 
         device = self.config.transfer.device
-        self.proxies = [make_proxy(i.garment, device=device) for i in self.items]
+        if self.config.use_proxy:
+            self.proxies = [make_proxy(i.garment, device=device) for i in self.items]
+        else:
+            self.proxies = [identity_proxy(i.garment) for i in self.items]
         for item, px in zip(self.items, self.proxies):
             report.data["garments"].setdefault(item.garment.name, {})["proxy"] = px.summary()
 
@@ -419,7 +430,8 @@ def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_ste
     if max_steps is not None:
         drape = config.drape
         config = dataclasses.replace(config, drape=dataclasses.replace(
-            drape, cloth=dataclasses.replace(drape.cloth, max_steps=max_steps)))
+            drape, cloth=dataclasses.replace(drape.cloth, max_steps=max_steps,
+                                             min_steps=min(drape.cloth.min_steps, max_steps))))
     if render_height is not None:
         config = dataclasses.replace(config, render_height=render_height)
     return config

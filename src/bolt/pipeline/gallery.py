@@ -34,7 +34,8 @@ def _stage_line(report: dict) -> str:
     for stage, entry in report.get("stages", {}).items():
         text = f"{stage} {entry['seconds']:.1f} s"
         if entry.get("warnings"):
-            text += f" <span class='warn' title='{html.escape('; '.join(entry['warnings']))}'>⚠{len(entry['warnings'])}</span>"
+            tip = html.escape("; ".join(entry["warnings"]))
+            text += f" <span class='warn' title='{tip}'>⚠{len(entry['warnings'])}</span>"
         if entry.get("error"):
             text += f" <span class='err'>failed: {html.escape(entry['error']['message'][:200])}</span>"
         parts.append(text)

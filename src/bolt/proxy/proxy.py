@@ -98,10 +98,8 @@ def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE
             ``max_bind_distance`` from the proxy (the paper's assumption does not hold).
     """
     drop = np.array([p.is_decorative for p in garment.panels])
-    empty = np.zeros(0, dtype=np.int64)
     if not drop.any():
-        return Proxy(garment, garment, np.arange(garment.vertex_count), empty, empty.astype(np.int32),
-                     np.zeros((0, 3)), np.zeros((0, 3)), (), 0)
+        return identity_proxy(garment)
     if drop.all():
         raise BoltInputError("every panel is decorative (pocket, strap, trim): the proxy would be empty",
                              file=garment.file, element=f"garment {garment.name!r}",
@@ -137,6 +135,13 @@ def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE
         )
     return Proxy(garment, proxy_garment, kept, removed, face, bary, offset,
                  tuple(p.name for p, d in zip(garment.panels, drop) if d), len(garment.seams) - len(seams))
+
+
+def identity_proxy(garment: Garment) -> Proxy:
+    """The proxy that keeps every panel (the garment simulated as it is)."""
+    empty = np.zeros(0, dtype=np.int64)
+    return Proxy(garment, garment, np.arange(garment.vertex_count), empty, empty.astype(np.int32),
+                 np.zeros((0, 3)), np.zeros((0, 3)), (), 0)
 
 
 def _bind(vertices, triangles, points, max_dist, device):
