@@ -4,8 +4,9 @@ one process (what a plain script does: no pool, no status files, no atomic folde
 
     .venv/bin/python benchmarks/batch.py [--jobs 8] [--repeats 3] [--ray ADDRESS]
 
-"job" is the median wall time of one job inside its worker, "cores busy" the workers' CPU
-seconds over the batch's wall time: with 2 workers on 2 otherwise idle cores it approaches 2.
+"job" is the median wall time of one job inside its worker, "cpu/job" the CPU seconds one
+job used, "cores busy" the workers' CPU seconds over the batch's wall time: with 2 workers on 2
+otherwise idle cores it approaches 2; on a shared machine it shows how much CPU the batch got.
 
 Steady state: each pool first runs one warm-up job per worker (Anny's model and the Warp
 kernels load once per process, ~5 s), then the timed batch; the one-off start-up is printed apart.
@@ -80,7 +81,8 @@ def timed_pool(make_backend, workers: int, names, scratch: Path, run: int, sleep
     stages = {k: [s.result["times"][k] for s in statuses] for k in statuses[0].result["times"]}
     return {"startup": startup, "wall": wall, "stages": stages,
             "job": [s.attempts[-1]["job_seconds"] for s in statuses],
-            "cpu": sum(s.attempts[-1]["cpu_seconds"] or 0.0 for s in statuses)}
+            "cpu": sum(s.attempts[-1]["cpu_seconds"] or 0.0 for s in statuses),
+            "cpu_job": [s.attempts[-1]["cpu_seconds"] for s in statuses]}
 
 
 def in_process(names, scratch: Path, run: int) -> float:
@@ -144,7 +146,7 @@ def main() -> None:
               + f"; whole job {statistics.median(t for r in one for t in r['job']):.3f}")
         base_wall = statistics.median(base)
         print(f"\n{'configuration':<32}{'wall [s]':>10}{'jobs/hour':>11}{'vs 1 worker':>13}{'start-up [s]':>14}"
-              f"{'job [s]':>9}{'cores busy':>12}")
+              f"{'job [s]':>9}{'cpu/job [s]':>13}{'cores busy':>12}")
         print(f"{'in-process loop (baseline)':<32}{base_wall:>10.2f}{3600 * args.jobs / base_wall:>11.0f}")
         for name in backends:
             ref = statistics.median(r["wall"] for r in results[(name, 1)])
@@ -153,14 +155,18 @@ def main() -> None:
                 start = statistics.median(r["startup"] for r in results[(name, w)])
                 job = statistics.median(t for r in results[(name, w)] for t in r["job"])
                 busy = statistics.median(r["cpu"] / r["wall"] for r in results[(name, w)])
+                cpu_job = statistics.median(t for r in results[(name, w)] for t in r["cpu_job"])
                 label = f"{name}, {w} worker{'s' if w > 1 else ''}"
                 print(f"{label:<32}{wall:>10.2f}{3600 * args.jobs / wall:>11.0f}{ref / wall:>12.2f}x{start:>14.2f}"
-                      f"{job:>9.3f}{busy:>12.2f}")
+                      f"{job:>9.3f}{cpu_job:>13.3f}{busy:>12.2f}")
         ratio = statistics.median(r["wall"] for r in results[("local", 1)]) / statistics.median(
             r["wall"] for r in results[("local", 2)])
         print(f"\nthroughput ratio, 2 workers / 1 worker (local, body jobs): {ratio:.2f}x (goal >= 1.8x)")
+        c1, c2 = (statistics.median(t for r in results[("local", w)] for t in r["cpu_job"]) for w in (1, 2))
         if args.sleep:
             s1, s2 = statistics.median(sleeps[1]), statistics.median(sleeps[2])
+            print("estimate for 2 idle cores (CPU-bound jobs): ceiling x cpu/job(1 worker) / cpu/job(2 workers)"
+                  f" = {s1 / s2:.2f} x {c1:.3f} / {c2:.3f} = {s1 / s2 * c1 / c2:.2f}x")
             print(f"executor ceiling ({args.jobs} jobs sleeping {args.sleep:g} s, no CPU): 1 worker {s1:.2f} s, "
                   f"2 workers {s2:.2f} s, ratio {s1 / s2:.2f}x (ideal 2.00x; overhead per job "
                   f"{(s1 - args.jobs * args.sleep) / args.jobs * 1000:.0f} ms)")
