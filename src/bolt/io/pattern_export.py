@@ -178,9 +178,47 @@ def write_pattern_json(path: str | Path, garment: Garment, source_pattern: np.nd
 # -- SVG ------------------------------------------------------------------------------------
 
 
-def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None) -> str:
+def seam_colour(k: int) -> str:
+    """A distinct colour for seam k (golden-ratio hues), as ``#rrggbb``."""
+    import colorsys
+
+    r, g, b = colorsys.hsv_to_rgb((k * 0.618034) % 1.0, 0.85, 0.8)
+    return f"#{int(r * 255):02x}{int(g * 255):02x}{int(b * 255):02x}"
+
+
+def _seam_marks(garment: Garment, uv: np.ndarray, xy, escape) -> list[str]:
+    """Each seam's two sides as polylines in the seam's colour, its number written beside the
+    middle of both sides (towards the panel's centre), its name as the tooltip."""
+    vp = garment.vertex_panel
+    out = []
+    for k, seam in enumerate(garment.seams):
+        colour = seam_colour(k)
+        title = escape(seam.name or f"seam {k + 1}")
+        out.append(f'<g class="seam" id="seam-{k + 1}"><title>{title}</title>')
+        for side in (seam.side_a, seam.side_b):
+            panel = int(vp[side[0]])
+            x, y = xy(uv[side], panel)
+            out.append(f'<polyline class="seam-side" stroke="{colour}" points="'
+                       + " ".join(f"{a:.3f},{b:.3f}" for a, b in zip(x, y)) + '"/>')
+            mid = uv[side[len(side) // 2]]
+            towards = uv[vp == panel].mean(0) - mid
+            at = mid + 0.007 * towards / max(float(np.linalg.norm(towards)), 1e-12)
+            tx, ty = xy(at, panel)
+            out.append(f'<text class="seam-mark" fill="{colour}" x="{float(tx):.3f}" y="{float(ty) + 3:.3f}">'
+                       f"{k + 1}</text>")
+        out.append("</g>")
+    return out
+
+
+def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None, *, marks: bool = False) -> str:
     """SVG in millimetres: refit outlines (solid), source outlines (dashed), grain lines with an
-    arrow head, seam notches, panel labels.  +v of the pattern points up in the picture."""
+    arrow head, seam notches, panel labels.  +v of the pattern points up in the picture.
+
+    Args:
+        marks: also draw every seam's two sides in the seam's own colour with its number beside
+            both (matching marks, as on a paper pattern), and each panel's semantic label and
+            fabric under its name.  Off by default (the refit export's picture).
+    """
     from xml.sax.saxutils import escape
 
     sp = _check_source(garment, source_pattern)
@@ -216,6 +254,10 @@ def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None) -> s
                     'marker-end="url(#arrow)"/>')
         cx, cy = xy(uv[vp == i].mean(0), i)
         body.append(f'<text class="label" x="{float(cx):.3f}" y="{float(cy) - 8:.3f}">{name}</text>')
+        if marks:
+            p = garment.panels[i]
+            body.append(f'<text class="sublabel" x="{float(cx):.3f}" y="{float(cy) + 6:.3f}">'
+                        f"{escape(p.label)} · {escape(p.fabric.name)}</text>")
         body.append("</g>")
     for panel, seg in notches(garment, uv):
         (x0, x1), (y0, y1) = xy(seg, panel)
@@ -223,11 +265,17 @@ def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None) -> s
     for panel, side in interior_seam_lines(garment):
         x, y = xy(uv[side], panel)
         body.append('<polyline class="internal" points="' + " ".join(f"{a:.3f},{b:.3f}" for a, b in zip(x, y)) + '"/>')
+    if marks:
+        body += _seam_marks(garment, uv, xy, escape)
     style = (".source{fill:none;stroke:#999;stroke-width:0.8;stroke-dasharray:4 3}"
              ".refit{fill:#dfe8f5;fill-opacity:0.5;stroke:#1f4e9c;stroke-width:1}"
              ".grain{stroke:#b03030;stroke-width:0.8}.notch{stroke:#000;stroke-width:1}"
              ".internal{fill:none;stroke:#2a8a2a;stroke-width:0.8;stroke-dasharray:2 2}"
              ".label{font-family:sans-serif;font-size:12px;text-anchor:middle;fill:#222}")
+    if marks:
+        style += (".seam-side{fill:none;stroke-width:2.2;stroke-opacity:0.85}"
+                  ".seam-mark{font-family:sans-serif;font-size:9px;font-weight:bold;text-anchor:middle}"
+                  ".sublabel{font-family:sans-serif;font-size:9px;text-anchor:middle;fill:#555}")
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.1f}mm" height="{h:.1f}mm" '
@@ -239,8 +287,9 @@ def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None) -> s
     )
 
 
-def write_pattern_svg(path: str | Path, garment: Garment, source_pattern: np.ndarray | None = None) -> None:
-    write_text_atomic(path, pattern_svg(garment, source_pattern))
+def write_pattern_svg(path: str | Path, garment: Garment, source_pattern: np.ndarray | None = None, *,
+                      marks: bool = False) -> None:
+    write_text_atomic(path, pattern_svg(garment, source_pattern, marks=marks))
 
 
 # -- DXF-AAMA -------------------------------------------------------------------------------
