@@ -69,6 +69,7 @@ def test_two_welded_squares_become_two_panels_and_one_seam(tmp_path):
     assert [p.name for p in g.panels] == ["sleeve_Left", "pocket-ish thing"]
     assert [p.label for p in g.panels] == ["sleeve", "pocket"]  # from a word of the name
     assert all(p.fabric.name == "denim" for p in g.panels)
+    assert all(p.grain_angle == pytest.approx(np.pi / 2) for p in g.panels)  # +v, as Bolt's own panels
     assert any("word of the group name" in n for n in imported.notes)
     assert len(g.seams) == 1
     seam = g.seams[0]
@@ -307,3 +308,57 @@ def test_usd_without_uvs_or_with_quads_is_refused(tmp_path):
         stage.Save()
     _error(PatternError, tmp_path / "nouv.usda", "no 'st' primvar", "prim /G")
     _error(FileFormatError, tmp_path / "quad.usda", "triangles only")
+
+
+def test_unwelded_copies_within_the_tolerance_are_sewn(tmp_path):
+    """Some exporters write each panel's vertices separately: seam copies are only close in 3D."""
+    original = tube_garment()
+    uv = dcc_layout(original, layout=True)
+    jitter = np.random.default_rng(0).uniform(-3e-6, 3e-6, original.vertices.shape)
+    lines = [f"v {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in original.vertices + jitter]
+    lines += [f"vt {float(a)!r} {float(b)!r}" for a, b in uv]
+    for i, panel in enumerate(original.panels):
+        lines.append(f"o {panel.name}")
+        faces = original.triangles[original.triangle_panel == i]
+        lines += ["f " + " ".join(f"{t + 1}/{t + 1}" for t in tri) for tri in faces]
+    path = tmp_path / "unwelded.obj"
+    path.write_text("\n".join(lines) + "\n")
+    g = read_dcc_garment(path).garment
+    dist, match = cKDTree(uv).query(g.pattern)
+    assert dist.max() < 1e-9 and len(np.unique(match)) == g.vertex_count == original.vertex_count
+    pairs = {frozenset((int(match[a]), int(match[b]))) for a, b in g.seam_pairs}
+    assert pairs == {frozenset(p) for p in original.seam_pairs.tolist()}
+    # the tolerance is a distance: below the jitter nothing is sewn
+    _error(SeamError, path, "no seams found", tolerance=1e-7)
+
+
+def test_usd_with_one_prim_per_panel_in_centimetres_z_up(tmp_path):
+    from pxr import Sdf, Usd, UsdGeom, Vt
+
+    original = tube_garment()
+    uv = dcc_layout(original, layout=True)
+    stage = Usd.Stage.CreateNew(str(tmp_path / "panels.usda"))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
+    for i, panel in enumerate(original.panels):
+        faces = original.triangles[original.triangle_panel == i]
+        used = np.unique(faces)
+        local = np.searchsorted(used, faces)
+        y_up = original.vertices[used] * 100.0
+        z_up = np.stack([y_up[:, 0], -y_up[:, 2], y_up[:, 1]], axis=1)  # Bolt (x, y, z) -> Z-up (x, -z, y)
+        m = UsdGeom.Mesh.Define(stage, f"/Garment/{panel.name}")
+        m.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(z_up.astype(np.float32)))
+        m.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, np.int32)))
+        m.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(local.reshape(-1).astype(np.int32)))
+        st = UsdGeom.PrimvarsAPI(m).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
+        st.Set(Vt.Vec2fArray.FromNumpy((uv[faces] * 100.0).reshape(-1, 2).astype(np.float32)))
+    stage.Save()
+    imported = read_dcc_garment(tmp_path / "panels.usda")
+    g = imported.garment
+    assert imported.metres_per_unit == pytest.approx(0.01) and imported.pattern_metres_per_unit == 0.01
+    assert any("Z-up" in n for n in imported.notes)
+    assert [p.name for p in g.panels] == ["front", "back"]
+    assert len(g.seams) == 2 and all(len(s.side_a) == 9 for s in g.seams)
+    dist, match = cKDTree(uv).query(g.pattern)
+    assert dist.max() < 1e-6
+    assert np.abs(g.vertices - original.vertices[match]).max() < 1e-6  # back in metres, +Y up

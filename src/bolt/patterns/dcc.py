@@ -95,7 +95,8 @@ class _Corners:
 
 
 def read_dcc_garment(path: str | Path, *, units: str | float | None = None, tolerance: float = 1e-5,
-                     fabric: str | Fabric | None = None, name: str | None = None, layer: int = 0) -> DccImport:
+                     fabric: str | Fabric | None = None, name: str | None = None, layer: int = 0,
+                     grain_angle: float = math.pi / 2) -> DccImport:
     """Read a DCC garment (OBJ or USD) whose UV islands are its pattern panels.
 
     Args:
@@ -109,6 +110,8 @@ def read_dcc_garment(path: str | Path, *, units: str | float | None = None, tole
             cotton jersey).
         name: the garment's name (default: the file stem).
         layer: its layer number.
+        grain_angle: warp direction [rad] of every panel from the pattern's +u axis (OBJ and USD
+            carry none; default +v, the vertical of the DCC tools' 2D view and of Bolt's panels).
 
     Raises:
         FileFormatError, NonFiniteError, UnitsError, PatternError, SeamError: naming the file, the
@@ -133,7 +136,7 @@ def read_dcc_garment(path: str | Path, *, units: str | float | None = None, tole
     fab = _fabric(fabric, file)
     try:
         return _build(raw, name=name or path.name.split(".")[0], file=file, units=units, tolerance=tolerance,
-                      fabric=fab, layer=layer)
+                      fabric=fab, layer=layer, grain_angle=float(grain_angle))
     except BoltInputError as err:
         raise err.with_file(file) from None
 
@@ -303,7 +306,7 @@ def size_ratio(vertices: np.ndarray, pattern: np.ndarray, triangles: np.ndarray)
 
 
 def _build(raw: _Corners, *, name: str, file: str, units, tolerance: float, fabric: Fabric,
-           layer: int) -> DccImport:
+           layer: int, grain_angle: float) -> DccImport:
     notes = list(raw.notes)
     for what, values, shape in (("vertex", raw.positions, 3), ("texture coordinate", raw.corner_uv, 2)):
         bad = ~np.isfinite(values.reshape(-1, shape)).all(axis=1)
@@ -368,7 +371,7 @@ def _build(raw: _Corners, *, name: str, file: str, units, tolerance: float, fabr
                 f"{np.round(uv[v], 6).tolist()} (file vertex {int(source[v])})", element=f"face {f}",
                 fix="lay the pattern panels apart in UV space; islands must not touch or overlap")
         vertex_island[triangles[:, k]] = island
-    panels, names = _panels(raw, island, island_count, fabric, notes)
+    panels, names = _panels(raw, island, island_count, fabric, grain_angle, notes)
     loops = mesh.boundary_loops(edges, edge_faces, triangles)
     outlines, holes = _check_islands(pattern, triangles, edges, island, loops, vertex_island, names, notes)
     _check_apart(pattern, outlines, holes, names)
@@ -399,7 +402,7 @@ def _face_components(edge_faces: np.ndarray, face_count: int) -> np.ndarray:
     return island.reshape(-1).astype(np.int64)
 
 
-def _panels(raw: _Corners, island: np.ndarray, count: int, fabric: Fabric, notes: list[str]):
+def _panels(raw: _Corners, island: np.ndarray, count: int, fabric: Fabric, grain_angle: float, notes: list[str]):
     """One Panel per island: named after its faces' group (numbered when a group holds several
     islands), labelled by its group or material name when that is a Bolt label, else 'body'."""
     groups, materials = np.array(raw.group, dtype=object), np.array(raw.material, dtype=object)
@@ -437,7 +440,7 @@ def _panels(raw: _Corners, island: np.ndarray, count: int, fabric: Fabric, notes
     if fallback:
         notes.append(f"label 'body' for panels whose group and material name no Bolt label: "
                      f"{', '.join(sorted(set(fallback)))}")
-    panels = [Panel(name=n, label=lab, fabric=fabric) for n, lab in zip(names, labels)]
+    panels = [Panel(name=n, label=lab, fabric=fabric, grain_angle=grain_angle) for n, lab in zip(names, labels)]
     return panels, names
 
 
