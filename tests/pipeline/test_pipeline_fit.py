@@ -62,6 +62,9 @@ def test_fit_writes_a_rigged_character_with_patterns_renders_and_report(small_ou
         assert m["seam_gap_max_m"] < 0.02
         assert {"stretch_max_p95", "warp_mean"} <= set(m["strain_vs_source"])
     assert "t-shirt" in report["garments"]["hi-vis-vest"]["drape"]["lower_layer_intersections"]
+    # the t-shirt has no decorative panels: what was simulated is the whole garment
+    tee_m = report["garments"]["t-shirt"]["drape"]
+    assert tee_m["self_intersections_proxy"] == tee_m["self_intersections"]
     for view in ("front", "side", "back"):
         assert (out / f"render-{view}.png").stat().st_size > 0
     # the vest's straps and pockets were dropped for the simulation and restored onto the drape

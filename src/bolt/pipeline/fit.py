@@ -300,6 +300,11 @@ class _State:
             restore_s += time.perf_counter() - t0
             metrics = garment_report(detailed, body, frozen)
             metrics["strain_vs_source"] = _strain_vs_source(detailed, self.items[k].garment)
+            # where the self-intersections come from: the source garment's own (sewn-on pieces
+            # crossing their host panel) and those of the simulated proxy alone
+            source = self.items[k].garment
+            metrics["self_intersections_source"] = _self_count(source)
+            metrics["self_intersections_proxy"] = _self_count(sim_garment.with_vertices(sim.positions))
             metrics["simulation"] = sim.summary()
             report.data["garments"][refit.name]["drape"] = metrics
             if not sim.summary().get("settled", True):
@@ -378,6 +383,12 @@ class _State:
         files["usd"] = usd
         files["glb"] = "character.glb"
         report.data["files"] = files
+
+
+def _self_count(garment: Garment) -> int:
+    from ..metrics import self_intersections
+
+    return int(len(self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of)))
 
 
 def _strain_vs_source(draped: Garment, source: Garment) -> dict:

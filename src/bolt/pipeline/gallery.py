@@ -21,7 +21,8 @@ def _metrics_rows(report: dict) -> str:
         rows.append(
             "<tr>" + "".join(f"<td>{c}</td>" for c in (
                 html.escape(name), d["vertices"], f"{pen['count']} ({pen['max_depth_m'] * 1000:.1f} mm)",
-                d["self_intersections"], lower, f"{d['seam_gap_max_m'] * 1000:.1f}",
+                f"{d['self_intersections']} ({d.get('self_intersections_source', '?')} in source, "
+                f"{d.get('self_intersections_proxy', '?')} simulated)", lower, f"{d['seam_gap_max_m'] * 1000:.1f}",
                 f"{strain['stretch_max_p95']:.3f}", f"{d['simulation']['steps']}"
                 + ("" if d["simulation"]["settled"] else " (not settled)"),
                 px.get("removed_vertices", 0),
