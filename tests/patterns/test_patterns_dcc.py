@@ -362,3 +362,11 @@ def test_usd_with_one_prim_per_panel_in_centimetres_z_up(tmp_path):
     dist, match = cKDTree(uv).query(g.pattern)
     assert dist.max() < 1e-6
     assert np.abs(g.vertices - original.vertices[match]).max() < 1e-6  # back in metres, +Y up
+
+
+def test_a_mirrored_island_is_imported_with_a_note(tmp_path):
+    path = squares_obj(tmp_path / "mirror.obj", b_uv_scale=-1.0, uv_offset=(0.6, 0.0))
+    imported = read_dcc_garment(path)
+    assert any("'back' is mirrored" in n for n in imported.notes)
+    (seam,) = imported.garment.seams
+    assert np.allclose(imported.garment.vertices[seam.side_a], imported.garment.vertices[seam.side_b])

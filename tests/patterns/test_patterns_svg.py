@@ -106,3 +106,16 @@ def test_only_patterns_and_garments_are_drawn(tmp_path):
     with pytest.raises(PatternError, match="cannot draw"):
         write_pattern_svg(tmp_path / "x.svg", {"panels": []})
     assert not (tmp_path / "x.svg").exists()
+
+
+def test_every_library_pattern_gets_a_valid_svg(female_body, tmp_path):
+    from bolt.patterns import garment_names
+    from bolt.patterns.svg import write_library_svgs
+
+    paths = write_library_svgs(tmp_path, "female-average")
+    assert [p.name for p in paths] == [f"pattern_{n}.svg" for n in garment_names()]
+    for path, name in zip(paths, garment_names()):
+        root = ET.parse(path).getroot()
+        pattern = build_pattern(name, female_body)
+        assert len(root.findall("s:g[@class='panel']", NS)) == len(pattern.panels)
+        assert len(root.findall("s:g[@class='seam']", NS)) == len(pattern.seams)
