@@ -18,7 +18,7 @@ def test_quick_demo_writes_a_gallery_whose_links_all_resolve(tmp_path):
     page = (out / "index.html").read_text()
     links = set(re.findall(r"(?:src|href)='([^']+)'", page))
     assert any(link.endswith(".glb") for link in links) and any(link.endswith(".svg") for link in links)
-    assert sum(link.endswith(".png") for link in links) == 3
+    assert sum(link.endswith(".png") for link in links) == 6  # source + the target, 3 views each
     for link in links:
         assert (out / link).is_file(), link
     report = json.loads((out / "female-slim" / "report.json").read_text())

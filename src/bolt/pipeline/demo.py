@@ -56,6 +56,7 @@ def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, 
                                                     f"{i.garment.vertex_count} vertices)" for i in items)
          + f", sewn on {items[0].source_spec}; targets: {', '.join(names)}")
     t_start = time.perf_counter()
+    source_renders = _render_source(out, items, config.render_height)
     status, reports = {}, {}
     for name in names:
         target = make_preset(name)
@@ -93,5 +94,19 @@ def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, 
         echo(f"{name}: {status[name] if status[name] != 'ok' else 'fitted'} in {time.perf_counter() - t0:.0f} s "
              f"-> {out / name}/")
     seconds = time.perf_counter() - t_start
-    index = write_gallery(out, spec.name, items, reports, config=config, seconds=seconds, stages=STAGES)
+    index = write_gallery(out, spec.name, items, reports, config=config, seconds=seconds, stages=STAGES,
+                          source_renders=source_renders)
     return {"index": index, "status": status, "seconds": seconds}
+
+
+def _render_source(out: Path, items, height: int) -> dict[str, str]:
+    """Front/side/back of the source outfit on its (first) source body, for the gallery."""
+    from ..render import save_png
+    from .fit import render_views
+
+    (out / "source").mkdir(parents=True, exist_ok=True)
+    files = {}
+    for view, image in render_views(items[0].source, [i.garment for i in items], height=height).items():
+        save_png(out / "source" / f"render-{view}.png", image)
+        files[view] = f"source/render-{view}.png"
+    return files

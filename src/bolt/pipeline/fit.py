@@ -414,11 +414,16 @@ def garment_colors(garments: list[Garment]) -> list[np.ndarray]:
     return out
 
 
-def render_views(body: Body, garments: list[Garment], *, height: int = 640,
-                 views=("front", "side", "back")) -> dict[str, np.ndarray]:
-    """Front/side/back images of the body in its garments, each garment in its own colour.
+def render_views(body: Body, garments: list[Garment], *, height: int = 640, views=("front", "side", "back"),
+                 supersample: int = 2) -> dict[str, np.ndarray]:
+    """Front/side/back images [H, W, 3] uint8 of the body in its garments, each garment in its
+    own colour.
 
-    The renderer colours per mesh, so each garment is split into one mesh per colour."""
+    The renderer colours per mesh, so each garment is split into one mesh per colour.  Each view
+    is cast at ``supersample`` times the height and filtered down (Lanczos), which smooths the
+    silhouettes and the shading across the coarse triangles."""
+    from PIL import Image
+
     from ..render import render
 
     meshes = [(body.vertices, body.faces, RENDER_BODY_COLOR)]
@@ -426,7 +431,14 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640,
         for color in np.unique(colors, axis=0):
             mask = (colors == color).all(axis=1)
             meshes.append((g.vertices, g.triangles[mask], tuple(float(c) for c in color)))
-    return {v: render(meshes, view=v, height=height) for v in views}
+    out = {}
+    for v in views:
+        big = render(meshes, view=v, height=height * supersample)
+        if supersample > 1:
+            w = max(1, round(big.shape[1] / supersample))
+            big = np.asarray(Image.fromarray(big).resize((w, height), Image.LANCZOS))
+        out[v] = big
+    return out
 
 
 def safe_name(name: str) -> str:

@@ -43,11 +43,18 @@ def _stage_line(report: dict) -> str:
     return " · ".join(parts)
 
 
-def write_gallery(out: Path, outfit_name: str, items, reports: dict, *, config, seconds: float, stages) -> Path:
-    """Write ``out/index.html`` for the characters in ``reports`` ({target name: report.json})."""
+def write_gallery(out: Path, outfit_name: str, items, reports: dict, *, config, seconds: float, stages,
+                  source_renders: dict[str, str] | None = None) -> Path:
+    """Write ``out/index.html`` for the characters in ``reports`` ({target name: report.json});
+    ``source_renders`` (view → relative PNG path) shows the source outfit first."""
     from ..io import write_text_atomic
 
     sections = []
+    if source_renders:
+        imgs = "".join(f"<img src='{html.escape(p)}' alt='{html.escape(v)}'>" for v, p in source_renders.items())
+        sections.append(f"<section><h2>source: {html.escape(items[0].source_spec)} <small>the outfit as "
+                        f"authored (sewn), fitted below to each target</small></h2><div class='renders'>{imgs}"
+                        "</div></section>")
     for name, report in reports.items():
         files = report.get("files", {})
         renders = "".join(f"<img src='{html.escape(name)}/{html.escape(p)}' alt='{html.escape(v)}'>"
