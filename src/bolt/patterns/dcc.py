@@ -11,10 +11,22 @@ its own panel.  The importer:
 3. chooses the units: 3D from ``units=``, USD's ``metersPerUnit`` or the garment's extent;
    the pattern from ``units=`` or the median ratio of 3D to UV triangle size (a drape stretches
    cloth by a few percent, never by a factor of 2.54 or 10);
-4. recovers the seams: boundary vertices of different islands (or of one island: a dart) within
-   ``tolerance`` [m] of each other in 3D are one seam group; boundary edges whose two ends are in
-   the same two groups are sewn; runs of sewn edges are chained along the outline of side a and
-   split at panel corners and where the partner changes, so each side runs over one panel.
+4. recovers the seams: vertices within ``tolerance`` [m] of each other in 3D are one seam
+   group; an outline edge whose two ends are in the same two groups as an outline edge of
+   another island (or of its own: a dart) is sewn to it, or, when no outline edge matches, to an
+   interior edge of another island (a pocket sewn onto a front: side b inside its host).  Sewn
+   edges are chained along the outline of side a for as long as they follow one outline of one
+   partner, so each side runs over one panel and a seam ends at the panel corner where its
+   partner changes; a seam all round an outline (a cuff) is cut in two.  Geometric corners
+   within one run are not split: the two sides of a short piece between a corner and the end of
+   a curve can differ by more than the 1 % seam tolerance where the whole seam matches (library
+   t-shirt at 3 cm edges: 3.3 % on a one-edge piece of an armhole whose sides differ by 0.5 %).
+   Sides whose 2D lengths differ by more than 1 % get the gathering ratio of their lengths.
+
+Panels are named after their faces' OBJ group (``g``/``o``) or USD GeomSubset (the prim's name
+otherwise), numbered when a group holds several islands; the label is the group or material
+(``usemtl``) name when that is one of :data:`bolt.model.PANEL_LABELS`, else a word of the group
+name that is ("Sleeve_Left" -> sleeve), else "body"; every such choice is in ``notes``.
 
     from bolt.patterns import read_dcc_garment
 
@@ -360,6 +372,7 @@ def _build(raw: _Corners, *, name: str, file: str, units, tolerance: float, fabr
     edges, edge_faces, _ = mesh.edge_topology(triangles)
     island = _face_components(edge_faces, len(triangles))
     island_count = int(island.max()) + 1
+    panels, names = _panels(raw, island, island_count, fabric, grain_angle, notes)
     vertex_island = np.full(len(vertices), -1, dtype=np.int64)
     for k in range(3):
         clash = (vertex_island[triangles[:, k]] >= 0) & (vertex_island[triangles[:, k]] != island)
@@ -367,11 +380,10 @@ def _build(raw: _Corners, *, name: str, file: str, units, tolerance: float, fabr
             f = int(np.flatnonzero(clash)[0])
             v = int(triangles[f, k])
             raise PatternError(
-                f"UV islands {int(vertex_island[v])} and {int(island[f])} touch at UV point "
-                f"{np.round(uv[v], 6).tolist()} (file vertex {int(source[v])})", element=f"face {f}",
+                f"UV islands touch at UV point {np.round(uv[v], 6).tolist()} (file vertex {int(source[v])}, "
+                f"face {f})", element=f"panels {names[vertex_island[v]]!r} and {names[island[f]]!r}",
                 fix="lay the pattern panels apart in UV space; islands must not touch or overlap")
         vertex_island[triangles[:, k]] = island
-    panels, names = _panels(raw, island, island_count, fabric, grain_angle, notes)
     loops = mesh.boundary_loops(edges, edge_faces, triangles)
     outlines, holes = _check_islands(pattern, triangles, edges, island, loops, vertex_island, names, notes)
     _check_apart(pattern, outlines, holes, names)
