@@ -370,3 +370,41 @@ def test_a_mirrored_island_is_imported_with_a_note(tmp_path):
     assert any("'back' is mirrored" in n for n in imported.notes)
     (seam,) = imported.garment.seams
     assert np.allclose(imported.garment.vertices[seam.side_a], imported.garment.vertices[seam.side_b])
+
+
+def _usd(path, *, counts=(3, 3), indices=(0, 1, 2, 0, 2, 3), interpolation="faceVarying", st_count=6, mesh=True):
+    from pxr import Sdf, Usd, UsdGeom, Vt
+
+    stage = Usd.Stage.CreateNew(str(path))
+    if not mesh:
+        UsdGeom.Xform.Define(stage, "/Empty")
+        stage.Save()
+        return path
+    m = UsdGeom.Mesh.Define(stage, "/G")
+    m.CreatePointsAttr(Vt.Vec3fArray([(0, 0, 0), (0.2, 0, 0), (0.2, 0.2, 0), (0, 0.2, 0)]))
+    m.CreateFaceVertexCountsAttr(Vt.IntArray(list(counts)))
+    m.CreateFaceVertexIndicesAttr(Vt.IntArray(list(indices)))
+    pv = UsdGeom.PrimvarsAPI(m).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, interpolation)
+    pv.Set(Vt.Vec2fArray([(0.1 * k, 0.05 * k * k) for k in range(st_count)]))
+    stage.Save()
+    return path
+
+
+@pytest.mark.parametrize("options, exc, part", [
+    ({"mesh": False}, FileFormatError, "no UsdGeom.Mesh"),
+    ({"counts": (), "indices": ()}, FileFormatError, "no faces"),
+    ({"indices": (0, 1, 2, 0, 2, 7)}, FileFormatError, "faceVertexIndices"),
+    ({"st_count": 5}, PatternError, "faceVarying interpolation and 5 values"),
+    ({"interpolation": "uniform", "st_count": 2}, PatternError, "uniform interpolation"),
+])
+def test_malformed_usd_is_refused(tmp_path, options, exc, part):
+    _error(exc, _usd(tmp_path / "bad.usda", **options), part)
+
+
+def test_unreadable_usd_and_empty_obj_and_bad_units_are_refused(tmp_path):
+    (tmp_path / "junk.usda").write_text("#usda 1.0\n( this is not usd\n")
+    _error(FileFormatError, tmp_path / "junk.usda", "USD cannot open")
+    (tmp_path / "empty.obj").write_text("v 0 0 0\nvt 0 0\n")
+    _error(FileFormatError, tmp_path / "empty.obj", "no faces")
+    path = squares_obj(tmp_path / "s.obj")
+    _error(UnitsError, path, "positive number", units=-1.0)
