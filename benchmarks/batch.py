@@ -54,11 +54,12 @@ def sleep_manifest(count: int, root: Path, prefix: str, seconds: float):
                            "settings": {"sleep": seconds}}, path=root / "manifest.yaml")
 
 
-def timed_pool(make_backend, workers: int, names, scratch: Path, run: int, sleep: float | None = None) -> dict:
-    """Start a pool, warm it up, time one batch; returns wall times and the jobs' stage times."""
+def timed_pool(make_backend, workers: int, names, scratch: Path, run: int, sleep: float | None = None,
+               label: str = "local") -> dict:
+    """Start a pool, warm it up, time one batch (in fresh output roots); returns wall and stage times."""
     t0 = time.perf_counter()
     backend = make_backend(workers)
-    tag = "sleep" if sleep else "body"
+    tag = f"{label}-{'sleep' if sleep else 'body'}"
     if sleep:
         warm = sleep_manifest(workers, scratch / f"warm-{tag}-{workers}-{run}", "warm", sleep)
     else:
@@ -134,7 +135,7 @@ def main() -> None:
         for r in range(args.repeats):  # interleaved, so every configuration sees the same load
             for name, make in backends.items():
                 for w in (1, 2):
-                    results[(name, w)].append(timed_pool(make, w, names, scratch, r))
+                    results[(name, w)].append(timed_pool(make, w, names, scratch, r, label=name))
             base.append(in_process(names, scratch, r))
             for w in (1, 2) if args.sleep else ():
                 sleeps[w].append(timed_pool(LocalExecutor, w, names, scratch, r, sleep=args.sleep)["wall"])
