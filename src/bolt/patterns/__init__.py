@@ -15,6 +15,7 @@ onto a face, inside the host panel).  ``info`` (:class:`MeshInfo`) maps panels a
 vertex indices.  ``list_garments()`` lists the library for ``bolt sew --list``.
 """
 
+from .dcc import DccImport, read_dcc_garment, write_dcc_obj, write_dcc_usd
 from .garmentcode import GarmentCodeImport, garmentcode_to_pattern, read_garmentcode
 from .library import GARMENTS, build_pattern, garment_names, list_garments
 from .meshing import MeshInfo, mesh_pattern
@@ -38,8 +39,16 @@ from .pattern_file import (
 )
 from .pictures import render_pattern, save_pattern_png
 from .placement import PlacementConfig, body_envelope, place
+from .svg import pattern_to_svg, write_library_svgs, write_pattern_svg
 
 __all__ = [
+    "DccImport",
+    "read_dcc_garment",
+    "write_dcc_obj",
+    "write_dcc_usd",
+    "pattern_to_svg",
+    "write_library_svgs",
+    "write_pattern_svg",
     "GARMENTS",
     "Edge",
     "GarmentCodeImport",
