@@ -133,6 +133,7 @@ def test_driver_killed_and_resumed_loses_nothing_and_repeats_only_interrupted_jo
     result = CliRunner().invoke(command, [str(manifest), "--no-progress"])
     assert result.exit_code == 0, result.output
     assert f"{len(finished_before)} already finished" in result.output
+    assert f"{6 - len(finished_before)} jobs finished in this run" in result.output
     with JobStore(tmp_path / "out") as store:
         jobs = fault_jobs(names, tmp_path / "marks", sleep=1.0)
         census = store.census(jobs)

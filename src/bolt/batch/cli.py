@@ -87,12 +87,12 @@ def _run(manifest_path, out, ray_address, workers, requeue_quarantined, progress
 
         t0 = time.perf_counter()
         try:
-            run_batch(jobs, store, backend, timeout=m.timeout, on_finish=on_finish)
+            ran = run_batch(jobs, store, backend, timeout=m.timeout, on_finish=on_finish)
         finally:
             bar.close()
             backend.close()
         wall = time.perf_counter() - t0
-        summary = write_report(jobs, store, wall_seconds=wall, backend=backend.name, workers=backend.slots)
+        summary = write_report(jobs, store, wall_seconds=wall, backend=backend.name, workers=backend.slots, ran=ran)
     click.echo(summary_table(summary))
     click.echo(f"wrote {store.root / 'report.csv'} and report.json")
     census = summary["census"]

@@ -32,8 +32,12 @@ def job_rows(jobs, store: JobStore) -> list[dict]:
 
 
 def batch_summary(jobs, store: JobStore, *, wall_seconds: float | None = None, backend: str = "",
-                  workers: int | None = None) -> dict:
-    """The report as a dict: census (the invariant), throughput, per-stage medians, every job."""
+                  workers: int | None = None, ran: list | None = None) -> dict:
+    """The report as a dict: census (the invariant), throughput, per-stage medians, every job.
+
+    ``ran``: the jobs this run worked on (``run_batch``'s return); the throughput counts those that
+    ended done in ``wall_seconds``.  None: every done job counts (a batch run from scratch).
+    """
     jobs = list(jobs)
     census = store.census(jobs)
     rows = job_rows(jobs, store)
@@ -46,8 +50,11 @@ def batch_summary(jobs, store: JobStore, *, wall_seconds: float | None = None, b
                "stage_median_seconds": stage_medians,
                "jobs": [{"job_id": j.job_id, "body": j.body, "outfit": j.outfit, **store.status(j.job_id).to_dict()}
                         for j in jobs]}
-    if wall_seconds and done_rows:
-        summary["throughput_per_hour"] = 3600.0 * len(done_rows) / wall_seconds
+    ran_ids = None if ran is None else {j.job_id for j in ran}
+    finished = [r for r in done_rows if ran_ids is None or r["job_id"] in ran_ids]
+    summary["finished_this_run"] = len(finished)
+    if wall_seconds and finished:
+        summary["throughput_per_hour"] = 3600.0 * len(finished) / wall_seconds
     return summary
 
 
@@ -79,7 +86,7 @@ def summary_table(summary: dict) -> str:
     lines.append(f"outputs + quarantined = inputs: {'yes' if c['ok'] else 'NO'}"
                  + (f" (stray folders: {', '.join(c['stray'])})" if c["stray"] else ""))
     if summary.get("wall_seconds") is not None:
-        line = f"wall time {summary['wall_seconds']:.1f} s"
+        line = f"wall time {summary['wall_seconds']:.1f} s, {summary['finished_this_run']} jobs finished in this run"
         if summary.get("throughput_per_hour"):
             line += f", {summary['throughput_per_hour']:.0f} jobs/hour"
         if summary.get("workers"):
