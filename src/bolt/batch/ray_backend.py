@@ -4,8 +4,9 @@ Each attempt is one task running :func:`bolt.batch.worker.execute`, asking for o
 cluster has GPUs (one CPU otherwise).  Ray's own task retries are off (``max_retries=0``): the
 driver's :class:`~bolt.batch.store.RetryPolicy` decides, the same as locally.  At the timeout
 the task is cancelled with ``force=True`` (Ray kills its worker process).  The driver keeps at
-most ``slots`` tasks in flight (the cluster's GPUs, or CPUs), so a task's clock starts when it
-can start rather than while it queues.
+most ``slots`` tasks in flight (the cluster's GPUs, or CPUs), so on a cluster given to this
+batch a task's clock starts when it can start rather than while it queues (on a cluster shared
+with other work, a queued task's wait counts toward its timeout: allow for it, or pass fewer slots).
 
 The output root must be on a filesystem every node shares with the driver (NFS, Lustre, or a
 single machine): workers write the job folders, the driver writes the status files.
