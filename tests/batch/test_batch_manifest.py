@@ -52,11 +52,13 @@ def test_outfits_cross_product_and_explicit_list(tmp_path, outfit_kind):
     for f in ("casual.yaml", "tee.bolt.json", "jeans.bolt.json"):
         (tmp_path / f).write_text("{}")
     head = f"job: {outfit_kind}\nbodies: [female-average, obese-1]\n"
-    head += "outfits: [casual.yaml, {name: tee-jeans, garments: [tee.bolt.json, jeans.bolt.json]}]\n"
+    head += "outfits: [casual.yaml, {name: tee-jeans, garments: [tee.bolt.json, jeans.bolt.json],"
+    head += " source: male-average}]\n"
     m = parse_manifest(__import__("yaml").safe_load(head), path=tmp_path / "m.yaml")
     assert [j.job_id for j in m.jobs()] == ["female-average__casual", "female-average__tee-jeans",
                                             "obese-1__casual", "obese-1__tee-jeans"]
     assert m.jobs()[1].spec["outfit"]["garments"][1] == str((tmp_path / "jeans.bolt.json").resolve())
+    assert m.jobs()[1].spec["outfit"]["source"] == {"preset": "male-average"} and "source" not in m.outfits[0]
     m = load_manifest(write(tmp_path, head + "characters: [{body: obese-1, outfit: casual}]\n"))
     assert [(j.body, j.outfit) for j in m.jobs()] == [("obese-1", "casual")]
 
@@ -143,6 +145,8 @@ def test_outfit_validators(tmp_path, outfit_kind):
         ("bodies: [child]\noutfits: [a.yaml, {file: a.yaml}]\n", "outfits", "two entries are named 'a'"),
         ("bodies: [child]\noutfits: [a.yaml]\ncharacters: [{body: child}]\n", "characters[0].outfit", "no outfit"),
         ("bodies: [child]\noutfits: [a.yaml]\nsettings: {quality: best}\n", "settings.quality", "one of"),
+        ("bodies: [child]\noutfits: [{file: a.yaml, source: nobody}]\n", "outfits[0].source", "neither a body preset"),
+        ("bodies: [child]\noutfits: [{file: a.yaml, source: s.glb}]\n", "outfits[0].source", "no such source body"),
     ]
     for text, element, message in cases:
         path = write(tmp_path, f"job: {outfit_kind}\n" + text)

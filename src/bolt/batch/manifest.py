@@ -14,6 +14,7 @@
         grid: {gender: [0, 1], weight: [0.2, 0.6, 1.0]}
     outfits:
       - file: outfits/casual.yaml        # name = file stem unless given
+        source: male-average             # optional: the body it was authored on (preset or file)
     characters: cross          # every body × every outfit (default), or a list of {body:, outfit:}
     settings: {}               # given to every job (job-kind specific)
     retries: 2                 # re-attempts of a job that raised
@@ -42,7 +43,7 @@ class ManifestError(FileFormatError):
 TOP_KEYS = ("version", "job", "output", "bodies", "outfits", "characters", "settings", "retries",
             "max_crashes", "timeout", "workers")
 BODY_KEYS = ("name", "preset", "presets", "phenotype", "local_changes", "file", "grid")
-OUTFIT_KEYS = ("name", "file", "garments")
+OUTFIT_KEYS = ("name", "file", "garments", "source")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*$")
 
 
@@ -306,13 +307,31 @@ def _outfits(entries, base: Path, fail) -> list[dict]:
             resolved.append(str(p))
         if "file" in entry:
             default = Path(resolved[0]).name.split(".")[0]
-            out.append({"name": _name(entry.get("name", default), f"{key}.name", fail), "file": resolved[0]})
+            outfit = {"name": _name(entry.get("name", default), f"{key}.name", fail), "file": resolved[0]}
         else:
             if "name" not in entry:
                 fail("an outfit of garments needs a name", f"{key}.name", "add e.g. name: casual")
-            out.append({"name": _name(entry["name"], f"{key}.name", fail), "garments": resolved})
+            outfit = {"name": _name(entry["name"], f"{key}.name", fail), "garments": resolved}
+        if "source" in entry:
+            outfit["source"] = _source(entry["source"], base, f"{key}.source", fail)
+        out.append(outfit)
     _unique([o["name"] for o in out], "outfits", fail)
     return out
+
+
+def _source(value, base: Path, key: str, fail) -> dict:
+    """The body an outfit was authored on: a preset name or a body file."""
+    from ..bodies import PRESETS
+
+    if isinstance(value, str) and value in PRESETS:
+        return {"preset": value}
+    if isinstance(value, str) and Path(value).suffix.lower() in (".glb", ".obj"):
+        f = (base / value).resolve()
+        if not f.is_file():
+            fail(f"no such source body file {str(f)!r}", key, "check the path (relative to the manifest)")
+        return {"file": str(f)}
+    fail(f"{value!r} is neither a body preset nor a .glb/.obj body file", key,
+         f"give a preset ({', '.join(list(PRESETS)[:3])}, ...) or a body file")
 
 
 def _characters(value, bodies, outfits, fail):
