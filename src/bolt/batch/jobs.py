@@ -5,7 +5,8 @@ A *job* is ``(job id, spec)``: the spec is a JSON-able dict, built from the mani
     {"job_id": "female-average",
      "body":   {"name": ..., "preset": ...} | {"name": ..., "phenotype": {...}, "local_changes": {...}}
                | {"name": ..., "file": "/abs/path.glb"},
-     "outfit": {"name": ..., "file": "/abs/path"} | None,
+     "outfit": {"name": ..., "file": "/abs/path" | "garments": ["/abs/path", ...],
+                "source"?: {"preset": ...} | {"file": "/abs/path"}} | None,
      "settings": {...}}                       # the manifest's settings, job-kind specific
 
 A *job function* ``fn(spec: dict, out_dir: pathlib.Path) -> dict`` runs in a worker process,
