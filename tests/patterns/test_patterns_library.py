@@ -1,5 +1,6 @@
 """The garment library and placement: every garment drafts, meshes and is placed around four
-bodies with no vertex inside the body and no triangle through it; sizes follow the body."""
+bodies with no vertex inside the body, no triangle through it and no two panels cutting each
+other; sizes follow the body."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from bolt.bodies import make_preset
-from bolt.metrics import body_penetration, mesh_intersections
+from bolt.metrics import body_penetration, mesh_intersections, self_intersections
 from bolt.model import FABRICS, PatternError
 from bolt.patterns import (
     GARMENTS,
@@ -46,10 +47,34 @@ def test_every_garment_is_placed_clear_of_the_body(bodies, body_name):
         assert pen.count == 0, f"{name} on {body_name}: {pen.count} vertices inside the body"
         hits = mesh_intersections(garment.vertices, garment.triangles, body.vertices, body.faces)
         assert len(hits) == 0, f"{name} on {body_name}: {len(hits)} triangles cut the body"
+        # panels are laid over each other where their wraps meet: sewing starts untangled
+        crossed = self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of)
+        assert len(crossed) == 0, f"{name} on {body_name}: {len(crossed)} triangle pairs of the garment cross"
         # seams start open but bounded: each side faces its partner across the body at most
         for seam in garment.seams:
             gap = np.linalg.norm(garment.vertices[seam.side_a] - garment.vertices[seam.side_b], axis=1)
             assert gap.max() < 0.6, f"{name} {seam.name}: sides {gap.max():.2f} m apart"
+
+
+@pytest.mark.parametrize(("body_name", "name"), [("female-average", "jacket"), ("obese-2", "t-shirt")])
+def test_sleeves_are_laid_over_the_torso_panels_at_the_armpit(bodies, body_name, name):
+    """At the sewing resolution the wrapped sleeves and torso panels used to cross at the
+    armpits (68 and 94 pairs); placement lays the sleeves over them, keeping the body clear,
+    the panels' shape and the seams' sides facing each other."""
+    body = bodies[body_name]
+    garment, info = mesh_pattern(build_pattern(name, body), edge_length=0.015, body=body)
+    assert len(self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of)) == 0
+    assert body_penetration(body.vertices, body.faces, garment.vertices).count == 0
+    # laying a panel over another shifts it, it does not crumple it: all but a handful of
+    # edges (at the underarm, where the sleeve is moved off the torso panel's side) keep at
+    # least half their pattern length, and none collapses
+    edges = garment.topology[0]
+    ratio = (np.linalg.norm(np.diff(garment.vertices[edges], axis=1)[:, 0], axis=1)
+             / np.linalg.norm(np.diff(garment.pattern[edges], axis=1)[:, 0], axis=1))
+    assert ratio.min() > 0.05 and (ratio < 0.5).mean() < 0.005
+    for seam in garment.seams:
+        gap = np.linalg.norm(garment.vertices[seam.side_a] - garment.vertices[seam.side_b], axis=1)
+        assert gap.max() < 0.35, f"{name} {seam.name}: sides {gap.max():.2f} m apart"
 
 
 def test_front_panels_are_in_front_and_sleeves_on_their_arms(female_body):

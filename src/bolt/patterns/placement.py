@@ -19,6 +19,14 @@ Then every vertex is pushed out along its wrap direction until it is ``clearance
 body (a Warp ray walk per vertex), and the radii are smoothed (an upper envelope) so the panel
 does not kink around what it clears.  Positions are checked with the winding-number test; a
 vertex still inside is pushed further.
+
+Panels wrapped independently overlap where their wraps meet (a sleeve's underarm and the torso
+panel's side at the armpit, the two trouser fronts at the crotch, a collar on its host), so
+then panels that cut each other are laid one over the other in a fixed order (sleeve over
+torso panel, cuff over sleeve, band over its host, a later panel over an earlier one): the
+upper panel's crossing triangles move ``layer_gap`` above the lower one along its normal,
+smoothly spread over the upper panel, until no two panels intersect; clearing the body and
+layering alternate a few times, since each can undo the other.
 """
 
 from __future__ import annotations
@@ -53,6 +61,11 @@ class PlacementConfig:
             (default 6 cm).
         limb_max_push: a limb-panel vertex whose ray must be pushed further than this [m] is
             left to the closest-point push instead (its ray went into the trunk; default 6 cm).
+        layer_gap: where two panels cut each other, the distance [m] the upper one is laid
+            above the lower one's surface (default 5 mm; it grows by a quarter each round a
+            crossing persists).
+        layer_max_step: the largest move [m] of a vertex in one layering round (default 6 cm).
+        layer_rounds: rounds of intersection test and layering (default 12).
         device: Warp device for the ray walks; None = the default device.
     """
 
@@ -62,6 +75,9 @@ class PlacementConfig:
     torso_gap: float = 0.06
     crotch_band: float = 0.06
     limb_max_push: float = 0.06
+    layer_gap: float = 0.005
+    layer_max_step: float = 0.06
+    layer_rounds: int = 12
     device: str | None = None
 
 
@@ -448,14 +464,16 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     need = np.maximum(0.0, np.where(clear > 0, clear + cfg.clearance, 0.0) - r0)
     need[need > max_push] = 0.0
     adj, deg = _vertex_neighbours(garment)
-    for _ in range(2):  # dilate by two rings: a triangle beside a hit must clear it too
-        need = np.maximum(need, np.asarray(adj.multiply(need[None, :]).max(axis=1).todense()).reshape(-1))
-    push = need.copy()
-    for _ in range(cfg.smoothing_iterations):
-        push = np.maximum(need, 0.5 * push + 0.5 * (adj @ push) / deg)
-    radius = r0 + push
+    radius = r0 + _smooth_push(need, adj, deg, cfg)
     positions = origin + radius[:, None] * dirs
     positions = _push_out(positions, w, mesh, cfg, device)
+    for _ in range(6):  # laying panels apart and clearing the body again can undo each other
+        before = positions.copy()
+        positions = _separate_layers(positions, dirs, wrapped, garment, pattern, adj, deg, cfg, device)
+        positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
+        positions = _push_out(positions, w, mesh, cfg, device)
+        if np.array_equal(before, positions):
+            break
     if attached:
         positions = _place_attached(attached, pattern, info, garment, positions, cfg)
     everything = np.arange(n)
@@ -463,6 +481,87 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
         positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
         positions = _push_out(positions, everything, mesh, cfg, device)
     return garment.with_vertices(positions)
+
+
+def _smooth_push(need, adj, deg, cfg):
+    """The push [m] per vertex that covers ``need`` two rings wide (a triangle beside a hit
+    must clear it too), smoothed as an upper envelope so the panel does not kink."""
+    for _ in range(2):
+        need = np.maximum(need, np.asarray(adj.multiply(need[None, :]).max(axis=1).todense()).reshape(-1))
+    push = need.copy()
+    for _ in range(cfg.smoothing_iterations):
+        push = np.maximum(need, 0.5 * push + 0.5 * (adj @ push) / deg)
+    return push
+
+
+#: Which panel is laid over which where two overlap: the higher rank goes outside (a sleeve
+#: over the torso panel at the armhole, a cuff over its sleeve, a collar or waistband over its
+#: host); equal ranks go in pattern order, the later panel outside.
+_LAYER_RANK = {"sleeve": 1, "hood": 1, "cuff": 2, "collar": 2, "waistband": 2, "trim": 2}
+
+
+def _separate_layers(positions, dirs, wrapped, garment, pattern, adj, deg, cfg, device):
+    """Panels that cut each other are laid one over the other; folds are smoothed out.
+
+    Each round finds the intersecting triangle pairs of the wrapped panels.  Of a pair from two
+    panels, the triangle of the panel of higher (rank, pattern index) is the upper one: its
+    corners move along the lower triangle's normal n (oriented outward, like the wrap
+    directions) until they are ``gap`` above the lower triangle's plane.  Along n is out over a
+    sheet lying along the panel (a torso panel wrapped over the arm near the armpit, under the
+    sleeve) and off a wall the panel pokes through (a sleeve's underarm through the torso
+    panel's side): both end the crossing.  The moves spread over the upper panel by Jacobi
+    sweeps with the moved corners held, so the panel shifts smoothly instead of kinking.  A
+    pair within one panel (a fold the body push made) is smoothed by Laplacian sweeps two
+    rings around it.  The moves are small numpy work over the intersecting pairs (a few
+    hundred at most); the intersection test is the metrics module's Warp kernel.
+    """
+    from ..metrics import self_intersections
+    from ..model.mesh import vertex_normals
+
+    positions = positions.copy()
+    rank = [(_LAYER_RANK.get(p.label, 0), k) for k, p in enumerate(pattern.panels)]
+    tris = np.flatnonzero(wrapped[garment.triangles].all(axis=1))
+    faces, tri_panel = garment.triangles[tris], garment.triangle_panel[tris]
+    for k in range(cfg.layer_rounds):
+        gap = cfg.layer_gap * (1.0 + 0.25 * k)  # a pair that persists is laid further apart
+        hits = self_intersections(positions, faces, vertex_group=garment.seam_group_of, device=device)
+        if len(hits) == 0:
+            break
+        normals = vertex_normals(positions, faces)
+        normals *= np.where((normals * dirs).sum(axis=1) < 0, -1.0, 1.0)[:, None]
+        need = np.zeros_like(positions)
+        folded = np.zeros(len(positions), dtype=bool)
+        for i, j in hits:
+            a, b = int(tri_panel[i]), int(tri_panel[j])
+            if a == b:  # a panel folded onto itself: smoothed below
+                folded[faces[i]] = folded[faces[j]] = True
+                continue
+            t, lo = (i, j) if rank[a] > rank[b] else (j, i)
+            # the upper triangle moves along the lower one's normal until its lowest corner is
+            # ``gap`` above that plane: out over a sheet lying along the panel, off a wall it
+            # pokes through
+            n = normals[faces[lo]].sum(axis=0)
+            if np.linalg.norm(n) < 1e-12:
+                continue
+            n /= np.linalg.norm(n)
+            corners = faces[t]
+            h = (positions[corners] - positions[faces[lo]].mean(axis=0)) @ n
+            move = np.tile(min(max(gap - h.min(), 0.0), cfg.layer_max_step) * n, (3, 1))  # shifted whole
+            bigger = np.linalg.norm(move, axis=1) > np.linalg.norm(need[corners], axis=1)
+            need[corners[bigger]] = move[bigger]
+        fixed = np.linalg.norm(need, axis=1) > 0
+        disp = need.copy()
+        for _ in range(cfg.smoothing_iterations):
+            disp = 0.5 * disp + 0.5 * (adj @ disp) / deg[:, None]
+            disp[fixed] = need[fixed]
+        positions += disp
+        if folded.any():
+            # a fold is smoothed out, two rings around it, with Laplacian sweeps
+            for _ in range(2):
+                folded |= np.asarray(adj @ folded.astype(np.float64)).reshape(-1) > 0
+            for _ in range(4):
+                positions[folded] = 0.5 * positions[folded] + 0.5 * (adj @ positions)[folded] / deg[folded, None]
+    return positions
 
 
 def _push_out(positions, idx, mesh, cfg, device, *, min_distance: float = 0.0, rounds: int = 5):
