@@ -6,6 +6,7 @@ Exit codes:
     2  usage error (unknown command or option)
     3  bad input (a file, a preset or a parameter Bolt refuses; the message says how to fix it)
     4  output could not be written
+    5  a batch finished, but some of its jobs were quarantined (see its report)
 """
 
 from __future__ import annotations
@@ -250,11 +251,13 @@ def demo(out, presets):
 
 def _register_stage_commands() -> None:
     """Stage commands live beside their packages; the group only lists them."""
+    from .batch.cli import command as batch_command
     from .drape.cli import command as drape_command
     from .patterns.sew import command as sew_command
     from .rig.cli import command as rig_command
     from .transfer.refit_cli import command as refit_command
 
+    main.add_command(batch_command, "batch")
     main.add_command(drape_command, "drape")
     main.add_command(sew_command, "sew")
     main.add_command(rig_command, "rig")
