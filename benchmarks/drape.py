@@ -214,6 +214,8 @@ class Run:
     positions: np.ndarray  # in the garment's vertex layout [V,3]
     final_moving: float
     solver: object = None
+    criterion_step: int | None = None  # Bolt: first step at which the bare criterion held 3 steps in a row
+    rejected: int = 0  # Bolt: Newton steps rejected by the line search (retried with a Levenberg–Marquardt term)
 
 
 def run_bolt(garment, body, device, max_steps=None) -> Run:
@@ -224,7 +226,13 @@ def run_bolt(garment, body, device, max_steps=None) -> Run:
     solver = ClothSolver(garment, collider, ClothConfig(), device=device)
     setup = time.perf_counter() - t0
     res = solver.run(max_steps=max_steps)
-    return Run(setup, res.seconds, res.steps, res.settled, res.positions, res.moving_fraction[-1], solver)
+    # Bolt's own rule also refuses calm steps taken while its Levenberg–Marquardt term is on; report when the
+    # bare criterion alone was first met too
+    calm = np.convolve(np.asarray(res.moving_fraction) < solver.config.settle_fraction, np.ones(3), "valid") == 3
+    hit = np.flatnonzero(calm) + 3
+    hit = hit[hit >= solver.config.min_steps]
+    return Run(setup, res.seconds, res.steps, res.settled, res.positions, res.moving_fraction[-1], solver,
+               int(hit[0]) if len(hit) else None, solver.rejected_steps)
 
 
 class NewtonDrape:
@@ -416,7 +424,8 @@ def main() -> None:
             bolt_runs = [run_bolt(g, body, device) for _ in range(args.repeat)]
             for r in bolt_runs:
                 print(f"   bolt   run: setup {r.setup_s:6.2f} s, {r.steps:4d} steps in {r.sim_s:7.2f} s,"
-                      f" settled {r.settled}")
+                      f" settled {r.settled}; bare criterion first met at step {r.criterion_step},"
+                      f" {r.rejected} rejected Newton steps")
             if args.drift_steps:
                 last = bolt_runs[-1]
                 more = last.solver.run(max_steps=args.drift_steps, until=lambda _: False)
