@@ -271,52 +271,18 @@ class _State:
     # -- progressive drape (§5) with proxies, lower layers as detailed meshes (§6) ------------
 
     def run_drape(self, report: _Report, tell) -> None:
-        from ..drape import ClothSolver, CollisionField
-        from ..drape.field import outward_faces
-        from ..metrics import garment_report
-        from ..model.mesh import vertex_normals
-
-        cfg = self.config.drape
-        body = self.target
-        order = sorted(range(len(self.items)), key=lambda k: self.items[k].garment.layer)
-        body_field = CollisionField([(body.vertices, body.faces)], cfg.field)
-        collider = body_field
-        frozen: list[Garment] = []
-        frozen_normals: list[np.ndarray] = []
-        self.final = [None] * len(self.items)
-        restore_s = 0.0
-        for i, k in enumerate(order):
-            refit = self.refits[k].garment
-            px = self.proxies[k]
-            sim_garment = px.proxy_of(refit)
-            tell("drape", f"layer {refit.layer} ({i + 1}/{len(order)}): {refit.name}, "
-                          f"{sim_garment.vertex_count} vertices")
-            obstacles = None
-            if frozen:
-                obstacles = (np.concatenate([f.vertices for f in frozen]), np.concatenate(frozen_normals))
-            sim = ClothSolver(sim_garment, collider, cfg.cloth, obstacles=obstacles).run()
-            t0 = time.perf_counter()
-            detailed = refit.with_vertices(px.restore(sim.positions))
-            restore_s += time.perf_counter() - t0
-            metrics = garment_report(detailed, body, frozen)
-            metrics["strain_vs_source"] = _strain_vs_source(detailed, self.items[k].garment)
-            # where the self-intersections come from: the source garment's own (sewn-on pieces
-            # crossing their host panel) and those of the simulated proxy alone
-            source = self.items[k].garment
-            metrics["self_intersections_source"] = _self_count(source)
-            metrics["self_intersections_proxy"] = _self_count(sim_garment.with_vertices(sim.positions))
-            metrics["simulation"] = sim.summary()
-            report.data["garments"][refit.name]["drape"] = metrics
-            if not sim.summary().get("settled", True):
-                report.warn("drape", f"{refit.name}: not settled after {sim.summary().get('steps')} steps")
-            self.final[k] = detailed
-            frozen.append(detailed)  # the detailed mesh collides with the upper layers (§6)
-            faces = outward_faces(detailed.vertices, detailed.triangles, detailed.triangle_panel, body_field)
-            frozen_normals.append(vertex_normals(detailed.vertices, faces))
-            collider = collider.union(CollisionField([(detailed.vertices, faces)], cfg.field))
+        garments = [r.garment for r in self.refits]
+        result = drape_outfit(self.target, garments, self.proxies, self.config.drape,
+                              sources=[i.garment for i in self.items], progress=lambda d: tell("drape", d))
+        self.final = result.garments
+        for g, metrics in zip(garments, result.metrics):
+            report.data["garments"][g.name]["drape"] = metrics
+            sim = metrics["simulation"]
+            if not sim.get("settled", True):
+                report.warn("drape", f"{g.name}: not settled after {sim.get('steps')} steps")
         # restoring ran inside the drape loop: its time is counted under its own stage
-        report.stage("drape")["seconds"] -= restore_s
-        report.stage("restore")["seconds"] += restore_s
+        report.stage("drape")["seconds"] -= result.restore_seconds
+        report.stage("restore")["seconds"] += result.restore_seconds
 
     def run_restore(self, report: _Report, tell) -> None:
         """Restoring happens per layer inside the drape (the upper layers collide with the
@@ -383,6 +349,67 @@ class _State:
         files["usd"] = usd
         files["glb"] = "character.glb"
         report.data["files"] = files
+
+
+@dataclass
+class OutfitDrape:
+    """What :func:`drape_outfit` returns, in the order of the garments given."""
+
+    garments: list[Garment]
+    metrics: list[dict]
+    restore_seconds: float
+
+
+def drape_outfit(body: Body, garments: list[Garment], proxies: list, config: DrapeConfig = DrapeConfig(), *,
+                 sources: list[Garment] | None = None, progress: Callable[[str], None] | None = None) -> OutfitDrape:
+    """The progressive drape (§5, Algorithm 1) of an outfit simulated through its proxies (§6).
+
+    Layers in ascending order (stable); each garment's proxy (``proxy.proxy_of(garment)``) is
+    simulated against the union field of the body and the lower layers, its decorative vertices
+    are restored, and the *detailed* garment is frozen into the collider and obstacles of the
+    layers above it, as the paper prescribes.  ``sources`` (default: ``garments``) are the
+    garments the strain is also measured against.
+    """
+    from ..drape import ClothSolver, CollisionField
+    from ..drape.field import outward_faces
+    from ..metrics import garment_report
+    from ..model.mesh import vertex_normals
+
+    sources = list(sources or garments)
+    order = sorted(range(len(garments)), key=lambda k: garments[k].layer)
+    body_field = CollisionField([(body.vertices, body.faces)], config.field)
+    collider = body_field
+    frozen: list[Garment] = []
+    frozen_normals: list[np.ndarray] = []
+    final: list = [None] * len(garments)
+    metrics_out: list = [None] * len(garments)
+    restore_s = 0.0
+    for i, k in enumerate(order):
+        garment, px = garments[k], proxies[k]
+        sim_garment = px.proxy_of(garment)
+        if progress is not None:
+            progress(f"layer {garment.layer} ({i + 1}/{len(order)}): {garment.name}, "
+                     f"{sim_garment.vertex_count} vertices")
+        obstacles = None
+        if frozen:
+            obstacles = (np.concatenate([f.vertices for f in frozen]), np.concatenate(frozen_normals))
+        sim = ClothSolver(sim_garment, collider, config.cloth, obstacles=obstacles).run()
+        t0 = time.perf_counter()
+        detailed = garment.with_vertices(px.restore(sim.positions))
+        restore_s += time.perf_counter() - t0
+        metrics = garment_report(detailed, body, frozen)
+        metrics["strain_vs_source"] = _strain_vs_source(detailed, sources[k])
+        # where the self-intersections come from: the source garment's own (sewn-on pieces
+        # crossing their host panel) and those of the simulated proxy alone
+        metrics["self_intersections_source"] = _self_count(sources[k])
+        metrics["self_intersections_proxy"] = _self_count(sim_garment.with_vertices(sim.positions))
+        metrics["simulation"] = sim.summary()
+        final[k], metrics_out[k] = detailed, metrics
+        frozen.append(detailed)  # the detailed mesh collides with the upper layers (§6)
+        faces = outward_faces(detailed.vertices, detailed.triangles, detailed.triangle_panel, body_field)
+        frozen_normals.append(vertex_normals(detailed.vertices, faces))
+        collider = collider.union(CollisionField([(detailed.vertices, faces)], config.field))
+    return OutfitDrape(final, metrics_out, restore_s)
 
 
 def _self_count(garment: Garment) -> int:

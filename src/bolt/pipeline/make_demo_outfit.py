@@ -2,8 +2,11 @@
 
     python -m bolt.pipeline.make_demo_outfit [--edge-length 0.025] [--out src/bolt/data]
 
-Writes ``demo-<garment>.bolt.json`` per garment, ``demo-outfit.yaml`` (the OUTFIT file the demo
-fits) and ``demo-sewing.json`` (each garment's sewing report: penetration, seam gap, strain).
+Each garment is sewn alone onto the body, then the three are draped together layer by layer
+(the pipeline's progressive drape through the semantic proxy), so that the source outfit is a
+layered one.  Writes ``demo-<garment>.bolt.json`` per garment, ``demo-outfit.yaml`` (the OUTFIT
+file the demo fits) and ``demo-sewing.json`` (each garment's sewing and layered-drape reports:
+penetration, intersections, seam gap, strain).
 Run it again after a change to the garment library or the sewing; ``bolt demo`` only reads the
 files.
 """
@@ -34,23 +37,35 @@ def main(edge_length: float, out: Path) -> None:
     from ..io import write_garment, write_text_atomic
     from ..patterns import build_pattern
     from ..patterns.sew import sew_pattern
+    from ..proxy import make_proxy
+    from .fit import FitConfig, drape_outfit
     from .outfit import OutfitEntry, OutfitSpec, write_outfit
 
     body = make_preset(DEMO_SOURCE)
     out.mkdir(parents=True, exist_ok=True)
-    entries, reports = [], {}
+    sewn_garments, reports = [], {}
     for name, layer in DEMO_GARMENTS:
         t0 = time.perf_counter()
         sewn = sew_pattern(build_pattern(name, body), body, edge_length=edge_length)
-        garment = dataclasses.replace(sewn.garment, layer=layer, file=None)
+        sewn_garments.append(dataclasses.replace(sewn.garment, layer=layer, file=None))
+        reports[name] = {"edge_length_m": edge_length, "sew_seconds": round(time.perf_counter() - t0, 2),
+                         "sewn": sewn.report}
+    # each garment was sewn alone on the body: drape them together, layer by layer, so that the
+    # shipped source outfit is a layered one (upper layers outside the lower ones)
+    t0 = time.perf_counter()
+    layered = drape_outfit(body, sewn_garments, [make_proxy(g) for g in sewn_garments], FitConfig().drape)
+    drape_s = time.perf_counter() - t0
+    entries = []
+    for (name, layer), g, metrics in zip(DEMO_GARMENTS, layered.garments, layered.metrics):
         file = f"demo-{name}.bolt.json"
-        write_garment(out / file, garment)
+        write_garment(out / file, g)
         entries.append(OutfitEntry(file=file, layer=layer, source=DEMO_SOURCE))
-        reports[name] = {"edge_length_m": edge_length, "seconds": round(time.perf_counter() - t0, 2),
-                         "vertices": garment.vertex_count, **sewn.report}
-        click.echo(f"{name}: {garment.vertex_count} vertices, {time.perf_counter() - t0:.1f} s, "
-                   f"inside body {sewn.report['penetration']['count']}, "
-                   f"seam gap {sewn.report['seam_gap_max_m'] * 1000:.1f} mm")
+        reports[name].update(vertices=g.vertex_count, layered_drape=metrics)
+        click.echo(f"{name}: {g.vertex_count} vertices, sewn in {reports[name]['sew_seconds']:.1f} s; layered: "
+                   f"inside body {metrics['penetration']['count']}, lower-layer intersections "
+                   f"{sum(metrics['lower_layer_intersections'].values())}, "
+                   f"seam gap {metrics['seam_gap_max_m'] * 1000:.1f} mm")
+    reports["layered_drape_seconds"] = round(drape_s, 2)
     write_outfit(out / "demo-outfit.yaml", OutfitSpec(name="demo", garments=tuple(entries)))
     write_text_atomic(out / "demo-sewing.json", json.dumps(reports, indent=1, default=str))
     click.echo(f"wrote {len(entries)} garments, demo-outfit.yaml and demo-sewing.json to {out}/")
