@@ -1,5 +1,6 @@
 """A survey table of the library and the GarmentCode samples: sizes, meshing and placement
-times (median of several runs), edge lengths, penetration, intersections and open seam gaps.
+times (median of several runs), edge lengths, penetration, intersections with the body, panels
+crossing each other (self-intersecting triangle pairs) and open seam gaps.
 
     python -m bolt.patterns.survey [BODY ...] [--garmentcode DIR]
 """
@@ -22,7 +23,7 @@ def _median_time(fn, runs: int):
 
 def survey_row(pattern, body, *, edge_length: float = 0.015, runs: int = 3) -> dict:
     """Mesh ``pattern`` flat and placed around ``body``; the numbers of one table row."""
-    from ..metrics import body_penetration, mesh_intersections
+    from ..metrics import body_penetration, mesh_intersections, self_intersections
     from .meshing import mesh_pattern
 
     t_mesh, (flat, _) = _median_time(lambda: mesh_pattern(pattern, edge_length=edge_length), runs)
@@ -36,6 +37,8 @@ def survey_row(pattern, body, *, edge_length: float = 0.015, runs: int = 3) -> d
         "mesh_and_place_ms": 1000 * t_all,
         "inside": body_penetration(body.vertices, body.faces, placed.vertices).count,
         "intersections": len(mesh_intersections(placed.vertices, placed.triangles, body.vertices, body.faces)),
+        "self_intersections": len(self_intersections(placed.vertices, placed.triangles,
+                                                     vertex_group=placed.seam_group_of)),
         "max_seam_gap_cm": 100 * float(max(gaps)),
     }
 
@@ -54,7 +57,7 @@ def main(argv=None) -> None:
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args(argv)
     cols = ["panels", "seams", "vertices", "median_edge_cm", "mesh_ms", "mesh_and_place_ms", "inside",
-            "intersections", "max_seam_gap_cm"]
+            "intersections", "self_intersections", "max_seam_gap_cm"]
     print("| body | garment | " + " | ".join(cols) + " |")
     print("|---" * (len(cols) + 2) + "|")
     for name in args.bodies:
