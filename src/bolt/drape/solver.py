@@ -544,6 +544,12 @@ class ClothSolver:
         for _ in range(c.max_retries + 1):
             e0 = self._evaluate(self.x, assemble=True)
             self.cg_iterations += self._solve()
+            noise = 1e-6 * abs(e0) + 1e-12  # round-off of a float32 state summed over the elements
+            grad = self._grad.numpy().astype(np.float64)
+            if float(np.sum(grad * self._dx.numpy())) > -noise:
+                # even the unfiltered Newton move cannot lower the energy beyond round-off: at rest
+                p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
+                return False
             # the filters cut moves per node; a pair whose nodes were cut by different amounts
             # can still overshoot, so they run again on the cut move
             for _ in range(c.filter_passes):
@@ -562,10 +568,9 @@ class ClothSolver:
             for _ in range(c.line_search_steps):
                 wp.launch(kernels.apply_kernel, dim=V, device=d,
                           inputs=[self._x0, self._dx, self._cl.node_of, alpha, self.x])
-                # accept within the round-off of a float32 state summed over the vertices
-                if self._evaluate(self.x, assemble=False) <= e0 + 1e-6 * abs(e0) + 1e-12:
-                    if alpha == 1.0:
-                        p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.1
+                if self._evaluate(self.x, assemble=False) <= e0 + noise:
+                    shrink = 0.1 if alpha == 1.0 else 0.5
+                    p.reg = 0.0 if p.reg < 0.5 else p.reg * shrink
                     return True
                 alpha *= 0.5
             wp.copy(self.x, self._x0)
