@@ -159,3 +159,25 @@ def test_garments_from_different_source_bodies_are_each_transferred_from_their_o
     vest = read_garment(out / "garments" / "hi-vis-vest.bolt.json")
     width = lambda v: np.ptp(v[:, 0])  # noqa: E731
     assert width(vest.vertices) < width(sewn.garment.vertices) - 0.02
+
+
+def test_internal_failure_of_a_stage_exits_1_with_the_traceback_in_the_report(small_outfit, tmp_path,
+                                                                              monkeypatch):
+    from bolt.pipeline import fit
+
+    def broken(self, report, tell):
+        raise RuntimeError("solver exploded")
+
+    monkeypatch.setattr(fit._State, "run_proxy", broken)
+    out = tmp_path / "char"
+    out.mkdir()
+    (out / "character.usda").write_text("stale")
+    res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
+                "--target", "female-slim", "--out", str(out), *FAST])
+    assert res.exit_code == 1
+    assert [ln for ln in res.output.splitlines() if ln.startswith("bolt: error")] == [
+        f"bolt: error: stage proxy failed: solver exploded (details in {out / 'report.json'})"]
+    report = json.loads((out / "report.json").read_text())
+    err = report["stages"]["proxy"]["error"]
+    assert report["failed_stage"] == "proxy" and not err["input_error"] and "RuntimeError" in err["traceback"]
+    assert "transfer" not in report["stages"] and not (out / "character.usda").exists()
