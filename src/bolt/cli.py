@@ -255,6 +255,7 @@ def _register_stage_commands() -> None:
     from .drape.cli import command as drape_command
     from .patterns.sew import command as sew_command
     from .rig.cli import command as rig_command
+    from .transfer.cli import command as transfer_command
     from .transfer.refit_cli import command as refit_command
 
     main.add_command(batch_command, "batch")
@@ -262,6 +263,7 @@ def _register_stage_commands() -> None:
     main.add_command(sew_command, "sew")
     main.add_command(rig_command, "rig")
     main.add_command(refit_command, "refit")
+    main.add_command(transfer_command, "transfer")
 
 
 _register_stage_commands()

@@ -36,7 +36,6 @@ displaced body (a new band around it) for the remaining displacement.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -223,17 +222,29 @@ class TransferResult:
 # -- public entry point ----------------------------------------------------------------------
 
 
-def transfer_garment(source_body: Body, target_body: Body, garment: Garment | Sequence[Garment],
-                     config: TransferConfig = TransferConfig()) -> TransferResult:
+def transfer_garment(garment, source_body, target_body, config: TransferConfig = TransferConfig()) -> TransferResult:
     """Move garments fitted on ``source_body`` onto ``target_body`` by the displacement field (§4.1).
 
     One field is solved per body pair and moves all the given garments.
+
+    Args:
+        garment: a Garment or a sequence of Garments fitted on ``source_body``.
+        source_body, target_body: bodies of one topology.
+        config: :class:`TransferConfig`.
+
+    The order (source_body, target_body, garment) is accepted as well: the bodies are told apart
+    from the garments by type.
 
     Raises:
         TopologyMismatchError: the bodies do not share topology.
         GarmentOutsideBandError: a garment vertex is farther from the source body than
             ``config.band_max - config.band_margin``.
     """
+    if isinstance(garment, Body):
+        garment, source_body, target_body = target_body, garment, source_body
+    if not (isinstance(source_body, Body) and isinstance(target_body, Body)):
+        raise BoltInputError("transfer_garment needs a source and a target Body", element="bodies",
+                             fix="call transfer_garment(garment, source_body, target_body, config)")
     garments = (garment,) if isinstance(garment, Garment) else tuple(garment)
     if not garments or not all(isinstance(g, Garment) for g in garments):
         raise BoltInputError("transfer_garment needs one Garment or a sequence of Garments",
