@@ -97,11 +97,3 @@ def test_convert_garment_between_formats(tmp_path, tube):
     assert r.exit_code == 0
 
 
-def test_demo_writes_bodies_glbs_png_and_report(tmp_path):
-    r = run("demo", "--out", str(tmp_path / "demo"), "--presets", "child,obese-1")
-    assert r.exit_code == 0, r.output
-    d = tmp_path / "demo"
-    assert (d / "bodies.png").exists() and (d / "child.glb").exists() and (d / "obese-1.glb").exists()
-    report = json.loads((d / "report.json").read_text())
-    assert 30 <= report["bodies"]["obese-1"]["measurements"]["bmi"] < 35
-    assert_gltf_clean(d / "child.glb")

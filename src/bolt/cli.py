@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
 import click
@@ -209,57 +208,20 @@ def convert(file, out):
     click.echo(f"wrote {out}")
 
 
-@main.command()
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("bolt-demo"), show_default=True,
-              help="Output folder.")
-@click.option("--presets", default="female-average,male-average,female-slim,obese-1,obese-2,obese-3,child,elderly",
-              show_default=True, help="Comma-separated preset names.")
-def demo(out, presets):
-    """Build the preset bodies, write their rigged GLBs and a PNG of them side by side.
-
-    (The full outfit pipeline joins this demo as its stages land.)
-    """
-    from tqdm import tqdm
-
-    from .bodies import make_preset
-    from .bodies import preset as get_preset
-    from .io import write_body_glb, write_text_atomic
-    from .render import render_bodies_side_by_side, save_png
-
-    names = [n.strip() for n in presets.split(",") if n.strip()]
-    for n in names:
-        get_preset(n)  # fail early, before any work, on a typo
-    out.mkdir(parents=True, exist_ok=True)
-    bodies, report = [], {"bodies": {}}
-    for name in tqdm(names, desc="bodies", unit="body"):
-        t0 = time.perf_counter()
-        b = make_preset(name)
-        write_body_glb(out / f"{name}.glb", b)
-        bodies.append(b)
-        report["bodies"][name] = {"file": f"{name}.glb", "measurements": dict(b.measurements),
-                                  "seconds": time.perf_counter() - t0}
-    image = render_bodies_side_by_side(bodies, height=720)
-    save_png(out / "bodies.png", image)
-    report["image"] = "bodies.png"
-    write_text_atomic(out / "report.json", json.dumps(report, indent=1))
-    click.echo(f"{'body':<16} {'height':>7} {'bust':>6} {'waist':>6} {'hips':>6} {'BMI':>5}")
-    for b in bodies:
-        m = b.measurements
-        click.echo(f"{b.name:<16} {m['height']:7.3f} {m['bust']:6.3f} {m['waist']:6.3f} {m['hips']:6.3f} {m['bmi']:5.1f}")
-    click.echo(f"wrote {len(bodies)} rigged GLBs, bodies.png and report.json to {out}/")
-
-
 def _register_stage_commands() -> None:
     """Stage commands live beside their packages; the group only lists them."""
     from .batch.cli import command as batch_command
     from .drape.cli import command as drape_command
     from .patterns.sew import command as sew_command
+    from .pipeline.cli import demo_command, fit_command
     from .rig.cli import command as rig_command
     from .transfer.cli import command as transfer_command
     from .transfer.refit_cli import command as refit_command
 
     main.add_command(batch_command, "batch")
     main.add_command(drape_command, "drape")
+    main.add_command(fit_command, "fit")
+    main.add_command(demo_command, "demo")
     main.add_command(sew_command, "sew")
     main.add_command(rig_command, "rig")
     main.add_command(refit_command, "refit")

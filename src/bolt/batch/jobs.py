@@ -84,6 +84,8 @@ BODY_SETTINGS = {"influences": 4, "png": True, "png_height": 256}
 JOB_KINDS: dict[str, JobKind] = {
     "body": JobKind("bolt.batch.jobs:body_job", needs_outfit=False, settings=BODY_SETTINGS,
                     choices={"influences": (4, 8)}),
+    "fit": JobKind("bolt.pipeline.batch_job:fit_job", needs_outfit=True,
+                   settings={"cell_size": 0.02, "max_steps": 300, "render_height": 640}),
 }
 
 
