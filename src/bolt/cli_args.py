@@ -2,7 +2,32 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+
+EXIT_INPUT, EXIT_OUTPUT = 3, 4
+
+
+def run_reporting_errors(fn, *args, **kwargs):
+    """Run a stage command's body: bad input exits 3 with the error's one-line message, an
+    unreadable or unwritable file exits 4 (the codes of the main group)."""
+    import click
+
+    from .model import BoltInputError
+
+    try:
+        return fn(*args, **kwargs)
+    except BoltInputError as err:
+        click.echo(f"bolt: error: {err}", err=True)
+        sys.exit(EXIT_INPUT)
+    except OSError as err:
+        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
+        sys.exit(EXIT_OUTPUT)
+
+
+def safe_name(name: str) -> str:
+    """A file-name stem for a garment or character name."""
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "garment"
 
 
 def load_body(spec: str):

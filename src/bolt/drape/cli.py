@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
 import click
 
-from ..cli_args import load_body, load_garment
-
-EXIT_INPUT, EXIT_OUTPUT = 3, 4
+from ..cli_args import load_body, load_garment, run_reporting_errors, safe_name
 
 #: Layer colours of the pictures (the body is drawn in the renderer's body colour).
 LAYER_COLORS = ((0.20, 0.42, 0.80), (0.85, 0.45, 0.15), (0.25, 0.65, 0.35), (0.65, 0.30, 0.65))
@@ -34,16 +31,7 @@ def command(body_spec, garment_paths, out, max_steps, no_self_collision):
     OUT/report.json: per garment its penetration into the body, self-intersections,
     intersections with each lower layer, seam gap, strain, steps and time.
     """
-    from ..model import BoltInputError
-
-    try:
-        _run(body_spec, garment_paths, out, max_steps, not no_self_collision)
-    except BoltInputError as err:
-        click.echo(f"bolt: error: {err}", err=True)
-        sys.exit(EXIT_INPUT)
-    except OSError as err:
-        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
-        sys.exit(EXIT_OUTPUT)
+    run_reporting_errors(_run, body_spec, garment_paths, out, max_steps, not no_self_collision)
 
 
 def _run(body_spec, garment_paths, out: Path, max_steps: int, self_collision: bool) -> None:
@@ -74,11 +62,11 @@ def _run(body_spec, garment_paths, out: Path, max_steps: int, self_collision: bo
     files = []
     for k, layer in enumerate(result.layers):
         g = layer.garment
-        path = out / f"{_safe(g.name)}.bolt.json"
+        path = out / f"{safe_name(g.name)}.bolt.json"
         write_garment(path, g)
         meshes.append((g.vertices, g.triangles, LAYER_COLORS[k % len(LAYER_COLORS)]))
         views = [render(meshes, view=v, height=640) for v in ("front", "side", "back")]
-        png = out / f"layer-{k}-{_safe(g.name)}.png"
+        png = out / f"layer-{k}-{safe_name(g.name)}.png"
         save_png(png, np.concatenate(views, axis=1))
         files += [path.name, png.name]
     report = {"body": body.name, "load_seconds": round(load_s, 3), **result.report(), "files": files}
@@ -91,5 +79,3 @@ def _run(body_spec, garment_paths, out: Path, max_steps: int, self_collision: bo
     click.echo(f"wrote {len(result.layers)} draped garments, pictures and report.json to {out}/")
 
 
-def _safe(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "garment"

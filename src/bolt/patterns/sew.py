@@ -10,16 +10,14 @@ and the ``bolt sew`` command.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import click
 
+from ..cli_args import run_reporting_errors
 from ..model import Body, Garment
-
-EXIT_INPUT, EXIT_OUTPUT = 3, 4
 
 
 @dataclass
@@ -91,8 +89,6 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
 @click.option("--layer", type=int, help="Override the garment's layer number.")
 def command(pattern, list_, body_spec, out, edge_length, options, layer):
     """Sew a pattern onto a body: PATTERN is a library name, a pattern file or a GarmentCode JSON."""
-    from ..model import BoltInputError
-
     if list_:
         from . import list_garments
 
@@ -101,14 +97,7 @@ def command(pattern, list_, body_spec, out, edge_length, options, layer):
         return
     if not pattern or out is None:
         raise click.UsageError("give PATTERN and --out (or --list)")
-    try:
-        _run(pattern, body_spec, out, edge_length, options, layer)
-    except BoltInputError as err:
-        click.echo(f"bolt: error: {err}", err=True)
-        sys.exit(EXIT_INPUT)
-    except OSError as err:
-        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
-        sys.exit(EXIT_OUTPUT)
+    run_reporting_errors(_run, pattern, body_spec, out, edge_length, options, layer)
 
 
 def _parse_options(options) -> dict:

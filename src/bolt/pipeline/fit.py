@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..cli_args import safe_name  # noqa: F401  (re-exported: the gallery and demo use it)
 from ..drape import ClothConfig
 from ..drape.draper import DrapeConfig
 from ..model import Body, BoltError, BoltInputError, Garment
@@ -466,10 +467,6 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640, view
             big = np.asarray(Image.fromarray(big).resize((w, height), Image.LANCZOS))
         out[v] = big
     return out
-
-
-def safe_name(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "garment"
 
 
 def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_steps: int | None = None,

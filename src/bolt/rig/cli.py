@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
 import click
 import numpy as np
 
-from ..cli_args import load_body, load_garment
-
-EXIT_INPUT, EXIT_OUTPUT = 3, 4
+from ..cli_args import load_body, load_garment, run_reporting_errors
 
 
 def _strongest_joints(result, joint_count: int, count: int = 3) -> list[int]:
@@ -49,17 +46,8 @@ def command(body_spec, garment_paths, out, usd_format, influences, method, searc
     fallback, body penetration and layer intersections in the bind pose, arms lowered 40° and a
     walking frame) and, unless --no-pictures, PNG heat maps and posed views beside OUT.
     """
-    from ..model import BoltInputError
-
-    try:
-        _run(body_spec, garment_paths, out, usd_format, int(influences), method, search_distance, inpaint,
+    run_reporting_errors(_run, body_spec, garment_paths, out, usd_format, int(influences), method, search_distance, inpaint,
              panel_colors, pictures)
-    except BoltInputError as err:
-        click.echo(f"bolt: error: {err}", err=True)
-        sys.exit(EXIT_INPUT)
-    except OSError as err:
-        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
-        sys.exit(EXIT_OUTPUT)
 
 
 def _run(body_spec, garment_paths, out, usd_format, influences, method, search_distance, inpaint, panel_colors,

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
 import click
 
-from ..cli_args import load_body, load_garment
-
-EXIT_INPUT, EXIT_OUTPUT = 3, 4
+from ..cli_args import load_body, load_garment, run_reporting_errors
 
 
 @click.command()
@@ -23,16 +20,7 @@ EXIT_INPUT, EXIT_OUTPUT = 3, 4
 @click.option("--cell-size", type=float, help="Grid cell size [m] (default: TransferConfig's).")
 def command(source_spec, target_spec, garment_paths, out, cell_size):
     """Transfer garments to another body (§4.1): garments, a before/after PNG and report.json."""
-    from ..model import BoltInputError
-
-    try:
-        _run(source_spec, target_spec, garment_paths, out, cell_size)
-    except BoltInputError as err:
-        click.echo(f"bolt: error: {err}", err=True)
-        sys.exit(EXIT_INPUT)
-    except OSError as err:
-        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
-        sys.exit(EXIT_OUTPUT)
+    run_reporting_errors(_run, source_spec, target_spec, garment_paths, out, cell_size)
 
 
 def _run(source_spec, target_spec, garment_paths, out: Path, cell_size) -> None:

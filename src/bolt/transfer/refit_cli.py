@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import click
 
-EXIT_INPUT, EXIT_OUTPUT = 3, 4
+from ..cli_args import run_reporting_errors, safe_name
 
 
 @click.command(name="refit")
@@ -30,16 +29,7 @@ def command(source_path, transferred_path, out, edge_weight, iterations, no_tidy
     (DXF-AAMA), NAME.pattern.png and refit-report.json (quality and timings).
     Exit codes: 0 ok, 3 bad input, 4 output not written.
     """
-    from ..model import BoltInputError
-
-    try:
-        _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up, device)
-    except BoltInputError as err:
-        click.echo(f"bolt: error: {err}", err=True)
-        sys.exit(EXIT_INPUT)
-    except OSError as err:
-        click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
-        sys.exit(EXIT_OUTPUT)
+    run_reporting_errors(_run, source_path, transferred_path, out, edge_weight, iterations, no_tidy_up, device)
 
 
 def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up, device):
@@ -76,7 +66,7 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
     refit = dataclasses.replace(result.garment, file=None)
 
     out.mkdir(parents=True, exist_ok=True)
-    stem = _safe(source.name)
+    stem = safe_name(source.name)
     files = {
         "garment": f"{stem}.refit.bolt.json", "json": f"{stem}.pattern.json", "svg": f"{stem}.pattern.svg",
         "dxf": f"{stem}.pattern.dxf", "png": f"{stem}.pattern.png",
@@ -101,7 +91,3 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
                f"{q['straight_deviation_max'] * 1000:.2f} mm, strain error {q['strain_error_mean']:.4f} (mean), "
                f"{q['inverted_triangles']} inverted triangles, area x{q['area_ratio']:.3f}")
     click.echo(f"wrote {', '.join(files.values())} and refit-report.json to {out}/")
-
-
-def _safe(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or "garment"
