@@ -66,8 +66,9 @@ def test_outfits_cross_product_and_explicit_list(tmp_path, outfit_kind):
 def test_job_kinds_by_name_or_import_path():
     assert job_kind("body").target == "bolt.batch.jobs:body_job"
     assert job_kind("tests.batch.batch_faults:fault_job").settings is None
-    with pytest.raises(BoltInputError, match="unknown job kind 'fit'"):
-        job_kind("fit")
+    assert job_kind("fit").target == "bolt.pipeline.batch_job:fit_job" and job_kind("fit").needs_outfit
+    with pytest.raises(BoltInputError, match="unknown job kind 'knit'"):
+        job_kind("knit")
     with pytest.raises(BoltInputError, match="not an import path"):
         register_job("x", "no-colon")
 
@@ -75,7 +76,8 @@ def test_job_kinds_by_name_or_import_path():
 BAD = [
     ("bodies: [female-average]\nbodys: []\n", "bodys", "unknown key 'bodys'"),
     ("version: 2\nbodies: [female-average]\n", "version", "unsupported version"),
-    ("job: fit\nbodies: [female-average]\n", "job", "unknown job kind 'fit'"),
+    ("job: knit\nbodies: [female-average]\n", "job", "unknown job kind 'knit'"),
+    ("job: fit\nbodies: [female-average]\n", "outfits", "the 'fit' job needs outfits"),
     ("job: [body]\nbodies: [female-average]\n", "job", "must be a name"),
     ("output: 3\nbodies: [female-average]\n", "output", "must be a path"),
     ("output: out\n", "bodies", "no bodies"),

@@ -78,6 +78,9 @@ class ClothConfig:
         contact_slack: depth [m] into the collider's offset surface a Newton move may reach
             before it is cut back (the next iteration's Hessian holds the new contact).
         filter_passes: passes of the contact filters over a Newton move [-].
+        rest_noise_factor: a rejected Newton move whose predicted energy decrease is below this
+            many round-offs of the energy counts as rest, not as a reason to damp the next
+            step [-].
         contact_margin: contacts closer than this [m] add their stiffness to the step's matrix
             before they touch, so that the Newton move itself stops short of them.
         line_search_steps: step lengths tried (1, ½, ¼, …) before a Newton step is rejected [-].
@@ -114,6 +117,7 @@ class ClothConfig:
     contact_slack: float = 0.0001
     contact_margin: float = 0.0005
     filter_passes: int = 3
+    rest_noise_factor: float = 100.0
     line_search_steps: int = 6
     max_retries: int = 6
     linear_solver: str = "cg"
@@ -546,7 +550,8 @@ class ClothSolver:
             self.cg_iterations += self._solve()
             noise = 1e-6 * abs(e0) + 1e-12  # round-off of a float32 state summed over the elements
             grad = self._grad.numpy().astype(np.float64)
-            if float(np.sum(grad * self._dx.numpy())) > -noise:
+            predicted = float(np.sum(grad * self._dx.numpy()))
+            if predicted > -noise:
                 # even the unfiltered Newton move cannot lower the energy beyond round-off: at rest
                 p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
                 return False
@@ -574,8 +579,13 @@ class ClothSolver:
                     return True
                 alpha *= 0.5
             wp.copy(self.x, self._x0)
-            p.reg = max(1.0, 4.0 * p.reg)
             self.rejected_steps += 1
+            if predicted > -c.rest_noise_factor * noise:
+                # a move worth a few round-offs that no step length makes good: the energy's
+                # round-off, not the model, decides here, so the cloth is at rest
+                p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
+                return False
+            p.reg = max(1.0, 4.0 * p.reg)
         return False
 
     def _detect_contacts(self) -> int:
