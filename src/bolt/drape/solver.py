@@ -64,7 +64,8 @@ class ClothConfig:
             that the seams can pull the cloth round the body).
         contact_offset: extra clearance from the collider [m], added to half the thickness.
         self_collision: detect and resolve cloth–cloth contact.
-        self_radius: cloth–cloth clearance [m].
+        self_radius: cloth–cloth clearance [m]; at most 0.4 × the median rest edge length, so
+            that on a fine mesh neighbouring rows are not held apart.
         obstacle_radius: clearance [m] of the cloth's faces from obstacle points (the body's and
             the lower layers' vertices); below the collision field's offset, so that cloth
             resting on the field is not also pushed by its obstacles.
@@ -386,7 +387,10 @@ class ClothSolver:
         p.contact_damping = c.contact_damping
         p.friction_eps = c.friction_eps
         p.self_k = c.self_stiffness
-        p.self_radius = c.self_radius
+        # a clearance wider than the mesh's own spacing would hold neighbouring rows apart
+        rest_edges = np.linalg.norm(g.pattern[edges[:, 0]] - g.pattern[edges[:, 1]], axis=1)
+        self.self_radius = min(c.self_radius, 0.4 * float(np.median(rest_edges)))
+        p.self_radius = self.self_radius
         p.obstacle_radius = c.obstacle_radius
         p.sew_k = c.sew_stiffness
         p.reg = 0.0
@@ -600,7 +604,7 @@ class ClothSolver:
             if c.self_collision:
                 wp.launch(kernels.detect_self_kernel, dim=V, device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
-                                  c.self_radius + 2.0 * ahead, self._c])
+                                  self.self_radius + 2.0 * ahead, self._c])
             if self._c.obstacle.shape[0]:
                 wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
