@@ -10,11 +10,12 @@ trilinear lookups; it only pays off when the baking cost is spread over enough q
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import numpy as np
 import warp as wp
+
+from timing import median_time  # noqa: E402  (benchmarks/ is the script folder)
 
 
 @wp.kernel
@@ -22,16 +23,6 @@ def _sample(volume: wp.uint64, points: wp.array(dtype=wp.vec3), out: wp.array(dt
     i = wp.tid()
     uvw = wp.volume_world_to_index(volume, points[i])
     out[i] = wp.volume_sample_f(volume, uvw, wp.Volume.LINEAR)
-
-
-def _median_time(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        wp.synchronize()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -66,7 +57,7 @@ def main() -> None:
     for k in range(len(layers) + 1):
         field = CollisionField(meshes)
         field.query_wp(p, d, n)  # warm-up (kernel load)
-        t = _median_time(lambda f=field: f.query_wp(p, d, n), args.repeat)
+        t = median_time(lambda f=field: f.query_wp(p, d, n), args.repeat, synchronize=wp.synchronize)[0]
         direct.append(t)
         print(f"| body + {k} layers | {t * 1e3:.1f} | {t * 1e3 / (k + 1):.1f} |")
         if k < len(layers):
@@ -88,7 +79,8 @@ def main() -> None:
     bake = time.perf_counter() - t0
     out = wp.empty(len(pts), dtype=float)
     wp.launch(_sample, dim=len(pts), inputs=[volume.id, p, out])
-    t_sample = _median_time(lambda: wp.launch(_sample, dim=len(pts), inputs=[volume.id, p, out]), args.repeat)
+    t_sample = median_time(lambda: wp.launch(_sample, dim=len(pts), inputs=[volume.id, p, out]), args.repeat,
+                           synchronize=wp.synchronize)[0]
     field.query_wp(p, d, n)
     err = np.abs(out.numpy() - d.numpy())
     near = np.abs(d.numpy()) < 0.01

@@ -9,19 +9,10 @@ must agree).  Input: an Anny body and an offset shell of it pushed 3 mm inward i
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 
-
-def median_time(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+from timing import median_time  # noqa: E402  (benchmarks/ is the script folder)
 
 
 def main() -> None:

@@ -17,7 +17,6 @@ its rest shape (up to similarity), strain error against the source (principal st
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -25,6 +24,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+from timing import median_time  # noqa: E402  (benchmarks/ is the script folder)
 
 
 def garment_with(vertex_count: int):
@@ -52,15 +54,6 @@ def arap_flatten(garment, target: np.ndarray) -> np.ndarray:
         uv = igl.arap_solve(garment.pattern[verts[pin]], data, garment.pattern[verts])
         out[verts] = uv
     return out
-
-
-def median(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def main() -> None:
@@ -120,10 +113,10 @@ def main() -> None:
         }
         results = {}
         for name, cfg in configs.items():
-            t, res = median(lambda: refit_pattern(g, target, cfg), args.repeat)  # noqa: B023
+            t, res = median_time(lambda: refit_pattern(g, target, cfg), args.repeat)  # noqa: B023
             results[name] = res
             rows.append((label, g.vertex_count, name, t, res.quality))
-        t_arap, arap = median(lambda: arap_flatten(g, target), args.repeat)  # noqa: B023
+        t_arap, arap = median_time(lambda: arap_flatten(g, target), args.repeat)  # noqa: B023
         rows.append((label, g.vertex_count, "libigl ARAP flattening", t_arap, pattern_quality(g, target, arap)))
         full = results["bolt refit (eq. 5 + 6 by ADMM + tidy-up)"]
         steps = ", ".join(f"{k} {v:.3f}" for k, v in full.timings.items())

@@ -19,7 +19,6 @@ walking. Writes heat-map PNGs to --out.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -30,13 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the closed-form test garments live in tests/
 
 
-def median_time(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+from timing import median_time  # noqa: E402  (benchmarks/ is the script folder)
 
 
 def igl_closest(garment, body, influences):
