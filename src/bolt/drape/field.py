@@ -89,6 +89,10 @@ class CollisionField:
                     support_winding_number=True,
                 )
             )
+        self._index_meshes()
+
+    def _index_meshes(self) -> None:
+        """The Warp array of the colliders' BVH ids the query kernel loops over."""
         self._ids = wp.array(np.array([m.id for m in self._meshes], dtype=np.uint64), dtype=wp.uint64,
                              device=self.device)
 
@@ -102,8 +106,7 @@ class CollisionField:
         out.config = self.config
         out.device = self.device
         out._meshes = self._meshes + other._meshes
-        out._ids = wp.array(np.array([m.id for m in out._meshes], dtype=np.uint64), dtype=wp.uint64,
-                            device=self.device)
+        out._index_meshes()
         return out
 
     def query_wp(self, points: wp.array, distance: wp.array, normal: wp.array) -> None:

@@ -70,7 +70,7 @@ class ClothConfig:
             the lower layers' vertices); below the collision field's offset, so that cloth
             resting on the field is not also pushed by its obstacles.
         self_stiffness: cloth–cloth penalty [N/m³].
-        self_capacity: contacts kept per vertex [-]; overflow is counted in the result.
+        self_capacity: initial room for contact pairs, per vertex [-]; the arrays grow when full.
         seam_bend_scale: seam bending stiffness relative to the fabric's bending [-].
         sew_stiffness: spring stiffness pulling the two sides of open seams together [N/m].
         max_step_move: largest node move per step [m]; bounds what contact detection at the start
@@ -157,7 +157,7 @@ class SimulationResult:
         moving_fraction: per step, fraction of vertices that moved more than ``settle_move``.
         max_move: per step, the largest vertex displacement [m].
         self_contacts: per step, cloth–cloth contact pairs found.
-        contact_overflow: contacts dropped (0: the contact arrays grow when they fill up).
+        contact_growths: times the contact arrays were enlarged (no contact is ever dropped).
     """
 
     positions: np.ndarray
@@ -167,7 +167,7 @@ class SimulationResult:
     moving_fraction: list[float] = field(default_factory=list)
     max_move: list[float] = field(default_factory=list)
     self_contacts: list[int] = field(default_factory=list)
-    contact_overflow: int = 0
+    contact_growths: int = 0
 
     def summary(self) -> dict:
         return {
@@ -177,7 +177,7 @@ class SimulationResult:
             "final_moving_fraction": self.moving_fraction[-1] if self.moving_fraction else None,
             "final_max_move_m": self.max_move[-1] if self.max_move else None,
             "self_contacts_last_step": self.self_contacts[-1] if self.self_contacts else 0,
-            "contact_overflow": self.contact_overflow,
+            "contact_growths": self.contact_growths,
         }
 
 
@@ -446,7 +446,6 @@ class ClothSolver:
         self.rejected_steps = 0
         self.vertex_count, self.node_count = V, N
         self.self_contacts = 0
-        self.contact_overflow = 0  # kept for the result's schema: the arrays grow instead
         self.contact_capacity_grown = 0
         self._last_move = c.max_step_move
 
@@ -665,7 +664,7 @@ class ClothSolver:
                     break
         result.seconds = time.perf_counter() - t0
         result.positions = self.positions()
-        result.contact_overflow = self.contact_overflow
+        result.contact_growths = self.contact_capacity_grown
         return result
 
     def positions(self) -> np.ndarray:
