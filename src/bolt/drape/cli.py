@@ -53,8 +53,8 @@ def _run(body_spec, garment_paths, out: Path, max_steps: int, self_collision: bo
     config = dataclasses.replace(config, cloth=dataclasses.replace(config.cloth, max_steps=max_steps,
                                                                    self_collision=self_collision))
 
-    def told(g, i, n):
-        click.echo(f"draping layer {g.layer} ({i + 1}/{n}): {g.name}, {g.vertex_count} vertices", err=True)
+    def told(g, i, n, simulated):
+        click.echo(f"draping layer {g.layer} ({i + 1}/{n}): {g.name}, {simulated.vertex_count} vertices", err=True)
 
     result = drape(body, garments, config, progress=told)
     out.mkdir(parents=True, exist_ok=True)

@@ -40,9 +40,14 @@ class DrapeConfig:
 
 @dataclass
 class LayerResult:
+    """One draped layer: the (detailed) garment, its simulation, its report, and the mesh that was
+    simulated (the garment itself, or its proxy) at its final positions."""
+
     garment: Garment
     simulation: SimulationResult
     report: dict
+    simulated: Garment | None = None
+    restore_seconds: float = 0.0
 
 
 @dataclass
@@ -75,14 +80,20 @@ def layer_order(garments: list[Garment]) -> list[Garment]:
 
 
 def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig(), *, device=None,
-          progress=None) -> DrapeResult:
+          progress=None, proxies: list | None = None) -> DrapeResult:
     """Drape ``garments`` on ``body`` layer by layer (Algorithm 1).
 
     Args:
         body: the collider every layer rests on.
         garments: the outfit; their vertices are the start states (e.g. transferred shapes).
         config: :class:`DrapeConfig`.
-        progress: optional callable(garment, index, count) told before each layer starts.
+        progress: optional callable(garment, index, count, simulated) told before each layer
+            starts (``simulated`` is the mesh that will be simulated: the garment or its proxy).
+        proxies: optional, one per garment (in the order given): an object with
+            ``proxy_of(garment)`` (the mesh to simulate) and ``restore(positions)`` (the detailed
+            garment's positions from the simulated ones), e.g. :func:`bolt.proxy.make_proxy`.
+            The restored, detailed garment is what freezes into the collider of the layers
+            above (§6).
 
     Returns:
         :class:`DrapeResult` with per garment the metrics module's report (penetration into the
@@ -90,7 +101,9 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
         simulation's steps, time and whether it settled.
     """
     t0 = time.perf_counter()
-    order = layer_order(list(garments))
+    garments = list(garments)
+    proxy_of = {g.name: (proxies[k] if proxies is not None else None) for k, g in enumerate(garments)}
+    order = layer_order(garments)
     body_field = CollisionField([(body.vertices, body.faces)], config.field, device=device)
     collider = body_field
     result = DrapeResult()
@@ -98,19 +111,23 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
     frozen_normals: list[np.ndarray] = []
     body_normals = vertex_normals(body.vertices, body.faces)
     for i, g in enumerate(order):
+        px = proxy_of[g.name]
+        simulated = g if px is None else px.proxy_of(g)
         if progress is not None:
-            progress(g, i, len(order))
+            progress(g, i, len(order), simulated)
         first = [body.vertices] if config.body_obstacles else []
         first_n = [body_normals] if config.body_obstacles else []
         obstacles = None
         if first or frozen:
             obstacles = (np.concatenate(first + [f.vertices for f in frozen]),
                          np.concatenate(first_n + frozen_normals))
-        sim = ClothSolver(g, collider, config.cloth, obstacles=obstacles, device=device).run()
-        draped = g.with_vertices(sim.positions)
+        sim = ClothSolver(simulated, collider, config.cloth, obstacles=obstacles, device=device).run()
+        t_restore = time.perf_counter()
+        draped = g.with_vertices(sim.positions if px is None else px.restore(sim.positions))
+        t_restore = time.perf_counter() - t_restore
         report = garment_report(draped, body, frozen, device=device)
         report["simulation"] = sim.summary()
-        result.layers.append(LayerResult(draped, sim, report))
+        result.layers.append(LayerResult(draped, sim, report, simulated.with_vertices(sim.positions), t_restore))
         frozen.append(draped)
         faces = outward_faces(draped.vertices, draped.triangles, draped.triangle_panel, body_field)
         frozen_normals.append(vertex_normals(draped.vertices, faces))

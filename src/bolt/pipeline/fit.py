@@ -365,52 +365,34 @@ def drape_outfit(body: Body, garments: list[Garment], proxies: list, config: Dra
                  sources: list[Garment] | None = None, progress: Callable[[str], None] | None = None) -> OutfitDrape:
     """The progressive drape (§5, Algorithm 1) of an outfit simulated through its proxies (§6).
 
-    Layers in ascending order (stable); each garment's proxy (``proxy.proxy_of(garment)``) is
-    simulated against the union field of the body and the lower layers, its decorative vertices
-    are restored, and the *detailed* garment is frozen into the collider and obstacles of the
-    layers above it, as the paper prescribes.  ``sources`` (default: ``garments``) are the
-    garments the strain is also measured against.
+    :func:`bolt.drape.draper.drape` with the proxies: each garment's proxy is simulated against
+    the union field of the body and the lower layers, its decorative vertices are restored, and
+    the *detailed* garment is frozen into the collider and obstacles of the layers above it.
+    Adds to each layer's report the strain against ``sources`` (default: ``garments``) and where
+    its self-intersections come from.
     """
-    from ..drape import ClothSolver, CollisionField
-    from ..drape.field import outward_faces
-    from ..metrics import garment_report
-    from ..model.mesh import vertex_normals
+    from ..drape.draper import drape
 
     sources = list(sources or garments)
-    order = sorted(range(len(garments)), key=lambda k: garments[k].layer)
-    body_field = CollisionField([(body.vertices, body.faces)], config.field)
-    collider = body_field
-    frozen: list[Garment] = []
-    frozen_normals: list[np.ndarray] = []
-    final: list = [None] * len(garments)
-    metrics_out: list = [None] * len(garments)
-    restore_s = 0.0
-    for i, k in enumerate(order):
-        garment, px = garments[k], proxies[k]
-        sim_garment = px.proxy_of(garment)
+
+    def told(garment, i, n, simulated):
         if progress is not None:
-            progress(f"layer {garment.layer} ({i + 1}/{len(order)}): {garment.name}, "
-                     f"{sim_garment.vertex_count} vertices")
-        obstacles = None
-        if frozen:
-            obstacles = (np.concatenate([f.vertices for f in frozen]), np.concatenate(frozen_normals))
-        sim = ClothSolver(sim_garment, collider, config.cloth, obstacles=obstacles).run()
-        t0 = time.perf_counter()
-        detailed = garment.with_vertices(px.restore(sim.positions))
-        restore_s += time.perf_counter() - t0
-        metrics = garment_report(detailed, body, frozen)
-        metrics["strain_vs_source"] = _strain_vs_source(detailed, sources[k])
+            progress(f"layer {garment.layer} ({i + 1}/{n}): {garment.name}, {simulated.vertex_count} vertices")
+
+    result = drape(body, garments, config, proxies=proxies, progress=told)
+    by_name = {layer.garment.name: layer for layer in result.layers}
+    final, metrics_out = [], []
+    for garment, source in zip(garments, sources):
+        layer = by_name[garment.name]
+        metrics = dict(layer.report)
+        metrics["strain_vs_source"] = _strain_vs_source(layer.garment, source)
         # where the self-intersections come from: the source garment's own (sewn-on pieces
         # crossing their host panel) and those of the simulated proxy alone
-        metrics["self_intersections_source"] = _self_count(sources[k])
-        metrics["self_intersections_proxy"] = _self_count(sim_garment.with_vertices(sim.positions))
-        metrics["simulation"] = sim.summary()
-        final[k], metrics_out[k] = detailed, metrics
-        frozen.append(detailed)  # the detailed mesh collides with the upper layers (§6)
-        faces = outward_faces(detailed.vertices, detailed.triangles, detailed.triangle_panel, body_field)
-        frozen_normals.append(vertex_normals(detailed.vertices, faces))
-        collider = collider.union(CollisionField([(detailed.vertices, faces)], config.field))
-    return OutfitDrape(final, metrics_out, restore_s)
+        metrics["self_intersections_source"] = _self_count(source)
+        metrics["self_intersections_proxy"] = _self_count(layer.simulated)
+        final.append(layer.garment)
+        metrics_out.append(metrics)
+    return OutfitDrape(final, metrics_out, sum(layer.restore_seconds for layer in result.layers))
 
 
 def _self_count(garment: Garment) -> int:
