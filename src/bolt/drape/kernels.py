@@ -164,6 +164,9 @@ class Contacts:
     # body and frozen lower layers: the union field at the step start, linearized per vertex
     depth: wp.array(dtype=float)
     normal: wp.array(dtype=wp.vec3)
+    # 1 where this step's unconstrained Newton move would carry the vertex into the collider:
+    # the step is solved again with that contact linearized (an active-set iteration)
+    touch: wp.array(dtype=int)
     # cloth self-contact: point-triangle pairs found at the step start
     point: wp.array(dtype=int)
     tri: wp.array(dtype=int)
@@ -376,9 +379,17 @@ def vertex_kernel(
         n = c.normal[v]
         dx = xv - x_step[v]
         phi = c.depth[v] + wp.dot(n, dx)
-        if phi >= 0.0 and phi < p.margin and assemble == 1:
-            # near but not touching: the stiffness alone (see self_contact_kernel)
-            H += wp.outer(n, n) * (p.contact_k * cl.vertex_area[v])
+        if phi >= 0.0 and assemble == 1:
+            if c.touch[v] == 1:
+                # predicted to touch within this step: the contact's spring towards the offset
+                # surface, so that the solved move lands the vertex on it instead of inside
+                # (where the filter would have to cut it, leaving a move that is no descent)
+                k = p.contact_k * cl.vertex_area[v]
+                H += wp.outer(n, n) * k
+                g += n * (k * phi)
+            elif phi < p.margin:
+                # near but not touching: the stiffness alone (see self_contact_kernel)
+                H += wp.outer(n, n) * (p.contact_k * cl.vertex_area[v])
         if phi < 0.0:
             a = cl.vertex_area[v]
             k = p.contact_k * a
@@ -468,7 +479,7 @@ def near(groups: wp.array(dtype=int, ndim=2), i: int, g: int):
 @wp.kernel
 def detect_self_kernel(
     mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), group: wp.array(dtype=int),
-    near_groups: wp.array(dtype=int, ndim=2), radius: float, c: Contacts,
+    near_groups: wp.array(dtype=int, ndim=2), radius: float, side_radius: float, c: Contacts,
 ):
     """Point–triangle pairs closer than ``radius`` (BVH query), skipping triangles adjacent to the
     point or joined to its neighbourhood by a seam (§5.2.3): a triangle is skipped when one of
@@ -491,6 +502,11 @@ def detect_self_kernel(
         if dist >= radius:
             continue
         n = wp.normalize(wp.cross(b - a, cc - a))
+        # a point beside the triangle, in its plane, is the same sheet's next rows (or an edge
+        # met edge-on): within a step it can only close that gap by crushing the cloth between,
+        # so it is looked for only as far as ``side_radius``
+        if dist >= side_radius and wp.abs(wp.dot(n, delta)) < 0.5 * dist:
+            continue
         if dist > 1.0e-8:
             n = delta / dist
         k = wp.atomic_add(c.count, 0, 1)
@@ -572,6 +588,23 @@ def contact_filter_kernel(
                 dx[node] = d - n * (dn + room)
             else:
                 wp.atomic_min(scale, node, room / (-dn))
+
+
+@wp.kernel
+def predict_touch_kernel(
+    dx: wp.array(dtype=wp.vec3), node_of: wp.array(dtype=int), c: Contacts, x: wp.array(dtype=wp.vec3),
+    x_step: wp.array(dtype=wp.vec3), margin: float, found: wp.array(dtype=int),
+):
+    """Mark the vertices that the solved move would carry into the collider (linearized) and that
+    are not yet in contact or within the margin; ``found`` counts the new ones."""
+    v = wp.tid()
+    if c.touch[v] == 1:
+        return
+    n = c.normal[v]
+    phi = c.depth[v] + wp.dot(n, x[v] - x_step[v])
+    if phi >= margin and phi + wp.dot(n, dx[node_of[v]]) < 0.0:
+        c.touch[v] = 1
+        wp.atomic_add(found, 0, 1)
 
 
 @wp.kernel

@@ -79,6 +79,8 @@ class ClothConfig:
         contact_slack: depth [m] into the collider's offset surface a Newton move may reach
             before it is cut back (the next iteration's Hessian holds the new contact).
         filter_passes: passes of the contact filters over a Newton move [-].
+        touch_passes: times a Newton move is solved again with the collider contacts it would
+            make linearized into it (an active-set iteration; 0 leaves them to the filter) [-].
         rest_noise_factor: a rejected Newton move whose predicted energy decrease is below this
             many round-offs of the energy counts as rest, not as a reason to damp the next
             step [-].
@@ -118,6 +120,7 @@ class ClothConfig:
     contact_slack: float = 0.0001
     contact_margin: float = 0.0005
     filter_passes: int = 3
+    touch_passes: int = 1
     rest_noise_factor: float = 100.0
     line_search_steps: int = 6
     max_retries: int = 6
@@ -400,6 +403,7 @@ class ClothSolver:
         ct = kernels.Contacts()
         ct.depth = wp.full(V, kernels.BIG, dtype=float, device=d)
         ct.normal = wp.zeros(V, dtype=wp.vec3, device=d)
+        ct.touch = wp.zeros(V, dtype=int, device=d)
         cap = max(1024, V * c.self_capacity)
         ct.point = wp.zeros(cap, dtype=int, device=d)
         ct.tri = wp.zeros(cap, dtype=int, device=d)
@@ -416,6 +420,8 @@ class ClothSolver:
         ct.obstacle_normal = arr(normals.astype(np.float32), wp.vec3)
         self._c = ct
         self._distance = wp.zeros(V, dtype=float, device=d)
+        self._found = wp.zeros(1, dtype=int, device=d)
+        self.touch_solves = 0
 
         self.x = arr(g.vertices.astype(np.float32), wp.vec3)
         self.v = wp.zeros(V, dtype=wp.vec3, device=d)
@@ -551,6 +557,16 @@ class ClothSolver:
         for _ in range(c.max_retries + 1):
             e0 = self._evaluate(self.x, assemble=True)
             self.cg_iterations += self._solve()
+            for _ in range(c.touch_passes if self.collider is not None else 0):
+                self._found.zero_()
+                wp.launch(kernels.predict_touch_kernel, dim=V, device=d,
+                          inputs=[self._dx, self._cl.node_of, self._c, self.x, self._x_step, c.contact_margin,
+                                  self._found])
+                if int(self._found.numpy()[0]) == 0:
+                    break
+                self._evaluate(self.x, assemble=True)
+                self.cg_iterations += self._solve()
+                self.touch_solves += 1
             noise = 1e-6 * abs(e0) + 1e-12  # round-off of a float32 state summed over the elements
             grad = self._grad.numpy().astype(np.float64)
             predicted = float(np.sum(grad * self._dx.numpy()))
@@ -603,7 +619,7 @@ class ClothSolver:
             if c.self_collision:
                 wp.launch(kernels.detect_self_kernel, dim=V, device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
-                                  self.self_radius + 2.0 * ahead, self._c])
+                                  self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._c])
             if self._c.obstacle.shape[0]:
                 wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
@@ -628,6 +644,7 @@ class ClothSolver:
             self.collider.query_wp(self.x, self._distance, self._c.normal)
             wp.launch(kernels.body_depth_kernel, dim=V, device=d,
                       inputs=[self._distance, self._cl.radius], outputs=[self._c.depth])
+            self._c.touch.zero_()
         self.self_contacts = 0
         if self._self_mesh is not None:
             self._self_mesh.refit()
