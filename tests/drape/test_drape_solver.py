@@ -164,3 +164,24 @@ def test_cg_agrees_with_the_direct_solve():
         a.step()
         b.step()
     assert np.abs(a.positions() - b.positions()).max() < 1e-5
+
+
+def test_attachment_offsets_follow_the_host_as_it_turns():
+    """A piece sewn 4 mm above a host sheet: when the sheet turns by 90°, the offsets turn with its
+    normal (a fixed world offset would now lie in the host's plane, beside it)."""
+    from bolt.drape.sewing import HostFrameOffsets
+
+    host = sheet(0.2, 0.2, 6, 6)
+    pairs = np.array([[0, 14], [1, 15]])  # stand-ins: any (a, b) with b inside the host
+    g = dataclasses.replace(host, seams=(Seam(pairs[:, 0], pairs[:, 1]),))
+    off = np.zeros((2, 3))
+    off[:] = [0.0, 0.004, 0.0]  # along the host's +Y normal
+    follow = HostFrameOffsets(g, g.vertices, off)
+    np.testing.assert_allclose(follow(g.vertices), off, atol=1e-9)
+    a = np.pi / 2
+    rot = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    turned = follow(g.vertices @ rot.T)
+    np.testing.assert_allclose(turned, off @ rot.T, atol=1e-9)
+    # plain seams (zero offset) stay zero
+    zero = HostFrameOffsets(g, g.vertices, np.zeros((2, 3)))
+    assert not zero(g.vertices @ rot.T).any()

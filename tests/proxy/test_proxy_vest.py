@@ -109,3 +109,25 @@ def test_decorative_piece_far_from_the_proxy_is_rejected(vest):
     v[vest.vertex_panel == strap] += np.array([0.0, 0.0, 0.2])
     with pytest.raises(BoltInputError, match="farther than"):
         make_proxy(vest.with_vertices(v))
+
+
+def test_local_frame_offsets_turn_with_the_proxy(vest):
+    """frame="local": a rigidly rotated proxy restores the decorative pieces rotated with it (world
+    offsets would leave them beside or inside the turned panels); at rest both frames agree."""
+    px = make_proxy(vest, frame="local")
+    world = make_proxy(vest)
+    np.testing.assert_allclose(px.restore(px.garment.vertices), vest.vertices, atol=1e-5)
+    np.testing.assert_array_equal(px.face, world.face)
+    # the frame is orthonormal: offsets keep their length
+    np.testing.assert_allclose(np.linalg.norm(px.offset, axis=1), np.linalg.norm(world.offset, axis=1), atol=1e-6)
+    a = np.pi / 2
+    rot = np.array([[np.cos(a), 0.0, np.sin(a)], [0.0, 1.0, 0.0], [-np.sin(a), 0.0, np.cos(a)]])
+    moved = px.restore(px.garment.vertices @ rot.T + 0.1)
+    np.testing.assert_allclose(moved, vest.vertices @ rot.T + 0.1, atol=1e-5)
+    # the world-space proxy does not (the paper's assumption of small rotations)
+    assert np.abs(world.restore(px.garment.vertices @ rot.T + 0.1) - (vest.vertices @ rot.T + 0.1)).max() > 1e-3
+
+
+def test_unknown_proxy_frame_is_rejected(vest):
+    with pytest.raises(BoltInputError, match="unknown proxy frame"):
+        make_proxy(vest, frame="tangent")

@@ -100,6 +100,37 @@ def attachment_offsets(garment: Garment) -> np.ndarray:
     return out
 
 
+class HostFrameOffsets:
+    """Attachment offsets that follow the host panel: a piece sewn onto a face keeps its height
+    above the host along the host's current normal, and its placed sideways remainder.  A
+    fixed world-space offset would, as the host wraps round the body while the seams close, put
+    the piece's edge beside or beneath the host (a strap sewn through its panel)."""
+
+    def __init__(self, garment: Garment, positions: np.ndarray, offsets: np.ndarray):
+        self.triangles = garment.triangles
+        self.hosts = garment.seam_pairs[:, 1] if len(garment.seam_pairs) else np.zeros(0, dtype=np.int64)
+        self.offsets = np.asarray(offsets, dtype=np.float64)
+        self.attached = np.linalg.norm(self.offsets, axis=1) > 0.0
+        n = self._normals(positions)
+        self.height = np.einsum("ij,ij->i", self.offsets, n)
+        self.side = self.offsets - self.height[:, None] * n
+
+    def _normals(self, positions: np.ndarray) -> np.ndarray:
+        from ..model.mesh import vertex_normals
+
+        return vertex_normals(np.asarray(positions, dtype=np.float64), self.triangles)[self.hosts]
+
+    def __call__(self, positions: np.ndarray) -> np.ndarray:
+        """The offsets for the garment at ``positions``."""
+        if not self.attached.any():
+            return self.offsets
+        n = self._normals(positions)
+        # the sideways part is kept in the plane normal to the current normal
+        side = self.side - np.einsum("ij,ij->i", self.side, n)[:, None] * n
+        out = self.height[:, None] * n + side
+        return np.where(self.attached[:, None], out, 0.0)
+
+
 def snap_seams(garment: Garment, positions: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
     """Positions where every seam pair sits exactly at its offset (zero for plain seams), moving
     the sewn vertices as little as possible (least squares); other vertices are unchanged."""
@@ -136,12 +167,18 @@ def sew(
 ) -> SewResult:
     """Close the seams of ``garment`` (placed around the body, seams open) and settle it.
 
+    Decorative pieces sewn onto a panel's face (pockets, straps: every seam of theirs an
+    attachment) are carried by their host while the seams close: the garment's simulation proxy
+    (§6, offsets in the host triangles' frames) is sewn, the pieces are restored on it, and the
+    whole garment settles.  Closing them as free cloth lets the host's folds pass through them.
+
     Args:
         garment: placed panels with their seams; its vertices are the start state.
         collider: the body (and lower layers) as a :class:`CollisionField`.
         config: :class:`SewConfig`.
         offsets: target x_a − x_b per seam pair [n,3]; by default zero for plain seams and the
-            placed offset for pieces sewn onto a face (:func:`attachment_offsets`).
+            placed offset for pieces sewn onto a face (:func:`attachment_offsets`), which then
+            follows the host's normal as it turns (:class:`HostFrameOffsets`).
         obstacles: (points, outward normals) the cloth's faces must not pass through (the body's
             vertices and their normals).
 
@@ -149,9 +186,53 @@ def sew(
         The sewn garment (seam groups coincide, or sit at their offsets) and both phases' stats.
     """
     t0 = time.perf_counter()
+    notes = []
+    carried = offsets is None and _carried_pieces(garment)
+    if carried:
+        from ..proxy import make_proxy
+
+        proxy = make_proxy(garment, frame="local", device=device)
+        closing, x, gap = _close(proxy.garment, collider, config, attachment_offsets(proxy.garment), obstacles,
+                                 device)
+        x = proxy.restore(x, device=device)
+        offsets = attachment_offsets(garment.with_vertices(x))
+        gap = max(gap, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0)))
+        notes.append(f"{', '.join(proxy.removed_panels)} carried by their host panels while the seams closed")
+    else:
+        offsets = attachment_offsets(garment) if offsets is None else np.array(offsets, dtype=np.float64)
+        closing, x, gap = _close(garment, collider, config, offsets, obstacles, device)
+    if gap >= config.gap_tolerance:
+        notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
+    sewn = garment.with_vertices(snap_seams(garment, x, offsets))
+    settling_solver = ClothSolver(sewn, collider, config.cloth, obstacles=obstacles, device=device)
+    settling = settling_solver.run()
+    return SewResult(
+        garment=garment.with_vertices(settling.positions), closing=closing, settling=settling,
+        gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes,
+    )
+
+
+def _carried_pieces(garment: Garment) -> bool:
+    """True when the garment has decorative panels and each is sewn onto faces only (every seam
+    touching one is an attachment), so that its host can carry it."""
+    deco = np.array([p.is_decorative for p in garment.panels])
+    if not deco.any() or deco.all():
+        return False
+    on_deco = deco[garment.vertex_panel]
+    attached = np.linalg.norm(attachment_offsets(garment), axis=1) > 0.0
+    start = 0
+    for seam in garment.seams:
+        n = len(seam.side_a)
+        if (on_deco[seam.side_a].any() or on_deco[seam.side_b].any()) and not attached[start:start + n].all():
+            return False
+        start += n
+    return True
+
+
+def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
+    """Phase 1: the seam springs pull the seams shut.  Returns the run, the positions and the
+    largest remaining gap [m]."""
     cloth = config.cloth
-    if offsets is None:
-        offsets = attachment_offsets(garment)
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
                                       friction_scale=config.sew_friction_scale,
                                       self_collision=cloth.self_collision and config.sew_self_collision)
@@ -159,10 +240,15 @@ def sew(
                          obstacles=obstacles if config.sew_self_collision else None, device=device)
     tol = config.gap_tolerance
     state = {"best": np.inf, "since": 0}
+    follow = HostFrameOffsets(garment, garment.vertices, offsets)
 
     def closed(s: ClothSolver) -> bool:
+        x = s.positions()
+        if follow.attached.any():
+            offsets[:] = follow(x)
+            s.set_sew_offsets(offsets)
         # springs that a tight panel holds open are stiffened until the seam shuts
-        gap = float(seam_pair_gaps(garment, s.positions(), offsets).max(initial=0.0))
+        gap = float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))
         if gap < 0.98 * state["best"]:
             state["best"], state["since"] = gap, 0
         else:
@@ -174,14 +260,5 @@ def sew(
 
     closing = solver.run(until=closed)
     x = closing.positions
-    gap = float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))
-    notes = []
-    if gap >= tol:
-        notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
-    sewn = garment.with_vertices(snap_seams(garment, x, offsets))
-    settling_solver = ClothSolver(sewn, collider, cloth, obstacles=obstacles, device=device)
-    settling = settling_solver.run()
-    return SewResult(
-        garment=garment.with_vertices(settling.positions), closing=closing, settling=settling,
-        gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes,
-    )
+    offsets[:] = follow(x)
+    return closing, x, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))

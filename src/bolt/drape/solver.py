@@ -687,6 +687,14 @@ class ClothSolver:
     def positions(self) -> np.ndarray:
         return self.x.numpy().astype(np.float64)
 
+    def set_sew_offsets(self, offsets: np.ndarray) -> None:
+        """New targets x_a − x_b for the sewing springs (sewing mode), one per seam pair."""
+        offsets = np.asarray(offsets, dtype=np.float32).reshape(-1, 3)
+        if offsets.shape[0] != self._cl.sew_offset.shape[0]:
+            raise BoltInputError(f"{offsets.shape[0]} sew offsets for {self._cl.sew_offset.shape[0]} sewing springs",
+                                 element=f"garment {self.garment.name!r}", fix="give one offset per seam pair")
+        self._cl.sew_offset.assign(offsets)
+
     # -- diagnostics (tests) -------------------------------------------------------------------
 
     def energy(self, x: np.ndarray | None = None) -> float:

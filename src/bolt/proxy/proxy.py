@@ -9,7 +9,10 @@ d = x − c; after the proxy moves (transfer, drape) it is restored as
     x' = Σ_k b_k v'[t_k] + d.
 
 As the paper says, this assumes every removed vertex has a nearby part of the proxy and that the
-proxy does not rotate much (the offsets are world-space, not in a local frame).
+proxy does not rotate much (the offsets are world-space, not in a local frame).  With
+``frame="local"`` the offset is kept in the bound triangle's frame (first edge, in-plane
+perpendicular, normal) and turns with it: sewing uses that, because a panel wrapping round the
+body while its seams close rotates by up to 90°.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ class Proxy:
         offset: world-space offset from the closest proxy point [m], shape [R, 3].
         removed_panels: names of the dropped panels.
         removed_seams: how many seams were dropped (they touched a dropped panel).
+        frame: ``"world"`` (the paper's) or ``"local"``: the space the offsets are in.
     """
 
     source: Garment
@@ -50,6 +54,7 @@ class Proxy:
     offset: np.ndarray
     removed_panels: tuple[str, ...]
     removed_seams: int
+    frame: str = "world"
 
     @property
     def is_identity(self) -> bool:
@@ -67,7 +72,7 @@ class Proxy:
         out[self.kept] = proxy_vertices
         if len(self.removed):
             out[self.removed] = _restore(proxy_vertices, self.garment.triangles, self.face, self.bary, self.offset,
-                                         device)
+                                         self.frame == "local", device)
         return out
 
     def restored(self, moved_proxy: Garment, detailed: Garment | None = None, *, device=None) -> Garment:
@@ -90,13 +95,17 @@ class Proxy:
                 "offset_max_m": float(dist.max()), "offset_mean_m": float(dist.mean())}
 
 
-def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE, device=None) -> Proxy:
-    """The simulation proxy of ``garment`` (§6): decorative panels dropped, their vertices bound.
+def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE, frame: str = "world",
+               device=None) -> Proxy:
+    """The simulation proxy of ``garment`` (§6): decorative panels dropped, their vertices bound
+    with offsets in world space (the paper's) or, ``frame="local"``, in their triangle's frame.
 
     Raises:
         BoltInputError: every panel is decorative, or a removed vertex is farther than
             ``max_bind_distance`` from the proxy (the paper's assumption does not hold).
     """
+    if frame not in ("world", "local"):
+        raise BoltInputError(f"unknown proxy frame {frame!r}", element="make_proxy", fix='use "world" or "local"')
     drop = np.array([p.is_decorative for p in garment.panels])
     if not drop.any():
         return identity_proxy(garment)
@@ -123,7 +132,7 @@ def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE
         file=garment.file,
     )
     face, bary, offset = _bind(proxy_garment.vertices, proxy_garment.triangles, garment.vertices[removed],
-                               max_bind_distance, device)
+                               max_bind_distance, frame == "local", device)
     unbound = face < 0
     if unbound.any():
         v = int(removed[np.flatnonzero(unbound)[0]])
@@ -134,7 +143,7 @@ def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE
             "with a structural label so that it is simulated",
         )
     return Proxy(garment, proxy_garment, kept, removed, face, bary, offset,
-                 tuple(p.name for p, d in zip(garment.panels, drop) if d), len(garment.seams) - len(seams))
+                 tuple(p.name for p, d in zip(garment.panels, drop) if d), len(garment.seams) - len(seams), frame)
 
 
 def identity_proxy(garment: Garment) -> Proxy:
@@ -144,7 +153,7 @@ def identity_proxy(garment: Garment) -> Proxy:
                  np.zeros((0, 3)), np.zeros((0, 3)), (), 0)
 
 
-def _bind(vertices, triangles, points, max_dist, device):
+def _bind(vertices, triangles, points, max_dist, local, device):
     from .kernels import bind_points_kernel
 
     device = wp.get_device(device)
@@ -155,12 +164,12 @@ def _bind(vertices, triangles, points, max_dist, device):
     bary = wp.zeros(n, dtype=wp.vec3, device=device)
     offset = wp.zeros(n, dtype=wp.vec3, device=device)
     wp.launch(bind_points_kernel, dim=n, inputs=[mesh.id, wp.array(points, dtype=wp.vec3, device=device),
-                                                 float(max_dist)],
+                                                 float(max_dist), int(local)],
               outputs=[face, bary, offset], device=device)
     return face.numpy(), bary.numpy().astype(np.float64), offset.numpy().astype(np.float64)
 
 
-def _restore(vertices, triangles, face, bary, offset, device):
+def _restore(vertices, triangles, face, bary, offset, local, device):
     from .kernels import restore_points_kernel
 
     device = wp.get_device(device)
@@ -170,6 +179,6 @@ def _restore(vertices, triangles, face, bary, offset, device):
               inputs=[wp.array(vertices, dtype=wp.vec3, device=device),
                       wp.array(np.asarray(triangles, np.int32), dtype=wp.int32, device=device),
                       wp.array(face, dtype=wp.int32, device=device), wp.array(bary, dtype=wp.vec3, device=device),
-                      wp.array(offset, dtype=wp.vec3, device=device)],
+                      wp.array(offset, dtype=wp.vec3, device=device), int(local)],
               outputs=[out], device=device)
     return out.numpy().astype(np.float64)
