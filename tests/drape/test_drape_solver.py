@@ -185,3 +185,57 @@ def test_attachment_offsets_follow_the_host_as_it_turns():
     # plain seams (zero offset) stay zero
     zero = HostFrameOffsets(g, g.vertices, np.zeros((2, 3)))
     assert not zero(g.vertices @ rot.T).any()
+
+
+def _crossed_strips(drop: float = 0.012):
+    """Two one-quad strips (two triangles each) in one garment, crossing like an X: the lower along
+    X, pinned; the upper along Z, ``drop`` above it.  No vertex of either lies over the other's
+    faces, so only their edges can meet."""
+    w, half = 0.02, 0.06
+    lower = np.array([[-half, 0.0, 0.0], [half, 0.0, 0.0], [half, 0.0, w], [-half, 0.0, w]])
+    lower[:, 2] -= w / 2
+    upper = np.array([[0.0, drop, -half], [0.0, drop, half], [w, drop, half], [w, drop, -half]])
+    upper[:, 0] -= w / 2
+    verts = np.concatenate([lower, upper])
+    uv = np.array([[0, 0], [2 * half, 0], [2 * half, w], [0, w]], float)
+    pattern = np.concatenate([uv, uv + [0.0, 0.1]])
+    tris = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7]])
+    fab = FABRICS["denim"]
+    return Garment(name="strips", vertices=verts, pattern=pattern, triangles=tris,
+                   triangle_panel=np.array([0, 0, 1, 1]),
+                   panels=(Panel("lower", "body", fab), Panel("upper", "body", fab)))
+
+
+@pytest.mark.parametrize("mode", ["boundary", "all"])
+def test_edges_crossing_without_a_vertex_over_a_face_stay_apart(mode):
+    """Edge–edge contact: the upper strip falls onto the lower one and rests on it, its edges on
+    the lower's edges; with point–triangle contact alone it falls through (the test can fail)."""
+    g = _crossed_strips()
+    cfg = ClothConfig(max_steps=40, min_steps=40, edge_contact=mode)
+    s = ClothSolver(g, None, cfg, pinned=np.arange(4))
+    s.run()
+    x = s.positions()
+    assert len(self_intersections(x, g.triangles)) == 0
+    assert x[4:, 1].mean() > 0.0 and s.edge_contacts > 0
+    off = ClothSolver(g, None, dataclasses.replace(cfg, edge_contact="off"), pinned=np.arange(4))
+    off.run()
+    assert off.positions()[4:, 1].mean() < -0.01  # fell through
+
+
+def test_unknown_edge_contact_mode_is_rejected():
+    with pytest.raises(BoltInputError, match="edge_contact"):
+        ClothConfig(edge_contact="some")
+
+
+def test_panel_scope_leaves_contact_between_panels_out():
+    """self_collision_scope="panel" (sewing): the two strips are two panels, so the upper one
+    falls through the lower one; with "all" it rests on it."""
+    g = _crossed_strips()
+    cfg = ClothConfig(max_steps=40, min_steps=40, self_collision_scope="panel")
+    s = ClothSolver(g, None, cfg, pinned=np.arange(4))
+    s.run()
+    assert s.positions()[4:, 1].mean() < -0.01
+    with pytest.raises(BoltInputError, match="self_collision_scope"):
+        ClothConfig(self_collision_scope="garment")
+    with pytest.raises(BoltInputError, match="sew_self_collision"):
+        SewConfig(sew_self_collision=True)

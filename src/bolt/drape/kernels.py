@@ -178,6 +178,46 @@ class Contacts:
     obstacle_normal: wp.array(dtype=wp.vec3)
 
 
+@wp.struct
+class EdgeContacts:
+    """Cloth edge–edge pairs (edges crossing without a vertex passing through a face: open panel
+    borders curling over their own cloth, boundaries sliding past each other)."""
+
+    edges: wp.array(dtype=wp.vec2i)  # all mesh edges
+    face_edges: wp.array(dtype=wp.vec3i)  # each triangle's three edges
+    first_face: wp.array(dtype=int)  # an edge is looked at through this one of its faces
+    listed: wp.array(dtype=int)  # 1: the edge is one whose pairs are searched for
+    pair: wp.array(dtype=wp.vec2i)
+    st: wp.array(dtype=wp.vec2)  # closest points: e0 + s·(e1 − e0) and f0 + t·(f1 − f0)
+    normal: wp.array(dtype=wp.vec3)  # from the second edge towards the first
+    count: wp.array(dtype=int)
+
+
+@wp.func
+def closest_on_segments(p1: wp.vec3, q1: wp.vec3, p2: wp.vec3, q2: wp.vec3):
+    """Parameters (s, t) of the closest points of segments p1q1 and p2q2 (Ericson §5.1.9)."""
+    d1 = q1 - p1
+    d2 = q2 - p2
+    r = p1 - p2
+    a = wp.dot(d1, d1)
+    e = wp.dot(d2, d2)
+    f = wp.dot(d2, r)
+    c = wp.dot(d1, r)
+    b = wp.dot(d1, d2)
+    denom = a * e - b * b
+    s = float(0.0)
+    if denom > 1.0e-12 * a * e:
+        s = wp.clamp((b * f - c * e) / denom, 0.0, 1.0)
+    t = (b * s + f) / wp.max(e, 1.0e-20)
+    if t < 0.0:
+        t = 0.0
+        s = wp.clamp(-c / wp.max(a, 1.0e-20), 0.0, 1.0)
+    elif t > 1.0:
+        t = 1.0
+        s = wp.clamp((b - c) / wp.max(a, 1.0e-20), 0.0, 1.0)
+    return wp.vec2(s, t)
+
+
 @wp.func
 def hinge_grads(x1: wp.vec3, x2: wp.vec3, x3: wp.vec3, x4: wp.vec3):
     """The hinge angle and its gradient with respect to its four vertices."""
@@ -479,11 +519,13 @@ def near(groups: wp.array(dtype=int, ndim=2), i: int, g: int):
 @wp.kernel
 def detect_self_kernel(
     mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), group: wp.array(dtype=int),
-    near_groups: wp.array(dtype=int, ndim=2), radius: float, side_radius: float, c: Contacts,
+    near_groups: wp.array(dtype=int, ndim=2), radius: float, side_radius: float, panel: wp.array(dtype=int),
+    own_panel: int, c: Contacts,
 ):
     """Point–triangle pairs closer than ``radius`` (BVH query), skipping triangles adjacent to the
     point or joined to its neighbourhood by a seam (§5.2.3): a triangle is skipped when one of
-    its vertices is in the seam group of the point or of one of the point's mesh neighbours."""
+    its vertices is in the seam group of the point or of one of the point's mesh neighbours.
+    With ``own_panel`` = 1 only pairs within one panel count (sewing: folds of a panel)."""
     i = wp.tid()
     pos = x[i]
     q = wp.mesh_query_aabb(mesh, pos - wp.vec3(radius), pos + wp.vec3(radius))
@@ -491,6 +533,8 @@ def detect_self_kernel(
     cap = c.point.shape[0]
     while wp.mesh_query_aabb_next(q, t):
         tv = tri[t]
+        if own_panel == 1 and panel[tv[0]] != panel[i]:
+            continue
         if near(near_groups, i, group[tv[0]]) or near(near_groups, i, group[tv[1]]) or near(near_groups, i, group[tv[2]]):
             continue
         a = x[tv[0]]
@@ -515,6 +559,137 @@ def detect_self_kernel(
             c.tri[k] = t
             c.bary[k] = w
             c.cnormal[k] = n
+
+
+@wp.kernel
+def detect_edge_kernel(
+    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), group: wp.array(dtype=int),
+    near_groups: wp.array(dtype=int, ndim=2), search: wp.array(dtype=int), radius: float, side_radius: float,
+    panel: wp.array(dtype=int), own_panel: int, ec: EdgeContacts,
+):
+    """Edge pairs closer than ``radius``: each searched edge against the edges of the triangles
+    near it (BVH query), each unordered pair once, skipping edges that share a vertex or a seam
+    neighbourhood; pairs side by side in one sheet only within ``side_radius``."""
+    k = wp.tid()
+    e = search[k]
+    ev = ec.edges[e]
+    a0 = x[ev[0]]
+    a1 = x[ev[1]]
+    q = wp.mesh_query_aabb(mesh, wp.min(a0, a1) - wp.vec3(radius), wp.max(a0, a1) + wp.vec3(radius))
+    t = int(0)
+    cap = ec.pair.shape[0]
+    while wp.mesh_query_aabb_next(q, t):
+        fe = ec.face_edges[t]
+        for r in range(3):
+            f = fe[r]
+            if ec.first_face[f] != t or f == e:
+                continue
+            if ec.listed[f] == 1 and f < e:
+                continue  # found from f's side
+            fv = ec.edges[f]
+            if own_panel == 1 and panel[fv[0]] != panel[ev[0]]:
+                continue
+            if near(near_groups, ev[0], group[fv[0]]) or near(near_groups, ev[0], group[fv[1]]):
+                continue
+            if near(near_groups, ev[1], group[fv[0]]) or near(near_groups, ev[1], group[fv[1]]):
+                continue
+            b0 = x[fv[0]]
+            b1 = x[fv[1]]
+            st = closest_on_segments(a0, a1, b0, b1)
+            delta = (a0 + (a1 - a0) * st[0]) - (b0 + (b1 - b0) * st[1])
+            dist = wp.length(delta)
+            if dist >= radius:
+                continue
+            tv = wp.mesh_get_index(mesh, 3 * t)
+            nt = wp.normalize(wp.cross(x[wp.mesh_get_index(mesh, 3 * t + 1)] - x[tv],
+                                       x[wp.mesh_get_index(mesh, 3 * t + 2)] - x[tv]))
+            if dist >= side_radius and wp.abs(wp.dot(nt, delta)) < 0.5 * dist:
+                continue
+            n = nt
+            if dist > 1.0e-8:
+                n = delta / dist
+            elif wp.length(wp.cross(a1 - a0, b1 - b0)) > 1.0e-12:
+                n = wp.normalize(wp.cross(a1 - a0, b1 - b0))
+            j = wp.atomic_add(ec.count, 0, 1)
+            if j < cap:
+                ec.pair[j] = wp.vec2i(e, f)
+                ec.st[j] = st
+                ec.normal[j] = n
+
+
+@wp.func
+def edge_weights(st: wp.vec2):
+    return wp.vec4(1.0 - st[0], st[0], st[1] - 1.0, -st[1])
+
+
+@wp.func
+def edge_vertices(ec: EdgeContacts, i: int):
+    pr = ec.pair[i]
+    ev = ec.edges[pr[0]]
+    fv = ec.edges[pr[1]]
+    return wp.vec4i(ev[0], ev[1], fv[0], fv[1])
+
+
+@wp.kernel
+def edge_contact_kernel(
+    cl: Cloth, p: Params, ec: EdgeContacts, x: wp.array(dtype=wp.vec3), assemble: int,
+    values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
+):
+    """Edge–edge repulsion at the pair's closest points (fixed s, t and normal, as the
+    point–triangle pairs), with the same diagonal majorizer: Σ|w| = 2."""
+    i = wp.tid()
+    if i >= ec.count[0]:
+        return
+    vv = edge_vertices(ec, i)
+    w = edge_weights(ec.st[i])
+    n = ec.normal[i]
+    gap = wp.vec3(0.0)
+    area = float(0.0)
+    for r in range(4):
+        gap += x[vv[r]] * w[r]
+        area += 0.25 * cl.vertex_area[vv[r]]
+    d = wp.dot(n, gap) - p.self_radius
+    if d >= p.margin:
+        return
+    k = p.self_k * area
+    active = d < 0.0
+    if active:
+        wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
+    if assemble == 1:
+        nn = wp.outer(n, n) * (2.0 * k)
+        g = float(0.0)
+        if active:
+            g = k * d
+        for r in range(4):
+            wp.atomic_add(grad, cl.node_of[vv[r]], n * (g * w[r]))
+            add_block(values, cl.diag_slot[vv[r]], nn * wp.abs(w[r]))
+
+
+@wp.kernel
+def edge_filter_kernel(
+    cl: Cloth, p: Params, ec: EdgeContacts, x: wp.array(dtype=wp.vec3), dx: wp.array(dtype=wp.vec3),
+    slack: float, scale: wp.array(dtype=float),
+):
+    """The self-contact filter for edge pairs: the fraction of the move that keeps the pair's
+    linearized distance above the clearance less ``slack``, applied to its four nodes."""
+    i = wp.tid()
+    if i >= ec.count[0]:
+        return
+    vv = edge_vertices(ec, i)
+    w = edge_weights(ec.st[i])
+    n = ec.normal[i]
+    gap = wp.vec3(0.0)
+    move = wp.vec3(0.0)
+    for r in range(4):
+        gap += x[vv[r]] * w[r]
+        move += dx[cl.node_of[vv[r]]] * w[r]
+    d = wp.dot(n, gap) - p.self_radius
+    room = wp.max(d + slack, 0.0)
+    dn = wp.dot(n, move)
+    if dn < -room:
+        f = room / (-dn)
+        for r in range(4):
+            wp.atomic_min(scale, cl.node_of[vv[r]], f)
 
 
 @wp.kernel

@@ -32,9 +32,12 @@ class SewConfig:
         sew_damping: velocity damping while sewing [-] (the paper's 90 % keeps the pull gentle).
         sew_friction_scale: friction while sewing, relative to the fabric's [-]: without it the
             seams pull the cloth round the body instead of gripping it (a capstan).
-        sew_self_collision: cloth–cloth and cloth-face-against-obstacle contact while the seams
-            close.  Off by default: a sleeve cap must slide past the armhole's cloth to reach its
-            seam, which contact forbids; the settling phase has both on.
+        sew_self_collision: cloth–cloth contact while the seams close: ``"off"`` (default),
+            ``"panel"`` (each panel's folds against that panel only) or ``"all"`` (the body's
+            vertices as obstacles too).  Off by default, by measurement: on the library
+            garments either scope stalls seams 0.2–1.5 cm open after 200 steps (panel corners
+            held by their own contacts; a sleeve cap must slide past the armhole's cloth) and
+            leaves more intersections, not fewer.  The settling phase has all contacts on.
         stall_steps: steps without the largest gap shrinking by 2 % before the seam springs are
             made four times stiffer [-] (a tight panel holds a seam open against weak springs).
         max_sew_stiffness: the springs' stiffness cap [N/m].
@@ -45,9 +48,16 @@ class SewConfig:
     sew_steps: int = 200
     sew_damping: float = 0.9
     sew_friction_scale: float = 0.0
-    sew_self_collision: bool = False
+    sew_self_collision: str = "off"
     stall_steps: int = 4
     max_sew_stiffness: float = 1.0e5
+
+    def __post_init__(self) -> None:
+        if self.sew_self_collision not in ("panel", "all", "off"):
+            from ..model import BoltInputError
+
+            raise BoltInputError(f"sew_self_collision {self.sew_self_collision!r} is not known",
+                                 element="SewConfig", fix='use "panel", "all" or "off"')
 
 
 @dataclass
@@ -233,11 +243,13 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
     """Phase 1: the seam springs pull the seams shut.  Returns the run, the positions and the
     largest remaining gap [m]."""
     cloth = config.cloth
+    mode = config.sew_self_collision
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
                                       friction_scale=config.sew_friction_scale,
-                                      self_collision=cloth.self_collision and config.sew_self_collision)
+                                      self_collision=cloth.self_collision and mode != "off",
+                                      self_collision_scope="panel" if mode == "panel" else cloth.self_collision_scope)
     solver = ClothSolver(garment, collider, closing_cfg, sew=True, sew_offsets=offsets,
-                         obstacles=obstacles if config.sew_self_collision else None, device=device)
+                         obstacles=obstacles if mode == "all" else None, device=device)
     tol = config.gap_tolerance
     state = {"best": np.inf, "since": 0}
     follow = HostFrameOffsets(garment, garment.vertices, offsets)

@@ -70,6 +70,12 @@ class ClothConfig:
             the lower layers' vertices); below the collision field's offset, so that cloth
             resting on the field is not also pushed by its obstacles.
         self_stiffness: cloth–cloth penalty [N/m³].
+        self_collision_scope: ``"all"`` cloth–cloth pairs, or ``"panel"``: only pairs within one
+            panel (sewing, where panels must slide past each other to their seams but a
+            panel's own folds must not pass through themselves).
+        edge_contact: which cloth edges also repel other edges: ``"boundary"`` (open panel
+            borders, which cross cloth without a vertex passing through a face when a corner
+            curls), ``"all"`` or ``"off"`` (point–triangle pairs only).
         self_capacity: initial room for contact pairs, per vertex [-]; the arrays grow when full.
         seam_bend_scale: seam bending stiffness relative to the fabric's bending [-].
         sew_stiffness: spring stiffness pulling the two sides of open seams together [N/m].
@@ -112,6 +118,8 @@ class ClothConfig:
     self_radius: float = 0.003
     obstacle_radius: float = 0.001
     self_stiffness: float = 2.5e6
+    edge_contact: str = "boundary"
+    self_collision_scope: str = "all"
     self_capacity: int = 24
     seam_bend_scale: float = 1.0
     sew_stiffness: float = 20.0
@@ -139,6 +147,12 @@ class ClothConfig:
         if self.linear_solver not in ("cg", "lu"):
             raise BoltInputError(f"linear_solver {self.linear_solver!r} is not known",
                                  element="ClothConfig", fix='use "cg" or "lu"')
+        if self.self_collision_scope not in ("all", "panel"):
+            raise BoltInputError(f"self_collision_scope {self.self_collision_scope!r} is not known",
+                                 element="ClothConfig", fix='use "all" or "panel"')
+        if self.edge_contact not in ("boundary", "all", "off"):
+            raise BoltInputError(f"edge_contact {self.edge_contact!r} is not known",
+                                 element="ClothConfig", fix='use "boundary", "all" or "off"')
         for name in ("dt", "newton_iterations", "max_steps", "max_step_move"):
             if not getattr(self, name) > 0:
                 raise BoltInputError(f"{name} must be positive", element="ClothConfig",
@@ -438,8 +452,27 @@ class ClothSolver:
         seam_group = g.seam_group_of.astype(np.int64)
         self._seam_group = arr(seam_group.astype(np.int32), int)
         self._near_groups = arr(_near_groups(edges, seam_group, V), int)
+        self._vertex_panel = arr(g.vertex_panel.astype(np.int32), int)
         if c.self_collision or len(points):
             self._self_mesh = wp.Mesh(points=self.x, indices=arr(tri.astype(np.int32).reshape(-1), int))
+        self._ec = None
+        self.edge_contacts = 0
+        if c.self_collision and c.edge_contact != "off":
+            search = np.arange(len(edges)) if c.edge_contact == "all" else np.flatnonzero(edge_faces[:, 1] < 0)
+            ec = kernels.EdgeContacts()
+            ec.edges = arr(edges.astype(np.int32), wp.vec2i)
+            ec.face_edges = arr(face_edges.astype(np.int32), wp.vec3i)
+            ec.first_face = arr(edge_faces[:, 0].astype(np.int32), int)
+            listed = np.zeros(len(edges), dtype=np.int32)
+            listed[search] = 1
+            ec.listed = arr(listed, int)
+            cap = max(1024, 4 * len(search))
+            ec.pair = wp.zeros(cap, dtype=wp.vec2i, device=d)
+            ec.st = wp.zeros(cap, dtype=wp.vec2, device=d)
+            ec.normal = wp.zeros(cap, dtype=wp.vec3, device=d)
+            ec.count = wp.zeros(1, dtype=int, device=d)
+            self._ec = ec
+            self._edge_search = arr(search.astype(np.int32), int)
         self._indptr_wp = arr(self._indptr, int)
         self._indices_wp = arr(self._indices, int)
         self._node_size = arr(np.bincount(node_of, minlength=N).astype(np.int32), int)
@@ -504,6 +537,9 @@ class ClothSolver:
         if inertia and self._self_mesh is not None and self.self_contacts:
             wp.launch(kernels.self_contact_kernel, dim=min(self.self_contacts, c.point.shape[0]), device=d,
                       inputs=[cl, p, c, x, a] + out)
+        if inertia and self._ec is not None and self.edge_contacts:
+            wp.launch(kernels.edge_contact_kernel, dim=self.edge_contacts, device=d,
+                      inputs=[cl, p, self._ec, x, a] + out)
         if assemble and self._has_pins:
             wp.launch(kernels.pin_kernel, dim=self.nnz_blocks, device=d,
                       inputs=[self._pin_block, self._values, self._grad, self._pinned_node])
@@ -585,8 +621,16 @@ class ClothSolver:
                 if self.self_contacts:
                     wp.launch(kernels.self_filter_kernel, dim=self.self_contacts, device=d,
                               inputs=[self._cl, p, self._c, self.x, self._dx, c.contact_slack, self._scale])
+                if self.edge_contacts:
+                    wp.launch(kernels.edge_filter_kernel, dim=self.edge_contacts, device=d,
+                              inputs=[self._cl, p, self._ec, self.x, self._dx, c.contact_slack, self._scale])
                 wp.launch(kernels.clamp_kernel, dim=self.node_count, device=d,
                           inputs=[self._dx, self._scale, c.max_step_move])
+            if float(np.sum(grad * self._dx.numpy())) > -noise:
+                # what the contacts let through is no descent: the cloth rests against them (a
+                # Levenberg–Marquardt term would only shrink a move the filters cut anyway)
+                p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
+                return False
             wp.copy(self._x0, self.x)
             alpha = 1.0
             for _ in range(c.line_search_steps):
@@ -605,6 +649,9 @@ class ClothSolver:
                 p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
                 return False
             p.reg = max(1.0, 4.0 * p.reg)
+        # no step length under any damping lowers the energy: a minimum to within round-off (a
+        # contact's kink), so the cloth is at rest and the next step starts undamped
+        p.reg = 0.0
         return False
 
     def _detect_contacts(self) -> int:
@@ -619,7 +666,8 @@ class ClothSolver:
             if c.self_collision:
                 wp.launch(kernels.detect_self_kernel, dim=V, device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
-                                  self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._c])
+                                  self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._vertex_panel,
+                                  int(c.self_collision_scope == "panel"), self._c])
             if self._c.obstacle.shape[0]:
                 wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
@@ -634,6 +682,26 @@ class ClothSolver:
             self._c.cnormal = wp.zeros(cap, dtype=wp.vec3, device=d)
             self.contact_capacity_grown += 1
 
+    def _detect_edge_contacts(self) -> int:
+        """Edge pairs near enough to touch within this step (same look-ahead as the point
+        pairs); the arrays grow when they overflow."""
+        c, d, ec = self.config, self.device, self._ec
+        ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
+        while True:
+            ec.count.zero_()
+            wp.launch(kernels.detect_edge_kernel, dim=self._edge_search.shape[0], device=d,
+                      inputs=[self._self_mesh.id, self.x, self._seam_group, self._near_groups, self._edge_search,
+                              self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._vertex_panel,
+                              int(c.self_collision_scope == "panel"), ec])
+            found = int(ec.count.numpy()[0])
+            if found <= ec.pair.shape[0]:
+                return found
+            cap = int(1.5 * found)
+            ec.pair = wp.zeros(cap, dtype=wp.vec2i, device=d)
+            ec.st = wp.zeros(cap, dtype=wp.vec2, device=d)
+            ec.normal = wp.zeros(cap, dtype=wp.vec3, device=d)
+            self.contact_capacity_grown += 1
+
     def step(self) -> tuple[float, float, int]:
         """One implicit Euler step; returns (moving fraction, largest move [m], self-contacts)."""
         c, d, V = self.config, self.device, self.vertex_count
@@ -646,9 +714,12 @@ class ClothSolver:
                       inputs=[self._distance, self._cl.radius], outputs=[self._c.depth])
             self._c.touch.zero_()
         self.self_contacts = 0
+        self.edge_contacts = 0
         if self._self_mesh is not None:
             self._self_mesh.refit()
             self.self_contacts = self._detect_contacts()
+            if self._ec is not None:
+                self.edge_contacts = self._detect_edge_contacts()
         for _ in range(c.newton_iterations):
             self._newton_iteration()
         self._stats.zero_()

@@ -66,6 +66,8 @@ class PlacementConfig:
             crossing persists).
         layer_max_step: the largest move [m] of a vertex in one layering round (default 6 cm).
         layer_rounds: rounds of intersection test and layering (default 12).
+        max_fold_deg: neighbouring triangles folded more sharply than this [°] are smoothed
+            (default 90°).
         device: Warp device for the ray walks; None = the default device.
     """
 
@@ -78,6 +80,7 @@ class PlacementConfig:
     layer_gap: float = 0.005
     layer_max_step: float = 0.06
     layer_rounds: int = 12
+    max_fold_deg: float = 90.0
     device: str | None = None
 
 
@@ -314,7 +317,9 @@ def _limb_frame(panel, uv, body, cfg, share):
     lo, hi = _width_profile(panel, levels)
     widest = levels[np.argmax(hi - lo)]
     lo, hi = _width_profile(panel, np.minimum(uv[:, 1], widest))
-    radius = np.maximum((hi - lo) / (2 * np.pi * share), 0.03) + pl.clearance
+    # the panel wraps its share of a tube as wide as itself; the layer's clearance is a smallest
+    # radius, not added to it (added, it would open each seam by π × the clearance)
+    radius = np.maximum((hi - lo) / (2 * np.pi * share), 0.03 + pl.clearance)
     theta = np.radians(pl.angle) - (uv[:, 0] - pl.u0) / radius
     p = radius[:, None] * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
     return pts, p
@@ -470,6 +475,7 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     for _ in range(6):  # laying panels apart and clearing the body again can undo each other
         before = positions.copy()
         positions = _separate_layers(positions, dirs, wrapped, garment, pattern, adj, deg, cfg, device)
+        positions = _smooth_creases(positions, garment, adj, deg, cfg)
         positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
         positions = _push_out(positions, w, mesh, cfg, device)
         if np.array_equal(before, positions):
@@ -481,6 +487,36 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
         positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
         positions = _push_out(positions, everything, mesh, cfg, device)
     return garment.with_vertices(positions)
+
+
+def crease_vertices(positions: np.ndarray, garment: Garment, max_fold_deg: float) -> np.ndarray:
+    """Vertices of the interior edges whose two triangles fold by more than ``max_fold_deg``
+    (0° flat, 180° folded flat onto each other), as a mask [V]."""
+    edges, edge_faces, _ = garment.topology
+    inner = edge_faces[:, 1] >= 0
+    t = garment.triangles
+    n = np.cross(positions[t[:, 1]] - positions[t[:, 0]], positions[t[:, 2]] - positions[t[:, 0]])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-20)
+    cos = np.einsum("ij,ij->i", n[edge_faces[inner, 0]], n[edge_faces[inner, 1]])
+    out = np.zeros(len(positions), dtype=bool)
+    out[edges[inner][cos < np.cos(np.radians(max_fold_deg))].reshape(-1)] = True
+    return out
+
+
+def _smooth_creases(positions, garment, adj, deg, cfg, rounds: int = 8):
+    """Sharp creases (the body push moves neighbours to different skin points: a sleeve cap
+    pushed out of the armpit) are smoothed by Laplacian sweeps two rings around them; a crease
+    is a seed the sewing simulation folds through itself from."""
+    positions = positions.copy()
+    for _ in range(rounds):
+        sharp = crease_vertices(positions, garment, cfg.max_fold_deg)
+        if not sharp.any():
+            break
+        for _ in range(2):
+            sharp |= np.asarray(adj @ sharp.astype(np.float64)).reshape(-1) > 0
+        for _ in range(4):
+            positions[sharp] = 0.5 * positions[sharp] + 0.5 * (adj @ positions)[sharp] / deg[sharp, None]
+    return positions
 
 
 def _smooth_push(need, adj, deg, cfg):
