@@ -380,7 +380,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per solver and size (median)")
     ap.add_argument("--device", default="cpu", help="cpu or cuda")
     ap.add_argument("--newton-frames", default="200",
-                    help="Newton's frame cap: one number, or one per size (comma-separated)")
+                    help="Newton's frame cap: one number, or one per size (comma-separated); 0 leaves Newton out")
     ap.add_argument("--newton-repeat", type=int, default=None,
                     help="timed Newton runs per size (default: --repeat); Newton costs seconds per frame on CPU")
     ap.add_argument("--newton-tri-kd", type=float, default=10.0, help="Newton membrane damping [N·s/m]")
@@ -434,19 +434,24 @@ def main() -> None:
                 print(f"   bolt   drift check: {args.drift_steps} more steps ({span:.1f} s) move the vertices by"
                       f" median {1e3 * np.median(move):.2f} / p99 {1e3 * np.percentile(move, 99):.2f} / "
                       f"max {1e3 * move.max():.2f} mm")
-            run_newton(g, body, mat, device, max_frames=1)  # warm-up: every kernel of a frame
-            newton_runs = [run_newton(g, body, mat, device, cap) for _ in range(newton_repeat)]
+            newton_runs = []
+            if cap > 0:  # a cap of 0 frames leaves Newton out (Bolt alone)
+                run_newton(g, body, mat, device, max_frames=1)  # warm-up: every kernel of a frame
+                newton_runs = [run_newton(g, body, mat, device, cap) for _ in range(newton_repeat)]
             for r in newton_runs:
                 print(f"   newton run: setup {r.setup_s:6.2f} s, {r.steps:4d} frames in {r.sim_s:7.2f} s,"
                       f" settled {r.settled} (moving {100 * r.final_moving:.1f} % in the last frame)")
         for name, runs in (("bolt", bolt_runs), ("newton", newton_runs)):
+            if not runs:
+                continue
             q = quality(g, body, runs[-1].positions, device)
             rows.append((size, g.vertex_count, len(g.triangles), name, statistics.median(r.setup_s for r in runs),
                          statistics.median(r.sim_s for r in runs), runs[-1], q))
         if args.png is not None:
             args.png.mkdir(parents=True, exist_ok=True)
             path = args.png / f"drape-{size}.png"
-            render_pair(path, body, g, bolt_runs[-1].positions, newton_runs[-1].positions)
+            render_pair(path, body, g, bolt_runs[-1].positions,
+                        newton_runs[-1].positions if newton_runs else bolt_runs[-1].positions)
             print(f"   wrote {path} (left: Bolt front/side, right: Newton front/side)")
 
     print(f"\nnewton {newton.__version__}, warp {wp.__version__}, device {device}, median of {args.repeat} Bolt and "
@@ -466,7 +471,10 @@ def main() -> None:
               f"{sim / run.steps:6.2f} {str(run.settled):>7} {q['inside']:6d} {q['depth_mm']:8.2f} {q['self_x']:6d} "
               f"{seam} {q['stretch'][0]:7.3f}-{q['stretch'][1]:.3f}")
     for size in dict.fromkeys(r[0] for r in rows):
-        b, n = (r for r in rows if r[0] == size)
+        pair = [r for r in rows if r[0] == size]
+        if len(pair) < 2:
+            continue
+        b, n = pair
         note = "" if n[6].settled else f" (Newton not settled at its {n[6].steps}-frame cap: a lower bound)"
         print(f"{size}: Newton / Bolt time to equilibrium = {n[5] / b[5]:.2f}×, with set-up "
               f"{(n[4] + n[5]) / (b[4] + b[5]):.2f}×{note}")
