@@ -94,6 +94,13 @@ def female_body():
 
 
 @pytest.fixture(scope="session")
+def male_body():
+    from bolt.bodies import make_preset
+
+    return make_preset("male-average")
+
+
+@pytest.fixture(scope="session")
 def obese_body():
     from bolt.bodies import make_preset
 

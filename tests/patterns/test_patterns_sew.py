@@ -8,6 +8,7 @@ from click.testing import CliRunner
 
 from bolt.cli import main
 from bolt.io import read_garment
+from bolt.metrics import mesh_intersections
 from bolt.patterns import build_pattern
 from bolt.patterns.sew import sew_pattern
 
@@ -24,6 +25,37 @@ def test_sewn_garment_is_closed_outside_the_body_and_untangled(name, female_body
     assert rep["sewing"]["gap_before_snap_m"] <= 1e-3  # closed by the simulation, not by the snap
     # the seams' 3D lengths follow the pattern: a sewn garment is not torn or crumpled
     assert 0.85 < rep["strain"]["warp_mean"] < 1.2 and 0.85 < rep["strain"]["weft_mean"] < 1.2
+
+
+#: Library garments that do not yet sew cleanly at the default 1.5 cm edges (issue #4, part 9):
+#: folds smaller than a triangle that the closing phase (run without cloth-cloth contact) leaves
+#: tangled, and cloth triangles cut by the body's ridges (shoulders; cloth–body edge contact is
+#: not modelled).
+KNOWN_TANGLED = {("female-average", "skirt"), ("female-average", "jacket"), ("male-average", "shirt"),
+                 ("male-average", "t-shirt")}
+KNOWN_CROSSING_THE_BODY = {("female-average", "t-shirt"), ("female-average", "shirt"),
+                           ("female-average", "dress"), ("female-average", "hi-vis-vest")}
+
+
+@pytest.mark.parametrize("body_name", ["female-average", "male-average"])
+@pytest.mark.parametrize("name", ["t-shirt", "shirt", "trousers", "skirt", "dress", "jacket", "hi-vis-vest"])
+def test_library_garment_sews_onto_the_average_bodies(name, body_name, request):
+    """Part 9: every library garment, at the default edge length, on the average female and male
+    bodies: nothing inside the body, no intersections, seams closed, settled."""
+    if (body_name, name) in KNOWN_TANGLED | KNOWN_CROSSING_THE_BODY:
+        request.applymarker(pytest.mark.xfail(reason="tangled fold or cloth cut by a body ridge (issue #4)",
+                                              strict=False))
+    body = request.getfixturevalue("female_body" if body_name.startswith("female") else "male_body")
+    sewn = sew_pattern(build_pattern(name, body), body)
+    rep = sewn.report
+    assert np.isfinite(sewn.garment.vertices).all()
+    assert rep["penetration"]["count"] == 0
+    g = sewn.garment
+    assert rep["body_intersections"] == len(mesh_intersections(g.vertices, g.triangles, body.vertices, body.faces))
+    assert rep["body_intersections"] == 0
+    assert rep["seam_gap_max_m"] <= 1e-3
+    assert rep["sewing"]["settling"]["settled"]
+    assert rep["self_intersections"] == 0
 
 
 def test_sew_command_lists_and_writes(tmp_path):

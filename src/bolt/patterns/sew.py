@@ -52,15 +52,17 @@ def load_pattern(spec: str, body: Body, **options):
     return read_garmentcode(path, body=body).pattern
 
 
-def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = False,
+def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
                 device=None) -> SewnGarment:
     """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
 
-    ``body_obstacles`` also keeps the body's vertices off the cloth's faces (see
-    :class:`bolt.drape.draper.DrapeConfig`)."""
+    ``body_obstacles`` also keeps the body's vertices off the cloth's faces while settling (see
+    :class:`bolt.drape.draper.DrapeConfig`); on by default, by measurement: over the library on the
+    average bodies it cut cloth triangles crossed by body triangles from 284 to 78 at no extra time.
+    The report's ``body_intersections`` counts those crossings."""
     from ..drape import CollisionField
     from ..drape.sewing import SewConfig, sew
-    from ..metrics import garment_report
+    from ..metrics import garment_report, mesh_intersections
     from ..model.mesh import vertex_normals
     from .meshing import mesh_pattern
 
@@ -71,6 +73,8 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     obstacles = (body.vertices, vertex_normals(body.vertices, body.faces)) if body_obstacles else None
     result = sew(placed, field, config or SewConfig(), obstacles=obstacles, device=device)
     report = garment_report(result.garment, body, device=device)
+    report["body_intersections"] = int(len(mesh_intersections(result.garment.vertices, result.garment.triangles,
+                                                              body.vertices, body.faces, device=device)))
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
     return SewnGarment(result.garment, report)
@@ -140,6 +144,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> Non
               "seconds": round(time.perf_counter() - t0, 3), **sewn.report}
     write_text_atomic(out.with_name("report.json"), json.dumps(report, indent=2))
     pen = report["penetration"]
-    click.echo(f"{g.name}: {g.vertex_count} vertices, inside body {pen['count']}, self-intersections "
-               f"{report['self_intersections']}, seam gap {report['seam_gap_max_m'] * 1000:.2f} mm; "
+    click.echo(f"{g.name}: {g.vertex_count} vertices, inside body {pen['count']}, crossing the body "
+               f"{report['body_intersections']}, self-intersections {report['self_intersections']}, "
+               f"seam gap {report['seam_gap_max_m'] * 1000:.2f} mm; "
                f"wrote {out}, {png.name}, report.json")
