@@ -239,3 +239,27 @@ def test_panel_scope_leaves_contact_between_panels_out():
         ClothConfig(self_collision_scope="garment")
     with pytest.raises(BoltInputError, match="sew_self_collision"):
         SewConfig(sew_self_collision=True)
+
+
+def test_obstacle_edges_keep_a_ridge_from_cutting_the_cloth():
+    """A fixed ridge (an obstacle: two points and the edge between them, like a body's shoulder
+    crest) under a falling one-quad strip whose faces span it: the points alone are not under any
+    face, so the strip falls through; with the edge it rests on the ridge."""
+    strip = _crossed_strips()
+    upper = np.arange(4, 8)
+    g = Garment(name="strip", vertices=strip.vertices[upper], pattern=strip.pattern[upper] - [0.0, 0.1],
+                triangles=strip.triangles[2:] - 4, triangle_panel=np.zeros(2, int), panels=(strip.panels[1],))
+    ridge = np.array([[-0.06, 0.0, 0.0], [0.06, 0.0, 0.0]])
+    up = np.tile([0.0, 1.0, 0.0], (2, 1))
+    floor = trimesh.creation.box(extents=(2.0, 0.1, 2.0))
+    floor.apply_translation([0.0, -1.0, 0.0])  # far below: its field only orients the contacts (+Y)
+    field = CollisionField([(floor.vertices, floor.faces)])
+    cfg = ClothConfig(max_steps=30, min_steps=30)
+    s = ClothSolver(g, field, cfg, obstacles=(ridge, up, np.array([[0, 1]])))
+    s.run()
+    assert s.positions()[:, 1].min() > 0.0 and s.edge_contacts > 0
+    fell = ClothSolver(g, field, cfg, obstacles=(ridge, up))
+    fell.run()
+    assert fell.positions()[:, 1].max() < -0.01
+    with pytest.raises(BoltInputError, match="obstacle edge"):
+        ClothSolver(g, field, cfg, obstacles=(ridge, up, np.array([[0, 2]])))

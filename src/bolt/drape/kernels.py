@@ -191,6 +191,9 @@ class EdgeContacts:
     st: wp.array(dtype=wp.vec2)  # closest points: e0 + s·(e1 − e0) and f0 + t·(f1 − f0)
     normal: wp.array(dtype=wp.vec3)  # from the second edge towards the first
     count: wp.array(dtype=int)
+    # obstacle edges (the body's), between Contacts.obstacle points; a pair (f, −(j+1)) is cloth
+    # edge f against obstacle edge j
+    obstacle_edges: wp.array(dtype=wp.vec2i)
 
 
 @wp.func
@@ -617,6 +620,49 @@ def detect_edge_kernel(
                 ec.normal[j] = n
 
 
+@wp.kernel
+def detect_obstacle_edge_kernel(
+    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), radius: float, c: Contacts, ec: EdgeContacts,
+):
+    """Obstacle edges (the body's ridges) closer than ``radius`` to a cloth edge: the cloth's
+    vertices are kept out of the body by the field and the body's vertices off the cloth's faces
+    by the obstacle points; this keeps a body ridge from cutting through a cloth edge between
+    them.  Only where the body's surface faces the way the cloth rests (as for the points)."""
+    j = wp.tid()
+    ob = ec.obstacle_edges[j]
+    b0 = c.obstacle[ob[0]]
+    b1 = c.obstacle[ob[1]]
+    q = wp.mesh_query_aabb(mesh, wp.min(b0, b1) - wp.vec3(radius), wp.max(b0, b1) + wp.vec3(radius))
+    t = int(0)
+    cap = ec.pair.shape[0]
+    while wp.mesh_query_aabb_next(q, t):
+        fe = ec.face_edges[t]
+        for r in range(3):
+            f = fe[r]
+            if ec.first_face[f] != t:
+                continue
+            fv = ec.edges[f]
+            a0 = x[fv[0]]
+            a1 = x[fv[1]]
+            st = closest_on_segments(a0, a1, b0, b1)
+            delta = (a0 + (a1 - a0) * st[0]) - (b0 + (b1 - b0) * st[1])
+            if wp.length(delta) >= radius:
+                continue
+            # the cloth belongs on the outer side of the body: the field's gradient at the cloth
+            # edge's closest point
+            n = c.normal[fv[0]] * (1.0 - st[0]) + c.normal[fv[1]] * st[0]
+            ln = wp.length(n)
+            if ln < 1.0e-6:
+                continue
+            if wp.dot(c.obstacle_normal[ob[0]] + c.obstacle_normal[ob[1]], n) <= 0.0:
+                continue
+            k = wp.atomic_add(ec.count, 0, 1)
+            if k < cap:
+                ec.pair[k] = wp.vec2i(f, -(j + 1))
+                ec.st[k] = st
+                ec.normal[k] = n / ln
+
+
 @wp.func
 def edge_weights(st: wp.vec2):
     return wp.vec4(1.0 - st[0], st[0], st[1] - 1.0, -st[1])
@@ -624,19 +670,31 @@ def edge_weights(st: wp.vec2):
 
 @wp.func
 def edge_vertices(ec: EdgeContacts, i: int):
+    """The pair's four vertices: cloth indices, or −(k+1) for obstacle point k."""
     pr = ec.pair[i]
     ev = ec.edges[pr[0]]
+    if pr[1] < 0:
+        ob = ec.obstacle_edges[-pr[1] - 1]
+        return wp.vec4i(ev[0], ev[1], -(ob[0] + 1), -(ob[1] + 1))
     fv = ec.edges[pr[1]]
     return wp.vec4i(ev[0], ev[1], fv[0], fv[1])
 
 
+@wp.func
+def pair_point(x: wp.array(dtype=wp.vec3), c: Contacts, v: int):
+    if v >= 0:
+        return x[v]
+    return c.obstacle[-v - 1]
+
+
 @wp.kernel
 def edge_contact_kernel(
-    cl: Cloth, p: Params, ec: EdgeContacts, x: wp.array(dtype=wp.vec3), assemble: int,
+    cl: Cloth, p: Params, c: Contacts, ec: EdgeContacts, x: wp.array(dtype=wp.vec3), assemble: int,
     values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
 ):
     """Edge–edge repulsion at the pair's closest points (fixed s, t and normal, as the
-    point–triangle pairs), with the same diagonal majorizer: Σ|w| = 2."""
+    point–triangle pairs), with the same diagonal majorizer: Σ|w| = 2; obstacle vertices are
+    fixed."""
     i = wp.tid()
     if i >= ec.count[0]:
         return
@@ -645,10 +703,17 @@ def edge_contact_kernel(
     n = ec.normal[i]
     gap = wp.vec3(0.0)
     area = float(0.0)
+    cloth = float(0.0)
     for r in range(4):
-        gap += x[vv[r]] * w[r]
-        area += 0.25 * cl.vertex_area[vv[r]]
-    d = wp.dot(n, gap) - p.self_radius
+        gap += pair_point(x, c, vv[r]) * w[r]
+        if vv[r] >= 0:
+            area += cl.vertex_area[vv[r]]
+            cloth += 1.0
+    area = area / cloth
+    radius = p.self_radius
+    if vv[3] < 0:
+        radius = p.obstacle_radius
+    d = wp.dot(n, gap) - radius
     if d >= p.margin:
         return
     k = p.self_k * area
@@ -661,13 +726,14 @@ def edge_contact_kernel(
         if active:
             g = k * d
         for r in range(4):
-            wp.atomic_add(grad, cl.node_of[vv[r]], n * (g * w[r]))
-            add_block(values, cl.diag_slot[vv[r]], nn * wp.abs(w[r]))
+            if vv[r] >= 0:
+                wp.atomic_add(grad, cl.node_of[vv[r]], n * (g * w[r]))
+                add_block(values, cl.diag_slot[vv[r]], nn * wp.abs(w[r]))
 
 
 @wp.kernel
 def edge_filter_kernel(
-    cl: Cloth, p: Params, ec: EdgeContacts, x: wp.array(dtype=wp.vec3), dx: wp.array(dtype=wp.vec3),
+    cl: Cloth, p: Params, c: Contacts, ec: EdgeContacts, x: wp.array(dtype=wp.vec3), dx: wp.array(dtype=wp.vec3),
     slack: float, scale: wp.array(dtype=float),
 ):
     """The self-contact filter for edge pairs: the fraction of the move that keeps the pair's
@@ -681,15 +747,20 @@ def edge_filter_kernel(
     gap = wp.vec3(0.0)
     move = wp.vec3(0.0)
     for r in range(4):
-        gap += x[vv[r]] * w[r]
-        move += dx[cl.node_of[vv[r]]] * w[r]
-    d = wp.dot(n, gap) - p.self_radius
+        gap += pair_point(x, c, vv[r]) * w[r]
+        if vv[r] >= 0:
+            move += dx[cl.node_of[vv[r]]] * w[r]
+    radius = p.self_radius
+    if vv[3] < 0:
+        radius = p.obstacle_radius
+    d = wp.dot(n, gap) - radius
     room = wp.max(d + slack, 0.0)
     dn = wp.dot(n, move)
     if dn < -room:
         f = room / (-dn)
         for r in range(4):
-            wp.atomic_min(scale, cl.node_of[vv[r]], f)
+            if vv[r] >= 0:
+                wp.atomic_min(scale, cl.node_of[vv[r]], f)
 
 
 @wp.kernel

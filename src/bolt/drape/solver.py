@@ -274,9 +274,11 @@ class ClothSolver:
             ``sew_offsets``; otherwise each seam group moves as one (its current offsets kept).
         sew_offsets: target x_a − x_b per seam pair [n,3] (default zeros) in sewing mode.
         pinned: vertex indices held in place.
-        obstacles: (points [M,3], outward normals [M,3]) the cloth's faces must not pass
-            through: the body's and the lower layers' vertices.  A point counts only where its
-            surface faces the way the cloth rests (an arm beside a torso garment does not).
+        obstacles: (points [M,3], outward normals [M,3][, edges [K,2]]) the cloth's faces must
+            not pass through: the body's and the lower layers' vertices; with edges (index pairs
+            into the points, e.g. the body's mesh edges) also those edges must not cut the
+            cloth's edges.  A point counts only where its surface faces the way the cloth rests
+            (an arm beside a torso garment does not).
         device: Warp device (None = default).
     """
 
@@ -426,7 +428,11 @@ class ClothSolver:
         ct.count = wp.zeros(1, dtype=int, device=d)
         if obstacles is None:
             obstacles = (np.zeros((0, 3)), np.zeros((0, 3)))
-        points, normals = (np.asarray(a, dtype=np.float64).reshape(-1, 3) for a in obstacles)
+        points, normals = (np.asarray(a, dtype=np.float64).reshape(-1, 3) for a in obstacles[:2])
+        obstacle_edges = np.asarray(obstacles[2] if len(obstacles) > 2 else np.zeros((0, 2)), np.int64).reshape(-1, 2)
+        if len(obstacle_edges) and (obstacle_edges.min() < 0 or obstacle_edges.max() >= len(points)):
+            raise BoltInputError("an obstacle edge names a point that is not there", element=f"garment {g.name!r}",
+                                 fix="give obstacle edges as pairs of indices into the obstacle points")
         if points.shape != normals.shape:
             raise BoltInputError(f"{len(points)} obstacle points but {len(normals)} normals",
                                  element=f"garment {g.name!r}", fix="give one outward normal per obstacle point")
@@ -457,8 +463,10 @@ class ClothSolver:
             self._self_mesh = wp.Mesh(points=self.x, indices=arr(tri.astype(np.int32).reshape(-1), int))
         self._ec = None
         self.edge_contacts = 0
-        if c.self_collision and c.edge_contact != "off":
+        if (c.self_collision and c.edge_contact != "off") or len(obstacle_edges):
             search = np.arange(len(edges)) if c.edge_contact == "all" else np.flatnonzero(edge_faces[:, 1] < 0)
+            if not (c.self_collision and c.edge_contact != "off"):
+                search = np.zeros(0, dtype=np.int64)
             ec = kernels.EdgeContacts()
             ec.edges = arr(edges.astype(np.int32), wp.vec2i)
             ec.face_edges = arr(face_edges.astype(np.int32), wp.vec3i)
@@ -466,6 +474,7 @@ class ClothSolver:
             listed = np.zeros(len(edges), dtype=np.int32)
             listed[search] = 1
             ec.listed = arr(listed, int)
+            ec.obstacle_edges = arr(obstacle_edges.astype(np.int32), wp.vec2i)
             cap = max(1024, 4 * len(search))
             ec.pair = wp.zeros(cap, dtype=wp.vec2i, device=d)
             ec.st = wp.zeros(cap, dtype=wp.vec2, device=d)
@@ -539,7 +548,7 @@ class ClothSolver:
                       inputs=[cl, p, c, x, a] + out)
         if inertia and self._ec is not None and self.edge_contacts:
             wp.launch(kernels.edge_contact_kernel, dim=self.edge_contacts, device=d,
-                      inputs=[cl, p, self._ec, x, a] + out)
+                      inputs=[cl, p, c, self._ec, x, a] + out)
         if assemble and self._has_pins:
             wp.launch(kernels.pin_kernel, dim=self.nnz_blocks, device=d,
                       inputs=[self._pin_block, self._values, self._grad, self._pinned_node])
@@ -623,7 +632,8 @@ class ClothSolver:
                               inputs=[self._cl, p, self._c, self.x, self._dx, c.contact_slack, self._scale])
                 if self.edge_contacts:
                     wp.launch(kernels.edge_filter_kernel, dim=self.edge_contacts, device=d,
-                              inputs=[self._cl, p, self._ec, self.x, self._dx, c.contact_slack, self._scale])
+                              inputs=[self._cl, p, self._c, self._ec, self.x, self._dx, c.contact_slack,
+                                      self._scale])
                 wp.launch(kernels.clamp_kernel, dim=self.node_count, device=d,
                           inputs=[self._dx, self._scale, c.max_step_move])
             if float(np.sum(grad * self._dx.numpy())) > -noise:
@@ -689,10 +699,14 @@ class ClothSolver:
         ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
         while True:
             ec.count.zero_()
-            wp.launch(kernels.detect_edge_kernel, dim=self._edge_search.shape[0], device=d,
-                      inputs=[self._self_mesh.id, self.x, self._seam_group, self._near_groups, self._edge_search,
-                              self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._vertex_panel,
-                              int(c.self_collision_scope == "panel"), ec])
+            if self._edge_search.shape[0]:
+                wp.launch(kernels.detect_edge_kernel, dim=self._edge_search.shape[0], device=d,
+                          inputs=[self._self_mesh.id, self.x, self._seam_group, self._near_groups, self._edge_search,
+                                  self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._vertex_panel,
+                                  int(c.self_collision_scope == "panel"), ec])
+            if ec.obstacle_edges.shape[0]:
+                wp.launch(kernels.detect_obstacle_edge_kernel, dim=ec.obstacle_edges.shape[0], device=d,
+                          inputs=[self._self_mesh.id, self.x, c.obstacle_radius + 2.0 * ahead, self._c, ec])
             found = int(ec.count.numpy()[0])
             if found <= ec.pair.shape[0]:
                 return found
