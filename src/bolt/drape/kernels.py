@@ -462,6 +462,14 @@ def vertex_kernel(
         add_block(values, cl.diag_slot[v], H)
 
 
+@wp.func
+def penalty(d: float, k: float):
+    """Energy and gradient factor (dE/dd) of the one-sided penalty ½·k·min(d, 0)²."""
+    if d < 0.0:
+        return wp.vec2(0.5 * k * d * d, k * d)
+    return wp.vec2(0.0, 0.0)
+
+
 @wp.kernel
 def self_contact_kernel(
     cl: Cloth, p: Params, c: Contacts, x: wp.array(dtype=wp.vec3), assemble: int,
@@ -490,18 +498,15 @@ def self_contact_kernel(
     if d >= p.margin:
         return
     k = p.self_k * area
-    active = d < 0.0
-    if active:
-        wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
+    eg = penalty(d, k)
+    wp.atomic_add(energy, 0, wp.float64(eg[0]))
     if assemble == 1:
         # diagonal majorizer of k·JᵀJ, J = (1, −b0, −b1, −b2)⊗n: diag(|J_i|·Σ|J_j|) = 2k·(1, b_i),
         # so that a triangle vertex with a small weight is not thrown by 1/b_i; pairs within the
         # margin but not yet touching contribute the stiffness alone, so that the step does not
         # drive them in (the filter would then have to cut it)
         nn = wp.outer(n, n) * (2.0 * k)
-        g = float(0.0)
-        if active:
-            g = k * d
+        g = eg[1]
         if pt >= 0:
             wp.atomic_add(grad, cl.node_of[pt], n * g)
             add_block(values, cl.diag_slot[pt], nn)
@@ -717,14 +722,11 @@ def edge_contact_kernel(
     if d >= p.margin:
         return
     k = p.self_k * area
-    active = d < 0.0
-    if active:
-        wp.atomic_add(energy, 0, wp.float64(0.5 * k * d * d))
+    eg = penalty(d, k)
+    wp.atomic_add(energy, 0, wp.float64(eg[0]))
     if assemble == 1:
         nn = wp.outer(n, n) * (2.0 * k)
-        g = float(0.0)
-        if active:
-            g = k * d
+        g = eg[1]
         for r in range(4):
             if vv[r] >= 0:
                 wp.atomic_add(grad, cl.node_of[vv[r]], n * (g * w[r]))
