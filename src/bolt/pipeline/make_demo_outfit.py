@@ -1,6 +1,6 @@
 """Sew the demo's source outfit onto the built-in source body and write it as package data.
 
-    python -m bolt.pipeline.make_demo_outfit [--edge-length 0.025] [--out src/bolt/data]
+    python -m bolt.pipeline.make_demo_outfit [--edge-length 0.02] [--out src/bolt/data]
 
 Each garment is sewn alone onto the body, then the three are draped together layer by layer
 (the pipeline's progressive drape through the semantic proxy), so that the source outfit is a
@@ -23,7 +23,7 @@ import click
 #: decorative panels, so the demo exercises the semantic proxy (§6).
 DEMO_GARMENTS = (("trousers", 0), ("t-shirt", 1), ("hi-vis-vest", 2))
 DEMO_SOURCE = "female-average"
-DEFAULT_EDGE = 0.025
+DEFAULT_EDGE = 0.02
 
 
 @click.command()

@@ -75,8 +75,10 @@ class RefitConfig:
         tie_seam_scales: share the scale S_i of eq. (6) across sewn vertices (§4.2.4, last
             paragraph), which makes the two sides of a seam the same length.
         seam_weight: multiplier [-] of the edge terms of sewn vertices (not in the paper). The
-            tie is soft: the seam-length mismatch left falls as 1/(κ · seam_weight); with 4 a
-            gathered seam between panels of different strain stays well inside 1 %.
+            tie is soft: the seam-length mismatch left falls as 1/(κ · seam_weight).  16, by
+            measurement: 4 left the demo t-shirt's over-arm seam 1.7 % apart on the child (the
+            garment validator allows 1 %); 16 leaves 0.8 % there and 0.009 % on the refit
+            benchmark's obese-2 torso (4: 0.037 %), at equal strain error and 2.4× the ADMM time.
         tidy_up: run the Dirichlet tidy-up of interior vertices (§4.2.5).
         device: Warp device of the kernels; None = ``wp.get_device()``.
     """
@@ -87,7 +89,7 @@ class RefitConfig:
     admm_iterations: int = 500
     admm_tolerance: float = 1e-6
     tie_seam_scales: bool = True
-    seam_weight: float = 4.0
+    seam_weight: float = 16.0
     tidy_up: bool = True
     device: str | None = None
 
