@@ -29,12 +29,8 @@ def test_sewn_garment_is_closed_outside_the_body_and_untangled(name, female_body
 
 #: Library garments that do not yet sew cleanly at the default 1.5 cm edges (issue #4, part 9):
 #: folds smaller than a triangle that the closing phase (run without cloth-cloth contact) leaves
-#: tangled, and cloth triangles cut by the body's ridges (shoulders; cloth–body edge contact is
-#: not modelled).
-KNOWN_TANGLED = {("female-average", "skirt"), ("female-average", "jacket"), ("male-average", "shirt"),
-                 ("male-average", "t-shirt")}
-KNOWN_CROSSING_THE_BODY = {("female-average", "t-shirt"), ("female-average", "shirt"),
-                           ("female-average", "dress"), ("female-average", "hi-vis-vest")}
+#: tangled.
+KNOWN_TANGLED = {("female-average", "shirt"), ("female-average", "jacket"), ("male-average", "shirt")}
 
 
 @pytest.mark.parametrize("body_name", ["female-average", "male-average"])
@@ -42,8 +38,8 @@ KNOWN_CROSSING_THE_BODY = {("female-average", "t-shirt"), ("female-average", "sh
 def test_library_garment_sews_onto_the_average_bodies(name, body_name, request):
     """Part 9: every library garment, at the default edge length, on the average female and male
     bodies: nothing inside the body, no intersections, seams closed, settled."""
-    if (body_name, name) in KNOWN_TANGLED | KNOWN_CROSSING_THE_BODY:
-        request.applymarker(pytest.mark.xfail(reason="tangled fold or cloth cut by a body ridge (issue #4)",
+    if (body_name, name) in KNOWN_TANGLED:
+        request.applymarker(pytest.mark.xfail(reason="a fold left tangled by the closing phase (issue #4)",
                                               strict=False))
     body = request.getfixturevalue("female_body" if body_name.startswith("female") else "male_body")
     sewn = sew_pattern(build_pattern(name, body), body)

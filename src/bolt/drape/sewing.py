@@ -26,7 +26,10 @@ class SewConfig:
     """Sewing settings.
 
     Attributes:
-        cloth: solver settings for both phases.
+        cloth: solver settings for both phases.  The sewn garment rests 2 mm further off the
+            skin than a drape does (``contact_offset``), by measurement: without it the tight
+            library garments on the average female body had up to 40 cloth triangles cut by
+            the body's small features between cloth vertices (the bust apex); with it, none.
         gap_tolerance: the seams count as closed below this gap [m].
         sew_steps: step budget of phase 1 [-].
         sew_damping: velocity damping while sewing [-] (the paper's 90 % keeps the pull gentle).
@@ -43,7 +46,7 @@ class SewConfig:
         max_sew_stiffness: the springs' stiffness cap [N/m].
     """
 
-    cloth: ClothConfig = ClothConfig()
+    cloth: ClothConfig = ClothConfig(contact_offset=0.002)
     gap_tolerance: float = 0.001
     sew_steps: int = 200
     sew_damping: float = 0.9
