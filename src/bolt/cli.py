@@ -12,12 +12,13 @@ Exit codes:
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import click
 
-EXIT_OK, EXIT_INTERNAL, EXIT_USAGE, EXIT_INPUT, EXIT_OUTPUT = 0, 1, 2, 3, 4
+from .cli_args import EXIT_INPUT, EXIT_OUTPUT  # noqa: F401  (the codes the commands exit with)
+
+EXIT_OK, EXIT_INTERNAL, EXIT_USAGE = 0, 1, 2
 
 
 def _parse_pairs(values: tuple[str, ...], what: str) -> dict[str, float]:
@@ -37,16 +38,9 @@ class _BoltGroup(click.Group):
     """Turns Bolt's typed errors into one-line messages and documented exit codes."""
 
     def invoke(self, ctx):
-        from .model import BoltInputError
+        from .cli_args import run_reporting_errors
 
-        try:
-            return super().invoke(ctx)
-        except BoltInputError as err:
-            click.echo(f"bolt: error: {err}", err=True)
-            sys.exit(EXIT_INPUT)
-        except OSError as err:
-            click.echo(f"bolt: cannot write or read {getattr(err, 'filename', '') or ''}: {err.strerror or err}", err=True)
-            sys.exit(EXIT_OUTPUT)
+        return run_reporting_errors(super().invoke, ctx)
 
 
 @click.group(cls=_BoltGroup, context_settings={"help_option_names": ["-h", "--help"]})

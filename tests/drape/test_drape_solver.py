@@ -37,7 +37,7 @@ def test_gradient_matches_the_energy():
     assert s.seam_hinge_count > 0
     grad_nodes = s.gradient(x)
     node_of = s._cl.node_of.numpy()
-    for trial in range(3):
+    for _trial in range(3):
         d = rng.normal(size=(s.node_count, 3))
         h = 2e-4
         e_plus = s.energy(x + h * d[node_of])

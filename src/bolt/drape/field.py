@@ -42,7 +42,8 @@ class FieldConfig:
     accuracy: float = 2.0
 
 
-def outward_faces(vertices: np.ndarray, faces: np.ndarray, face_group: np.ndarray, reference: CollisionField) -> np.ndarray:
+def outward_faces(vertices: np.ndarray, faces: np.ndarray, face_group: np.ndarray,
+                  reference: CollisionField) -> np.ndarray:
     """``faces`` with every group (panel) turned to face away from ``reference`` (the body).
 
     The winding number of an open garment is +1 inside only if its faces point outwards; a

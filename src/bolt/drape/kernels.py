@@ -524,6 +524,15 @@ def near(groups: wp.array(dtype=int, ndim=2), i: int, g: int):
     return found != 0
 
 
+@wp.func
+def beside(n: wp.vec3, delta: wp.vec3, dist: float, side_radius: float):
+    """A pair side by side in the plane of a triangle (normal ``n``; ``delta`` between the
+    closest points) and farther than ``side_radius``: the same sheet's next rows (or an edge met
+    edge-on), which within a step could close that gap only by crushing the cloth between, so
+    it is not looked for beyond ``side_radius``."""
+    return dist >= side_radius and wp.abs(wp.dot(n, delta)) < 0.5 * dist
+
+
 @wp.kernel
 def detect_self_kernel(
     mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), group: wp.array(dtype=int),
@@ -543,7 +552,8 @@ def detect_self_kernel(
         tv = tri[t]
         if own_panel == 1 and panel[tv[0]] != panel[i]:
             continue
-        if near(near_groups, i, group[tv[0]]) or near(near_groups, i, group[tv[1]]) or near(near_groups, i, group[tv[2]]):
+        gv = wp.vec3i(group[tv[0]], group[tv[1]], group[tv[2]])
+        if near(near_groups, i, gv[0]) or near(near_groups, i, gv[1]) or near(near_groups, i, gv[2]):
             continue
         a = x[tv[0]]
         b = x[tv[1]]
@@ -554,10 +564,7 @@ def detect_self_kernel(
         if dist >= radius:
             continue
         n = wp.normalize(wp.cross(b - a, cc - a))
-        # a point beside the triangle, in its plane, is the same sheet's next rows (or an edge
-        # met edge-on): within a step it can only close that gap by crushing the cloth between,
-        # so it is looked for only as far as ``side_radius``
-        if dist >= side_radius and wp.abs(wp.dot(n, delta)) < 0.5 * dist:
+        if beside(n, delta, dist, side_radius):
             continue
         if dist > 1.0e-8:
             n = delta / dist
@@ -611,7 +618,7 @@ def detect_edge_kernel(
             tv = wp.mesh_get_index(mesh, 3 * t)
             nt = wp.normalize(wp.cross(x[wp.mesh_get_index(mesh, 3 * t + 1)] - x[tv],
                                        x[wp.mesh_get_index(mesh, 3 * t + 2)] - x[tv]))
-            if dist >= side_radius and wp.abs(wp.dot(nt, delta)) < 0.5 * dist:
+            if beside(nt, delta, dist, side_radius):
                 continue
             n = nt
             if dist > 1.0e-8:

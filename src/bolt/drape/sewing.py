@@ -92,24 +92,32 @@ def seam_pair_gaps(garment: Garment, positions: np.ndarray, offsets: np.ndarray 
     return np.linalg.norm(d, axis=1)
 
 
+def _seam_slices(garment: Garment):
+    """Each seam with the slice of its pairs in ``garment.seam_pairs``."""
+    start = 0
+    for seam in garment.seams:
+        yield seam, slice(start, start + len(seam.side_a))
+        start += len(seam.side_a)
+
+
+def _attachment_seams(garment: Garment) -> np.ndarray:
+    """Per seam, whether it sews a piece onto a panel's face: any of its side-b vertices is
+    inside the host, not on its outline."""
+    edges, edge_faces, _ = garment.topology
+    boundary = np.zeros(garment.vertex_count, dtype=bool)
+    boundary[edges[edge_faces[:, 1] < 0].reshape(-1)] = True
+    return np.array([not boundary[seam.side_b].all() for seam in garment.seams], dtype=bool)
+
+
 def attachment_offsets(garment: Garment) -> np.ndarray:
     """Target x_a − x_b per seam pair: zero for outline-to-outline seams, the current offset for
     pieces sewn onto a panel's face (side b inside the host), which placement put at the right
     distance above the host."""
     pairs = garment.seam_pairs
-    edges, edge_faces, _ = garment.topology
-    boundary = np.zeros(garment.vertex_count, dtype=bool)
-    boundary[edges[edge_faces[:, 1] < 0].reshape(-1)] = True
     out = np.zeros((len(pairs), 3))
-    onto = ~boundary[pairs[:, 1]] if len(pairs) else np.zeros(0, dtype=bool)
-    # a whole seam is an attachment when any of its side-b vertices is interior
-    start = 0
-    for seam in garment.seams:
-        n = len(seam.side_a)
-        if onto[start:start + n].any():
-            sl = slice(start, start + n)
+    for (_, sl), onto in zip(_seam_slices(garment), _attachment_seams(garment)):
+        if onto:
             out[sl] = garment.vertices[pairs[sl, 0]] - garment.vertices[pairs[sl, 1]]
-        start += n
     return out
 
 
@@ -205,15 +213,15 @@ def sew(
         from ..proxy import make_proxy
 
         proxy = make_proxy(garment, frame="local", device=device)
-        closing, x, gap = _close(proxy.garment, collider, config, attachment_offsets(proxy.garment), obstacles,
-                                 device)
+        closing, x, _, gap = _close(proxy.garment, collider, config, attachment_offsets(proxy.garment), obstacles,
+                                    device)
         x = proxy.restore(x, device=device)
         offsets = attachment_offsets(garment.with_vertices(x))
         gap = max(gap, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0)))
         notes.append(f"{', '.join(proxy.removed_panels)} carried by their host panels while the seams closed")
     else:
         offsets = attachment_offsets(garment) if offsets is None else np.array(offsets, dtype=np.float64)
-        closing, x, gap = _close(garment, collider, config, offsets, obstacles, device)
+        closing, x, offsets, gap = _close(garment, collider, config, offsets, obstacles, device)
     if gap >= config.gap_tolerance:
         notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
@@ -232,19 +240,13 @@ def _carried_pieces(garment: Garment) -> bool:
     if not deco.any() or deco.all():
         return False
     on_deco = deco[garment.vertex_panel]
-    attached = np.linalg.norm(attachment_offsets(garment), axis=1) > 0.0
-    start = 0
-    for seam in garment.seams:
-        n = len(seam.side_a)
-        if (on_deco[seam.side_a].any() or on_deco[seam.side_b].any()) and not attached[start:start + n].all():
-            return False
-        start += n
-    return True
+    return all(onto or not (on_deco[seam.side_a].any() or on_deco[seam.side_b].any())
+               for seam, onto in zip(garment.seams, _attachment_seams(garment)))
 
 
 def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
-    """Phase 1: the seam springs pull the seams shut.  Returns the run, the positions and the
-    largest remaining gap [m]."""
+    """Phase 1: the seam springs pull the seams shut.  Returns the run, the positions, the
+    offsets at those positions (attachments follow their host) and the largest remaining gap [m]."""
     cloth = config.cloth
     mode = config.sew_self_collision
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
@@ -259,11 +261,11 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
 
     def closed(s: ClothSolver) -> bool:
         x = s.positions()
+        now = follow(x)
         if follow.attached.any():
-            offsets[:] = follow(x)
-            s.set_sew_offsets(offsets)
+            s.set_sew_offsets(now)
         # springs that a tight panel holds open are stiffened until the seam shuts
-        gap = float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))
+        gap = float(seam_pair_gaps(garment, x, now).max(initial=0.0))
         if gap < 0.98 * state["best"]:
             state["best"], state["since"] = gap, 0
         else:
@@ -275,5 +277,5 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
 
     closing = solver.run(until=closed)
     x = closing.positions
-    offsets[:] = follow(x)
-    return closing, x, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))
+    offsets = follow(x)
+    return closing, x, offsets, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0))

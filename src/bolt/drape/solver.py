@@ -463,10 +463,14 @@ class ClothSolver:
             self._self_mesh = wp.Mesh(points=self.x, indices=arr(tri.astype(np.int32).reshape(-1), int))
         self._ec = None
         self.edge_contacts = 0
-        if (c.self_collision and c.edge_contact != "off") or len(obstacle_edges):
-            search = np.arange(len(edges)) if c.edge_contact == "all" else np.flatnonzero(edge_faces[:, 1] < 0)
-            if not (c.self_collision and c.edge_contact != "off"):
+        cloth_edges = c.self_collision and c.edge_contact != "off"
+        if cloth_edges or len(obstacle_edges):
+            if not cloth_edges:
                 search = np.zeros(0, dtype=np.int64)
+            elif c.edge_contact == "all":
+                search = np.arange(len(edges))
+            else:
+                search = np.flatnonzero(edge_faces[:, 1] < 0)
             ec = kernels.EdgeContacts()
             ec.edges = arr(edges.astype(np.int32), wp.vec2i)
             ec.face_edges = arr(face_edges.astype(np.int32), wp.vec3i)
@@ -593,6 +597,11 @@ class ClothSolver:
             it += 1
         return it
 
+    def _relax(self, factor: float) -> None:
+        """Shrink the Levenberg–Marquardt term by ``factor``, to zero once it is below ½."""
+        p = self._p
+        p.reg = 0.0 if p.reg < 0.5 else p.reg * factor
+
     def _newton_iteration(self) -> bool:
         """One damped Newton iteration with a backtracking line search.  A step the line search
         rejects is retried with a Levenberg–Marquardt term (a multiple of the inertia) until it
@@ -617,7 +626,7 @@ class ClothSolver:
             predicted = float(np.sum(grad * self._dx.numpy()))
             if predicted > -noise:
                 # even the unfiltered Newton move cannot lower the energy beyond round-off: at rest
-                p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
+                self._relax(0.5)
                 return False
             # the filters cut moves per node; a pair whose nodes were cut by different amounts
             # can still overshoot, so they run again on the cut move
@@ -639,7 +648,7 @@ class ClothSolver:
             if float(np.sum(grad * self._dx.numpy())) > -noise:
                 # what the contacts let through is no descent: the cloth rests against them (a
                 # Levenberg–Marquardt term would only shrink a move the filters cut anyway)
-                p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
+                self._relax(0.5)
                 return False
             wp.copy(self._x0, self.x)
             alpha = 1.0
@@ -648,7 +657,7 @@ class ClothSolver:
                           inputs=[self._x0, self._dx, self._cl.node_of, alpha, self.x])
                 if self._evaluate(self.x, assemble=False) <= e0 + noise:
                     shrink = 0.1 if alpha == 1.0 else 0.5
-                    p.reg = 0.0 if p.reg < 0.5 else p.reg * shrink
+                    self._relax(shrink)
                     return True
                 alpha *= 0.5
             wp.copy(self.x, self._x0)
@@ -656,7 +665,7 @@ class ClothSolver:
             if predicted > -c.rest_noise_factor * noise:
                 # a move worth a few round-offs that no step length makes good: the energy's
                 # round-off, not the model, decides here, so the cloth is at rest
-                p.reg = 0.0 if p.reg < 0.5 else p.reg * 0.5
+                self._relax(0.5)
                 return False
             p.reg = max(1.0, 4.0 * p.reg)
         # no step length under any damping lowers the energy: a minimum to within round-off (a
@@ -664,13 +673,18 @@ class ClothSolver:
         p.reg = 0.0
         return False
 
-    def _detect_contacts(self) -> int:
-        """Cloth–cloth and obstacle–face pairs near enough to touch within this step; the pair
-        arrays grow when they overflow, so no contact is dropped."""
+    def _grow(self, holder, fields, found: int) -> None:
+        """Enlarge the pair arrays ``fields`` ((name, dtype), ...) of ``holder`` to hold ``found``
+        pairs with room to spare, so that no contact is dropped."""
+        cap = int(1.5 * found)
+        for name, dtype in fields:
+            setattr(holder, name, wp.zeros(cap, dtype=dtype, device=self.device))
+        self.contact_capacity_grown += 1
+
+    def _detect_contacts(self, ahead: float) -> int:
+        """Cloth–cloth and obstacle–face pairs near enough to touch within this step (``ahead``:
+        how far the cloth may move); the pair arrays grow when they overflow."""
         c, d, V = self.config, self.device, self.vertex_count
-        # look ahead by what the cloth may move this step: twice the last step's largest move,
-        # at least 1 mm, at most the step's move limit
-        ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
         while True:
             self._c.count.zero_()
             if c.self_collision:
@@ -685,18 +699,12 @@ class ClothSolver:
             found = int(self._c.count.numpy()[0])
             if found <= self._c.point.shape[0]:
                 return found
-            cap = int(1.5 * found)
-            self._c.point = wp.zeros(cap, dtype=int, device=d)
-            self._c.tri = wp.zeros(cap, dtype=int, device=d)
-            self._c.bary = wp.zeros(cap, dtype=wp.vec3, device=d)
-            self._c.cnormal = wp.zeros(cap, dtype=wp.vec3, device=d)
-            self.contact_capacity_grown += 1
+            self._grow(self._c, (("point", int), ("tri", int), ("bary", wp.vec3), ("cnormal", wp.vec3)), found)
 
-    def _detect_edge_contacts(self) -> int:
+    def _detect_edge_contacts(self, ahead: float) -> int:
         """Edge pairs near enough to touch within this step (same look-ahead as the point
         pairs); the arrays grow when they overflow."""
         c, d, ec = self.config, self.device, self._ec
-        ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
         while True:
             ec.count.zero_()
             if self._edge_search.shape[0]:
@@ -710,11 +718,7 @@ class ClothSolver:
             found = int(ec.count.numpy()[0])
             if found <= ec.pair.shape[0]:
                 return found
-            cap = int(1.5 * found)
-            ec.pair = wp.zeros(cap, dtype=wp.vec2i, device=d)
-            ec.st = wp.zeros(cap, dtype=wp.vec2, device=d)
-            ec.normal = wp.zeros(cap, dtype=wp.vec3, device=d)
-            self.contact_capacity_grown += 1
+            self._grow(ec, (("pair", wp.vec2i), ("st", wp.vec2), ("normal", wp.vec3)), found)
 
     def step(self) -> tuple[float, float, int]:
         """One implicit Euler step; returns (moving fraction, largest move [m], self-contacts)."""
@@ -731,9 +735,12 @@ class ClothSolver:
         self.edge_contacts = 0
         if self._self_mesh is not None:
             self._self_mesh.refit()
-            self.self_contacts = self._detect_contacts()
+            # look ahead by what the cloth may move this step: twice the last step's largest
+            # move, at least 1 mm, at most the step's move limit
+            ahead = min(c.max_step_move, 2.0 * self._last_move + 0.001)
+            self.self_contacts = self._detect_contacts(ahead)
             if self._ec is not None:
-                self.edge_contacts = self._detect_edge_contacts()
+                self.edge_contacts = self._detect_edge_contacts(ahead)
         for _ in range(c.newton_iterations):
             self._newton_iteration()
         self._stats.zero_()

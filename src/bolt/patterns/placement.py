@@ -507,15 +507,11 @@ def _smooth_creases(positions, garment, adj, deg, cfg, rounds: int = 8):
     """Sharp creases (the body push moves neighbours to different skin points: a sleeve cap
     pushed out of the armpit) are smoothed by Laplacian sweeps two rings around them; a crease
     is a seed the sewing simulation folds through itself from."""
-    positions = positions.copy()
     for _ in range(rounds):
         sharp = crease_vertices(positions, garment, cfg.max_fold_deg)
         if not sharp.any():
             break
-        for _ in range(2):
-            sharp |= np.asarray(adj @ sharp.astype(np.float64)).reshape(-1) > 0
-        for _ in range(4):
-            positions[sharp] = 0.5 * positions[sharp] + 0.5 * (adj @ positions)[sharp] / deg[sharp, None]
+        positions = _smooth_around(positions, sharp, adj, deg)
     return positions
 
 
@@ -592,11 +588,19 @@ def _separate_layers(positions, dirs, wrapped, garment, pattern, adj, deg, cfg, 
             disp[fixed] = need[fixed]
         positions += disp
         if folded.any():
-            # a fold is smoothed out, two rings around it, with Laplacian sweeps
-            for _ in range(2):
-                folded |= np.asarray(adj @ folded.astype(np.float64)).reshape(-1) > 0
-            for _ in range(4):
-                positions[folded] = 0.5 * positions[folded] + 0.5 * (adj @ positions)[folded] / deg[folded, None]
+            positions = _smooth_around(positions, folded, adj, deg)
+    return positions
+
+
+def _smooth_around(positions, mask, adj, deg):
+    """``positions`` smoothed by Laplacian sweeps two rings around the ``mask`` vertices (a fold
+    or a crease), the rest unchanged."""
+    positions = positions.copy()
+    mask = mask.copy()
+    for _ in range(2):
+        mask |= np.asarray(adj @ mask.astype(np.float64)).reshape(-1) > 0
+    for _ in range(4):
+        positions[mask] = 0.5 * positions[mask] + 0.5 * (adj @ positions)[mask] / deg[mask, None]
     return positions
 
 

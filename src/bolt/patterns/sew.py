@@ -60,8 +60,6 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     :class:`bolt.drape.draper.DrapeConfig`); on by default, by measurement: over the library on the
     average bodies it cut cloth triangles crossed by body triangles from 284 to 78 at no extra time.
     The report's ``body_intersections`` counts those crossings."""
-    import numpy as np
-
     from ..drape import CollisionField
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report, mesh_intersections
@@ -74,8 +72,7 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     field = CollisionField([(body.vertices, body.faces)], device=device)
     obstacles = None
     if body_obstacles:
-        edges = np.unique(np.sort(body.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
-        obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), edges)
+        obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
     result = sew(placed, field, config or SewConfig(), obstacles=obstacles, device=device)
     report = garment_report(result.garment, body, device=device)
     report["body_intersections"] = int(len(mesh_intersections(result.garment.vertices, result.garment.triangles,
