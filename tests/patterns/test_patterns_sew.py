@@ -21,26 +21,20 @@ def test_sewn_garment_is_closed_outside_the_body_and_untangled(name, female_body
     assert np.isfinite(g.vertices).all()
     assert rep["penetration"]["count"] == 0
     assert rep["self_intersections"] == 0
+    rounds = rep["sewing"]["untangling"]
+    assert not rounds or rounds[-1]["pairs_after_settling"] == 0
     assert rep["seam_gap_max_m"] <= 1e-3
     assert rep["sewing"]["gap_before_snap_m"] <= 1e-3  # closed by the simulation, not by the snap
     # the seams' 3D lengths follow the pattern: a sewn garment is not torn or crumpled
     assert 0.85 < rep["strain"]["warp_mean"] < 1.2 and 0.85 < rep["strain"]["weft_mean"] < 1.2
 
 
-#: Library garments that do not yet sew cleanly at the default 1.5 cm edges (issue #4, part 9):
-#: folds smaller than a triangle that the closing phase (run without cloth-cloth contact) leaves
-#: tangled.
-KNOWN_TANGLED = {("female-average", "shirt"), ("female-average", "jacket"), ("male-average", "shirt")}
-
-
 @pytest.mark.parametrize("body_name", ["female-average", "male-average"])
 @pytest.mark.parametrize("name", ["t-shirt", "shirt", "trousers", "skirt", "dress", "jacket", "hi-vis-vest"])
 def test_library_garment_sews_onto_the_average_bodies(name, body_name, request):
     """Part 9: every library garment, at the default edge length, on the average female and male
-    bodies: nothing inside the body, no intersections, seams closed, settled."""
-    if (body_name, name) in KNOWN_TANGLED:
-        request.applymarker(pytest.mark.xfail(reason="a fold left tangled by the closing phase (issue #4)",
-                                              strict=False))
+    bodies: nothing inside the body, no intersections, seams closed, settled.  The shirts and the
+    female jacket need the untangling rounds (folds the closing phase leaves through the cloth)."""
     body = request.getfixturevalue("female_body" if body_name.startswith("female") else "male_body")
     sewn = sew_pattern(build_pattern(name, body), body)
     rep = sewn.report

@@ -1032,3 +1032,168 @@ def cg_update_kernel(
 def cg_direction_kernel(beta: float, z: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3)):
     i = wp.tid()
     p[i] = z[i] + p[i] * beta
+
+
+# -- untangling: intersection contour minimization (Volino & Magnenat-Thalmann 2006) ---------------
+
+
+@wp.func
+def edge_crossing(p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3d, n: wp.vec3d):
+    """Where the segment pq crosses the triangle abc (unit normal ``n``): (x, y, z, 1), or 0s."""
+    dp = wp.dot(p - a, n)
+    dq = wp.dot(q - a, n)
+    if (dp > wp.float64(0.0)) == (dq > wp.float64(0.0)) or dp == dq:
+        return wp.vec4d()
+    s = p + (q - p) * (dp / (dp - dq))
+    zero = wp.float64(0.0)
+    if wp.dot(wp.cross(b - a, s - a), n) < zero or wp.dot(wp.cross(c - b, s - b), n) < zero:
+        return wp.vec4d()
+    if wp.dot(wp.cross(a - c, s - c), n) < zero:
+        return wp.vec4d()
+    return wp.vec4d(s[0], s[1], s[2], wp.float64(1.0))
+
+
+@wp.kernel
+def crossings_kernel(
+    pairs: wp.array(dtype=wp.vec2i), xa: wp.array(dtype=wp.vec3d), ta: wp.array(dtype=wp.vec3i),
+    xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i),
+    edge: wp.array(dtype=wp.vec3i), normal: wp.array(dtype=wp.vec3d),
+):
+    """The edges of an intersecting pair's triangles that pierce the other triangle: six slots per
+    pair, ``edge`` = (first vertex, second vertex, 0 for an edge of A / 1 of B / −1 none) and the
+    pierced triangle's unit normal."""
+    i = wp.tid()
+    A = ta[pairs[i][0]]
+    B = tb[pairs[i][1]]
+    TA = wp.matrix_from_rows(xa[A[0]], xa[A[1]], xa[A[2]])
+    TB = wp.matrix_from_rows(xb[B[0]], xb[B[1]], xb[B[2]])
+    na = wp.normalize(wp.cross(TA[1] - TA[0], TA[2] - TA[0]))
+    nb = wp.normalize(wp.cross(TB[1] - TB[0], TB[2] - TB[0]))
+    for k in range(3):
+        hit = edge_crossing(TA[k], TA[(k + 1) % 3], TB[0], TB[1], TB[2], nb)
+        edge[6 * i + k] = wp.vec3i(A[k], A[(k + 1) % 3], wp.where(hit[3] > wp.float64(0.0), 0, -1))
+        normal[6 * i + k] = nb
+        hit = edge_crossing(TB[k], TB[(k + 1) % 3], TA[0], TA[1], TA[2], na)
+        edge[6 * i + 3 + k] = wp.vec3i(B[k], B[(k + 1) % 3], wp.where(hit[3] > wp.float64(0.0), 1, -1))
+        normal[6 * i + 3 + k] = na
+
+
+@wp.kernel
+def icm_kernel(
+    pairs: wp.array(dtype=wp.vec2i), xa: wp.array(dtype=wp.vec3d), ta: wp.array(dtype=wp.vec3i),
+    ga: wp.array(dtype=int), xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i), gb: wp.array(dtype=int),
+    b_moves: int, step: wp.float64, active: wp.array(dtype=int),
+    move_a: wp.array(dtype=wp.vec3d), count_a: wp.array(dtype=int),
+    move_b: wp.array(dtype=wp.vec3d), count_b: wp.array(dtype=int),
+):
+    """One intersecting pair (triangle A of mesh a, B of mesh b): the gradient of the length of
+    their intersection segment with respect to A's translation relative to B, and a move of each
+    along the other's normal that shortens it (a descent step on the intersection contour's
+    length, so that the contour shrinks and vanishes).
+
+    The segment's ends are where an edge of one triangle crosses the other.  An end P on an edge
+    of A (direction e) crossing B's plane (normal n_B) moves by (I − e n_Bᵀ/(n_B·e)) δ when A
+    moves by δ; an end on an edge of B moves by minus the same with A's normal.  Each triangle's
+    three vertices add ``step`` × the clamped normal component to their seam group's move.
+    Pairs with ``active`` = 0 are left out."""
+    i = wp.tid()
+    if active[i] == 0:
+        return
+    A = ta[pairs[i][0]]
+    B = tb[pairs[i][1]]
+    TA = wp.matrix_from_rows(xa[A[0]], xa[A[1]], xa[A[2]])
+    TB = wp.matrix_from_rows(xb[B[0]], xb[B[1]], xb[B[2]])
+    na = wp.normalize(wp.cross(TA[1] - TA[0], TA[2] - TA[0]))
+    nb = wp.normalize(wp.cross(TB[1] - TB[0], TB[2] - TB[0]))
+    found = int(0)
+    p0 = wp.vec3d()
+    p1 = wp.vec3d()
+    e0 = wp.vec3d()
+    e1 = wp.vec3d()
+    own0 = int(0)
+    own1 = int(0)
+    for side in range(2):
+        for k in range(3):
+            p = TA[k]
+            q = TA[(k + 1) % 3]
+            hit = edge_crossing(p, q, TB[0], TB[1], TB[2], nb)
+            if side == 1:
+                p = TB[k]
+                q = TB[(k + 1) % 3]
+                hit = edge_crossing(p, q, TA[0], TA[1], TA[2], na)
+            if hit[3] > wp.float64(0.0):
+                if found == 0:
+                    p0 = wp.vec3d(hit[0], hit[1], hit[2])
+                    e0 = wp.normalize(q - p)
+                    own0 = side
+                elif found == 1:
+                    p1 = wp.vec3d(hit[0], hit[1], hit[2])
+                    e1 = wp.normalize(q - p)
+                    own1 = side
+                found += 1
+    span = wp.length(p1 - p0)
+    one = wp.float64(1.0)
+    da = wp.vec3d()
+    db = wp.vec3d()
+    if found != 2 or span < wp.float64(1.0e-12):
+        # touching (a vertex or an edge on the other's plane): each goes on to the side it is on
+        third = wp.float64(1.0 / 3.0)
+        da = nb * (step * wp.sign(wp.dot((TA[0] + TA[1] + TA[2]) * third - TB[0], nb)))
+        db = na * (step * wp.sign(wp.dot((TB[0] + TB[1] + TB[2]) * third - TA[0], na)))
+    else:
+        u = (p0 - p1) / span
+        g = wp.vec3d()
+        for end in range(2):
+            e = e0
+            own = own0
+            if end == 1:
+                e = e1
+                own = own1
+                u = -u
+            if own == 0:
+                g += u - nb * (wp.dot(e, u) / wp.dot(nb, e))
+            else:
+                g -= u - na * (wp.dot(e, u) / wp.dot(na, e))
+        da = nb * (-step * wp.clamp(wp.dot(g, nb), -one, one))
+        db = na * (step * wp.clamp(wp.dot(g, na), -one, one))
+    for r in range(3):
+        wp.atomic_add(move_a, ga[A[r]], da)
+        wp.atomic_add(count_a, ga[A[r]], 1)
+        if b_moves != 0:
+            wp.atomic_add(move_b, gb[B[r]], db)
+            wp.atomic_add(count_b, gb[B[r]], 1)
+
+
+@wp.kernel
+def icm_apply_kernel(
+    x: wp.array(dtype=wp.vec3d), group: wp.array(dtype=int), move: wp.array(dtype=wp.vec3d),
+    count: wp.array(dtype=int), step: wp.float64, y: wp.array(dtype=wp.vec3d), moved: wp.array(dtype=int),
+):
+    """Each vertex takes the sum of its seam group's moves, at most ``step`` long."""
+    i = wp.tid()
+    g = group[i]
+    y[i] = x[i]
+    moved[i] = 0
+    if count[g] == 0:
+        return
+    d = move[g]
+    length = wp.length(d)
+    if length > step:
+        d = d * (step / length)
+    y[i] = x[i] + d
+    moved[i] = 1
+
+
+@wp.kernel
+def push_out_kernel(
+    y: wp.array(dtype=wp.vec3d), moved: wp.array(dtype=int), distance: wp.array(dtype=float),
+    normal: wp.array(dtype=wp.vec3), clearance: wp.array(dtype=float),
+):
+    """A moved vertex closer to the collider than its clearance goes back out along the field's
+    gradient (the untangling must not push cloth into the body)."""
+    i = wp.tid()
+    if moved[i] == 0:
+        return
+    gap = clearance[i] - distance[i]
+    if gap > 0.0:
+        y[i] = y[i] + wp.vec3d(normal[i]) * wp.float64(gap)

@@ -19,6 +19,7 @@ import scipy.sparse.linalg as spl
 from ..model import Garment
 from .field import CollisionField
 from .solver import ClothConfig, ClothSolver, SimulationResult
+from .untangle import UntangleConfig, untangle_and_settle
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,9 @@ class SewConfig:
         stall_steps: steps without the largest gap shrinking by 2 % before the seam springs are
             made four times stiffer [-] (a tight panel holds a seam open against weak springs).
         max_sew_stiffness: the springs' stiffness cap [N/m].
+        untangle: what settles the garment again when the settled garment intersects itself
+            (folds the closing phase passed through the cloth, which contact then holds):
+            intersection contour minimization, then settling with contact on every edge.
     """
 
     cloth: ClothConfig = ClothConfig(contact_offset=0.002)
@@ -54,6 +58,7 @@ class SewConfig:
     sew_self_collision: str = "off"
     stall_steps: int = 4
     max_sew_stiffness: float = 1.0e5
+    untangle: UntangleConfig = UntangleConfig()
 
     def __post_init__(self) -> None:
         if self.sew_self_collision not in ("panel", "all", "off"):
@@ -71,11 +76,13 @@ class SewResult:
     gap_before_snap_m: float
     seconds: float = 0.0
     notes: list[str] = field(default_factory=list)
+    untangling: list[dict] = field(default_factory=list)
 
     def summary(self) -> dict:
         return {
             "closing": self.closing.summary(),
             "settling": self.settling.summary(),
+            "untangling": self.untangling,
             "gap_before_snap_m": self.gap_before_snap_m,
             "seconds": round(self.seconds, 3),
             "notes": self.notes,
@@ -227,9 +234,16 @@ def sew(
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
     settling_solver = ClothSolver(sewn, collider, config.cloth, obstacles=obstacles, device=device)
     settling = settling_solver.run()
+    rounds = []
+    if config.cloth.self_collision:
+        settling, rounds = untangle_and_settle(sewn, settling, collider, config.cloth, config.untangle,
+                                               obstacles=obstacles, device=device)
+        if rounds and rounds[-1]["pairs_after_settling"]:
+            notes.append(f"{rounds[-1]['pairs_after_settling']} self-intersecting triangle pairs left after "
+                         f"{len(rounds)} untangling rounds")
     return SewResult(
         garment=garment.with_vertices(settling.positions), closing=closing, settling=settling,
-        gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes,
+        gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes, untangling=rounds,
     )
 
 

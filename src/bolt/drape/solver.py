@@ -311,7 +311,6 @@ class ClothSolver:
         per_vertex = lambda values, reduce: _per_vertex(tri, np.array(values)[tp], V, reduce)
         vertex_area = _per_vertex(tri, rest_area / 3, V, np.add)
         mass = _per_vertex(tri, rest_area * np.array([f.density for f in fabrics])[tp] / 3, V, np.add)
-        thickness = per_vertex([f.thickness for f in fabrics], np.maximum)
         friction = per_vertex([f.friction for f in fabrics], np.maximum)
 
         hinges = interior_hinges(tri, edges, edge_faces)
@@ -392,7 +391,7 @@ class ClothSolver:
         cl.mass = arr(mass.astype(np.float32), float)
         cl.vertex_area = arr(vertex_area.astype(np.float32), float)
         cl.friction = arr((c.friction_scale * friction).astype(np.float32), float)
-        cl.radius = arr((0.5 * thickness + c.contact_offset).astype(np.float32), float)
+        cl.radius = arr(contact_clearance(g, c).astype(np.float32), float)
         cl.pinned = arr(pinned_v, int)
         self._cl = cl
         self._pin_block = arr(pin_block, int)
@@ -799,6 +798,14 @@ class ClothSolver:
         xs = wp.array(np.asarray(x, np.float32), dtype=wp.vec3, device=self.device)
         self._evaluate(xs, assemble=True, inertia=False)
         return self._grad.numpy().astype(np.float64)
+
+
+def contact_clearance(garment: Garment, config: ClothConfig) -> np.ndarray:
+    """Per vertex, how far the cloth rests off the collider [m]: half the thickest fabric at the
+    vertex plus ``config.contact_offset``."""
+    tri = garment.triangles.astype(np.int64)
+    thickness = np.array([p.fabric.thickness for p in garment.panels])[garment.triangle_panel]
+    return _per_vertex(tri, thickness, garment.vertex_count, np.maximum) * 0.5 + config.contact_offset
 
 
 def _per_vertex(tri: np.ndarray, per_triangle: np.ndarray, n: int, reduce) -> np.ndarray:

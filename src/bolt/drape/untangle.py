@@ -1,0 +1,253 @@
+"""Untangling: remove cloth–cloth intersections that contact can no longer undo.
+
+Penalty contact keeps apart cloth that is apart: it pushes each pair to the side it was found on.
+A fold that has already passed through the cloth (left by a phase run without cloth–cloth contact,
+or crossed by a step's edges between vertices) is held there by the same rule.  Intersection
+contour minimization (Volino & Magnenat-Thalmann 2006) undoes it without knowing which side is
+right: the intersecting triangle pairs are found exactly, and each pair's triangles are moved along
+each other's normals down the gradient of the length of their intersection segment, a little at a
+time, until no pair is left.  The intersection contour shrinks and vanishes.  The cloth then
+settles again with contact on every edge (``edge_contact="all"``), so that the small folds it
+resolved do not fold back through between vertices.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import warp as wp
+from scipy.sparse import csgraph
+
+from ..metrics import mesh_intersections, self_intersections
+from ..model import BoltInputError, Garment
+from . import kernels
+from .field import CollisionField
+
+
+@dataclass(frozen=True)
+class UntangleConfig:
+    """Untangling settings.
+
+    Attributes:
+        step: the largest move of a vertex per iteration [m]; small, so that a move does not
+            carry the cloth through a third sheet.
+        max_iterations: iterations per round before giving up on the pairs left [-].
+        rounds: untangle–settle rounds while intersections remain after settling (0: off) [-].
+        edge_contact: the solver's edge contact while settling after a round.
+    """
+
+    step: float = 0.0005
+    max_iterations: int = 200
+    rounds: int = 3
+    edge_contact: str = "all"
+
+    def __post_init__(self) -> None:
+        if not self.step > 0.0:
+            raise BoltInputError(f"untangle step {self.step!r} must be > 0", element="UntangleConfig.step",
+                                 fix="give a positive length in metres, e.g. 0.0005")
+        if self.max_iterations < 1 or self.rounds < 0:
+            raise BoltInputError("untangle max_iterations must be >= 1 and rounds >= 0", element="UntangleConfig",
+                                 fix="use e.g. max_iterations=200, rounds=3")
+
+
+@dataclass
+class UntangleResult:
+    """Positions after contour minimization and what it took.
+
+    Attributes:
+        positions: [V, 3].
+        pairs_before: intersecting triangle pairs at the start (self and against ``fixed``).
+        pairs_after: pairs left when it stopped.
+        iterations: iterations run.
+        seconds: wall time.
+    """
+
+    positions: np.ndarray
+    pairs_before: int
+    pairs_after: int
+    iterations: int
+    seconds: float
+
+    def summary(self) -> dict:
+        return {"pairs_before": self.pairs_before, "pairs_after": self.pairs_after, "iterations": self.iterations,
+                "seconds": round(self.seconds, 3)}
+
+
+def untangle(
+    garment: Garment,
+    positions: np.ndarray | None = None,
+    *,
+    collider: CollisionField | None = None,
+    clearance: np.ndarray | float = 0.0,
+    fixed: list[tuple[np.ndarray, np.ndarray]] = (),
+    config: UntangleConfig = UntangleConfig(),
+    device=None,
+) -> UntangleResult:
+    """Move ``garment`` (at ``positions``, default its own vertices) until it intersects neither
+    itself nor any of the ``fixed`` meshes (vertices, faces), which do not move.
+
+    Seam groups move as one, so seams stay closed.  A moved vertex that comes closer to
+    ``collider`` than its ``clearance`` (per vertex or one value [m]) is pushed back out.
+    """
+    t0 = time.perf_counter()
+    device = wp.get_device(device)
+    x = np.array(garment.vertices if positions is None else positions, dtype=np.float64)
+    if x.shape != (garment.vertex_count, 3) or not np.isfinite(x).all():
+        raise BoltInputError(f"untangle positions must be finite and of shape ({garment.vertex_count}, 3)",
+                             element="positions", fix="pass the garment's simulated positions")
+    tri = np.asarray(garment.triangles, dtype=np.int32)
+    group = np.asarray(garment.seam_group_of, dtype=np.int32)
+    V = len(x)
+    arr = lambda a, dtype: wp.array(a, dtype=dtype, device=device)
+    w_tri, w_group = arr(tri, wp.vec3i), arr(group, int)
+    w_fixed = [(arr(np.asarray(v, np.float64), wp.vec3d), arr(np.asarray(f, np.int32), wp.vec3i),
+                arr(np.zeros(len(v), np.int32), int), np.asarray(v, np.float64), np.asarray(f, np.int32))
+               for v, f in fixed]
+    move = wp.zeros(V, dtype=wp.vec3d, device=device)  # per seam group, indexed by its smallest vertex
+    count = wp.zeros(V, dtype=int, device=device)
+    w_clear = arr(np.broadcast_to(np.asarray(clearance, np.float32), (V,)).copy(), float)
+    y = wp.zeros(V, dtype=wp.vec3d, device=device)
+    moved = wp.zeros(V, dtype=int, device=device)
+    distance = wp.zeros(V, dtype=float, device=device)
+    normal = wp.zeros(V, dtype=wp.vec3, device=device)
+    step = wp.float64(config.step)
+
+    def find(x):
+        own = self_intersections(x, tri, vertex_group=group, device=device)
+        others = [mesh_intersections(x, tri, v, f, device=device) for *_, v, f in w_fixed]
+        return own, others
+
+    own, others = find(x)
+    before = len(own) + sum(len(o) for o in others)
+    left, iterations = before, 0
+    graph = _Graph(garment)
+    while left and iterations < config.max_iterations:
+        w_x = arr(x, wp.vec3d)
+        found = [(own, w_x, w_tri, w_group, 1)] + [(p, fx, ft, fg, 0) for p, (fx, ft, fg, *_) in zip(others, w_fixed)]
+        region_move, region_count, fallback = graph.pocket_moves(x, found, config.step, device)
+        move.assign(region_move)
+        count.assign(region_count)
+        for (pairs, bx, bt, bg, b_moves), active in zip(found, fallback):
+            if len(pairs):
+                wp.launch(kernels.icm_kernel, dim=len(pairs), device=device,
+                          inputs=[arr(pairs.astype(np.int32), wp.vec2i), w_x, w_tri, w_group, bx, bt, bg, b_moves,
+                                  step, arr(active.astype(np.int32), int)],
+                          outputs=[move, count, move, count])
+        wp.launch(kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, count, step],
+                  outputs=[y, moved])
+        if collider is not None:
+            collider.query_wp(arr(y.numpy().astype(np.float32), wp.vec3), distance, normal)
+            wp.launch(kernels.push_out_kernel, dim=V, device=device, inputs=[y, moved, distance, normal, w_clear])
+        x = y.numpy()
+        iterations += 1
+        own, others = find(x)
+        left = len(own) + sum(len(o) for o in others)
+    return UntangleResult(x, before, left, iterations, time.perf_counter() - t0)
+
+
+class _Graph:
+    """The garment's mesh graph over seam groups, for finding the pockets the intersection
+    contours cut off (Baraff, Witkin & Kass 2003, global intersection analysis)."""
+
+    def __init__(self, garment: Garment):
+        self.group = np.asarray(garment.seam_group_of, dtype=np.int64)
+        edges = self.group[garment.topology[0]]
+        edges = edges[edges[:, 0] != edges[:, 1]]
+        self.edges = np.unique(np.sort(edges, axis=1), axis=0)
+        self.nodes = np.unique(self.group)
+        self.n = len(self.group)
+        self._tri = np.asarray(garment.triangles, dtype=np.int32)
+
+    def pocket_moves(self, x, found, step: float, device):
+        """Moves of the pockets, and per pair list whether contour minimization must handle it.
+
+        Each crossing edge of the garment (an edge through a triangle of an intersecting pair) is
+        cut from the graph.  Where a cut edge's ends fall in different components, the contour
+        closes round one of them: the smaller, the pocket that went through, moves as one towards
+        the far side of the triangles its cut edges pierce.  Pairs with no such edge (a contour
+        that ends in the cloth, or a fold smaller than a triangle) are left to contour
+        minimization (:func:`bolt.drape.kernels.icm_kernel`)."""
+        records = []  # per found set: (edge records [6n, 3], normals [6n, 3])
+        for pairs, bx, bt, _, b_moves in found:
+            if not len(pairs):
+                records.append((np.zeros((0, 3), np.int64), np.zeros((0, 3))))
+                continue
+            w_pairs = wp.array(pairs.astype(np.int32), dtype=wp.vec2i, device=device)
+            edge = wp.zeros(6 * len(pairs), dtype=wp.vec3i, device=device)
+            normal = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
+            wp.launch(kernels.crossings_kernel, dim=len(pairs), device=device,
+                      inputs=[w_pairs, wp.array(x, dtype=wp.vec3d, device=device),
+                              wp.array(self._tri, dtype=wp.vec3i, device=device), bx, bt],
+                      outputs=[edge, normal])
+            e = edge.numpy().astype(np.int64)
+            # the edges of the garment: both sides within one garment, side A against a fixed mesh
+            keep = (e[:, 2] == 0) | ((e[:, 2] == 1) & bool(b_moves))
+            records.append((np.where(keep[:, None], e, -1), normal.numpy()))
+        cut_rows = [e[e[:, 2] >= 0] for e, _ in records]
+        cut = np.concatenate([r[:, :2] for r in cut_rows]) if cut_rows else np.zeros((0, 2), np.int64)
+        cut = np.unique(np.sort(self.group[cut], axis=1), axis=0) if len(cut) else cut.reshape(0, 2)
+        move = np.zeros((self.n, 3))
+        count = np.zeros(self.n, np.int32)
+        fallback = [np.ones(len(p), bool) for p, *_ in found]
+        if not len(cut):
+            return move, count, fallback
+        keys = self.edges[:, 0] * self.n + self.edges[:, 1]
+        kept = self.edges[~np.isin(keys, cut[:, 0] * self.n + cut[:, 1])]
+        graph = sp.coo_matrix((np.ones(len(kept)), (kept[:, 0], kept[:, 1])), shape=(self.n, self.n))
+        _, label = csgraph.connected_components(graph, directed=False)
+        size = np.bincount(label[self.nodes], minlength=label.max() + 1)
+        votes = np.zeros((label.max() + 1, 3))
+        for (e, n), pairs_fallback in zip(records, fallback):
+            hit = np.flatnonzero(e[:, 2] >= 0)
+            if not len(hit):
+                continue
+            u, w = self.group[e[hit, 0]], self.group[e[hit, 1]]
+            cu, cw = label[u], label[w]
+            separating = cu != cw
+            pairs_fallback[np.unique(hit[separating] // 6)] = False
+            hit, u, w, cu, cw = hit[separating], u[separating], w[separating], cu[separating], cw[separating]
+            # from u's side of the pierced triangle towards w's side
+            towards_w = n[hit] * np.sign(np.einsum("ij,ij->i", n[hit], x[w] - x[u]))[:, None]
+            np.add.at(votes, cu[size[cu] <= size[cw]], towards_w[size[cu] <= size[cw]])
+            np.add.at(votes, cw[size[cw] <= size[cu]], -towards_w[size[cw] <= size[cu]])
+        length = np.linalg.norm(votes, axis=1)
+        pocket = length > 0
+        direction = np.where(pocket[:, None], votes / np.maximum(length, 1e-30)[:, None], 0.0)
+        on = pocket[label[self.nodes]]
+        move[self.nodes[on]] = step * direction[label[self.nodes[on]]]
+        count[self.nodes[on]] = 1
+        return move, count, fallback
+
+
+def untangle_and_settle(garment: Garment, settled, collider: CollisionField, cloth, config: UntangleConfig, *,
+                        obstacles=None, fixed: list[tuple[np.ndarray, np.ndarray]] = (), device=None):
+    """Rounds of :func:`untangle` and a settling run from its result while ``settled`` (a
+    :class:`~bolt.drape.solver.SimulationResult`) leaves the garment intersecting itself or one of
+    the ``fixed`` meshes (vertices, faces: the layers under it).
+
+    Returns the last settling run and one summary per round (empty when nothing intersected)."""
+    from .solver import ClothSolver, contact_clearance
+
+    def pairs(x) -> int:
+        own = len(self_intersections(x, garment.triangles, vertex_group=garment.seam_group_of, device=device))
+        return own + sum(len(mesh_intersections(x, garment.triangles, v, f, device=device)) for v, f in fixed)
+
+    rounds = []
+    settle_cfg = dataclasses.replace(cloth, edge_contact=config.edge_contact)
+    clearance = contact_clearance(garment, cloth)
+    for _ in range(config.rounds):
+        result = untangle(garment, settled.positions, collider=collider, clearance=clearance, fixed=fixed,
+                          config=config, device=device)
+        if result.pairs_before == 0:
+            break
+        settled = ClothSolver(garment.with_vertices(result.positions), collider, settle_cfg, obstacles=obstacles,
+                              device=device).run()
+        after = pairs(settled.positions)
+        rounds.append({**result.summary(), "settling_steps": settled.steps, "pairs_after_settling": after})
+        if after == 0:
+            break
+    return settled, rounds

@@ -1,0 +1,152 @@
+"""Untangling by intersection contour minimization: intersections removed, seams kept, the body
+respected, and the contour length (computed here independently) shrinking."""
+
+import numpy as np
+import pytest
+import trimesh
+from tests.conftest import grid_panel, tube_garment
+
+from bolt.drape import CollisionField
+from bolt.drape.untangle import UntangleConfig, untangle
+from bolt.metrics import mesh_intersections, self_intersections
+from bolt.model import FABRICS, BoltInputError, Garment, Panel
+
+
+def _panel(width, n, lift):
+    """A horizontal grid (normal +Y) centred on the Y axis, raised by ``lift(x, z)``."""
+    uv, tris, _ = grid_panel(width, width, n, n)
+    x, z = uv[:, 0] - width / 2, -(uv[:, 1] - width / 2)
+    return np.stack([x, lift(x, z), z], axis=1), uv, tris
+
+
+def tent_through_sheet(peak=0.02) -> Garment:
+    """A flat sheet at y = 0 and, under it, a smaller panel with a bump whose top pokes ``peak``
+    through the sheet: one closed intersection contour."""
+    sv, suv, st = _panel(0.24, 13, lambda x, z: 0 * x)
+    tv, tuv, tt = _panel(0.12, 11, lambda x, z: -0.01 + (0.01 + peak) * np.exp(-(x * x + z * z) / 0.03 ** 2))
+    fab = FABRICS["cotton-jersey"]
+    return Garment(name="tent", vertices=np.concatenate([sv, tv]), pattern=np.concatenate([suv, tuv]),
+                   triangles=np.concatenate([st, tt + len(sv)]),
+                   triangle_panel=np.repeat([0, 1], [len(st), len(tt)]),
+                   panels=(Panel("sheet", "body", fab), Panel("tent", "pocket", fab)))
+
+
+def contour_length(v, f, pairs, w=None, g=None) -> float:
+    """Total length of the intersection segments of ``pairs`` (triangle of (v, f), triangle of
+    (w, g)), from a plain plane–triangle clip written for this test."""
+    w, g = (v, f) if w is None else (w, g)
+
+    def clip(p, q):  # the part of triangle p's plane line with q's plane: interval along the line
+        n = np.cross(q[1] - q[0], q[2] - q[0])
+        d = (p - q[0]) @ n
+        pts = [p[i] + (p[j] - p[i]) * d[i] / (d[i] - d[j]) for i, j in ((0, 1), (1, 2), (2, 0))
+               if (d[i] > 0) != (d[j] > 0)]
+        return pts
+
+    total = 0.0
+    for a, b in pairs:
+        pa, pb = v[f[a]], w[g[b]]
+        ca, cb = clip(pa, pb), clip(pb, pa)
+        if len(ca) != 2 or len(cb) != 2:
+            continue
+        axis = ca[1] - ca[0]
+        axis /= np.linalg.norm(axis)
+        ta = sorted((ca[0] @ axis, ca[1] @ axis))
+        tb = sorted((cb[0] @ axis, cb[1] @ axis))
+        total += max(0.0, min(ta[1], tb[1]) - max(ta[0], tb[0]))
+    return total
+
+
+def test_a_bump_through_a_sheet_is_pulled_back_and_its_contour_shrinks():
+    g = tent_through_sheet()
+    pairs = self_intersections(g.vertices, g.triangles)
+    assert len(pairs) > 10
+    lengths = [contour_length(g.vertices, g.triangles, pairs)]
+    x = g.vertices
+    for _ in range(6):  # two iterations at a time: the contour is shorter after each
+        r = untangle(g, x, config=UntangleConfig(max_iterations=2))
+        x = r.positions
+        lengths.append(contour_length(x, g.triangles, self_intersections(x, g.triangles)))
+    assert all(b < a for a, b in zip(lengths, lengths[1:])), lengths
+    r = untangle(g)
+    assert r.pairs_before == len(pairs) and r.pairs_after == 0
+    assert len(self_intersections(r.positions, g.triangles)) == 0
+    moved = np.linalg.norm(r.positions - g.vertices, axis=1)
+    assert moved.max() < 0.03  # local: the bump is 2 cm through, nothing travels much farther
+    far = np.linalg.norm(g.vertices[:, [0, 2]], axis=1) > 0.09
+    assert moved[far].max() == 0.0  # cloth away from the tangle does not move
+
+
+def test_untangled_cloth_is_not_moved():
+    """Identity: nothing intersects, nothing moves."""
+    g = tent_through_sheet(peak=-0.005)
+    assert len(self_intersections(g.vertices, g.triangles)) == 0
+    r = untangle(g)
+    assert r.iterations == 0 and r.pairs_before == 0
+    np.testing.assert_array_equal(r.positions, g.vertices)
+
+
+def test_a_fixed_mesh_does_not_move_and_the_cloth_leaves_it():
+    """Against a lower layer (fixed): only the cloth moves, until it no longer crosses it."""
+    g = tent_through_sheet()
+    sheet = g.triangle_panel == 0
+    fixed_v, fixed_f = g.vertices, g.triangles[sheet]
+    first = g.triangles[~sheet].min()
+    tent = Garment(name="tent", vertices=g.vertices[first:], pattern=g.pattern[first:],
+                   triangles=g.triangles[~sheet] - first, triangle_panel=np.zeros((~sheet).sum(), int),
+                   panels=(g.panels[1],))
+    assert len(mesh_intersections(tent.vertices, tent.triangles, fixed_v, fixed_f)) > 10
+    r = untangle(tent, fixed=[(fixed_v, fixed_f)])
+    assert r.pairs_after == 0
+    assert len(mesh_intersections(r.positions, tent.triangles, fixed_v, fixed_f)) == 0
+    # the tent went back under the sheet: its top is below y = 0
+    assert r.positions[np.unique(tent.triangles), 1].max() < 0.0
+
+
+def test_seam_groups_move_as_one():
+    """The strip of a tube along one seam pushed through the opposite wall (seam vertices of both
+    panels in it): it comes back as one piece and the seam stays shut."""
+    g = tube_garment(nu=17, nv=11)
+    x = g.vertices.copy()
+    dent = (x[:, 0] > 0.14) & (np.abs(x[:, 1] - 1.1) < 0.06)
+    assert np.isin(np.flatnonzero(dent), g.seam_pairs).sum() >= 4
+    x[dent, 0] = -0.165  # 1.5 cm through the far wall
+    x[g.seam_pairs[:, 1]] = x[g.seam_pairs[:, 0]]
+    assert len(self_intersections(x, g.triangles, vertex_group=g.seam_group_of)) > 20
+    r = untangle(g, x)
+    assert r.pairs_after == 0
+    y = r.positions
+    assert len(self_intersections(y, g.triangles, vertex_group=g.seam_group_of)) == 0
+    np.testing.assert_array_equal(y[g.seam_pairs[:, 0]], y[g.seam_pairs[:, 1]])
+    assert (y[dent, 0] > -0.165).all()  # the strip came back towards its side
+    sides = np.abs(g.vertices[:, 0]) < 0.1
+    np.testing.assert_array_equal(y[sides], x[sides])  # the tube's sides, away from both pockets, stay
+
+
+def test_the_collider_is_respected():
+    """A box just under the bump: the untangling may not push the bump into it, so the sheet gives
+    way instead, and every moved vertex stays its clearance off the box."""
+    g = tent_through_sheet()
+    box = trimesh.creation.box(extents=(0.4, 0.2, 0.4))
+    box.apply_translation((0, -0.1 - 0.011, 0))  # top face 1 mm under the tent's flat part
+    field = CollisionField([(box.vertices, box.faces)])
+    clearance = 0.0005
+    r = untangle(g, collider=field, clearance=clearance)
+    assert r.pairs_after == 0
+    moved = np.linalg.norm(r.positions - g.vertices, axis=1) > 0
+    d, _ = field.query(r.positions[moved])
+    assert d.min() >= clearance - 1e-6
+
+
+def test_bad_input_is_refused():
+    g = tent_through_sheet()
+    with pytest.raises(BoltInputError, match="step"):
+        UntangleConfig(step=0.0)
+    with pytest.raises(BoltInputError, match="rounds"):
+        UntangleConfig(rounds=-1)
+    with pytest.raises(BoltInputError, match="shape"):
+        untangle(g, g.vertices[:-1])
+    x = g.vertices.copy()
+    x[3, 1] = np.nan
+    with pytest.raises(BoltInputError, match="finite"):
+        untangle(g, x)
