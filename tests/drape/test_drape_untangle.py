@@ -50,6 +50,8 @@ def contour_length(v, f, pairs, w=None, g=None) -> float:
         if len(ca) != 2 or len(cb) != 2:
             continue
         axis = ca[1] - ca[0]
+        if np.linalg.norm(axis) == 0.0:
+            continue
         axis /= np.linalg.norm(axis)
         ta = sorted((ca[0] @ axis, ca[1] @ axis))
         tb = sorted((cb[0] @ axis, cb[1] @ axis))
@@ -75,6 +77,32 @@ def test_a_bump_through_a_sheet_is_pulled_back_and_its_contour_shrinks():
     assert moved.max() < 0.03  # local: the bump is 2 cm through, nothing travels much farther
     far = np.linalg.norm(g.vertices[:, [0, 2]], axis=1) > 0.09
     assert moved[far].max() == 0.0  # cloth away from the tangle does not move
+
+
+def crossed_strips() -> Garment:
+    """Two strips through each other like an X: one tilted along x, the other along z."""
+    uv, t, _ = grid_panel(0.16, 0.04, 9, 3)
+    a = np.stack([uv[:, 0] - 0.08, 0.15 * (uv[:, 0] - 0.08), uv[:, 1] - 0.02], axis=1)
+    b = np.stack([uv[:, 1] - 0.02, -0.15 * (uv[:, 0] - 0.08), uv[:, 0] - 0.08], axis=1)
+    fab = FABRICS["cotton-jersey"]
+    return Garment(name="x", vertices=np.concatenate([a, b]), pattern=np.concatenate([uv, uv]),
+                   triangles=np.concatenate([t, t + len(a)]), triangle_panel=np.repeat([0, 1], len(t)),
+                   panels=(Panel("a", "body", fab), Panel("b", "body", fab)))
+
+
+def test_strips_through_each_other_come_apart_as_their_contour_shrinks():
+    """The contour crosses both strips from border to border: its length falls at every iteration."""
+    g = crossed_strips()
+    x = g.vertices
+    pairs = self_intersections(x, g.triangles)
+    lengths = [contour_length(x, g.triangles, pairs)]
+    assert len(pairs) > 20 and lengths[0] > 0.05
+    while len(pairs) and len(lengths) < 40:
+        x = untangle(g, x, config=UntangleConfig(max_iterations=1)).positions
+        pairs = self_intersections(x, g.triangles)
+        lengths.append(contour_length(x, g.triangles, pairs))
+    assert len(pairs) == 0 and lengths[-1] == 0.0
+    assert all(b < a for a, b in zip(lengths, lengths[1:])), lengths
 
 
 def test_untangled_cloth_is_not_moved():

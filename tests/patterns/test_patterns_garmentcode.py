@@ -1,5 +1,5 @@
-"""GarmentCode import: both published samples convert (cm → m, curvature, stitches) and are
-placed clear of an Anny body; malformed files are rejected with the file named."""
+"""GarmentCode import: both published samples convert (cm → m, curvature, stitches), are placed
+clear of an Anny body and sew onto it cleanly; malformed files are rejected with the file named."""
 
 from __future__ import annotations
 
@@ -135,6 +135,23 @@ def test_dress_darts_and_gathered_stitches_are_reported():
     for s in gathered:
         la, lb = result.pattern.side_length(s.a), result.pattern.side_length(s.b)
         assert la == pytest.approx(s.gathering * lb, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", SAMPLES)
+def test_samples_sew_onto_the_average_female_body(name, female_body):
+    """Parts 6 and 9: imported and sewn at the default edge length, nothing inside the body, no
+    intersection of the cloth with itself or with the body, seams closed by the simulation.  The
+    shirt's sleeves pass through the torso panels while its seams close (90 pairs): the
+    untangling takes them out before the garment settles."""
+    from bolt.patterns.sew import sew_pattern
+
+    sewn = sew_pattern(read_garmentcode(DATA / f"{name}_specification.json", body=female_body).pattern, female_body)
+    rep, g = sewn.report, sewn.garment
+    assert rep["penetration"]["count"] == 0
+    assert rep["self_intersections"] == 0
+    assert len(mesh_intersections(g.vertices, g.triangles, female_body.vertices, female_body.faces)) == 0
+    assert rep["seam_gap_max_m"] <= 1e-3 and rep["sewing"]["gap_before_snap_m"] <= 1e-3
+    assert rep["sewing"]["settling"]["settled"]
 
 
 def test_malformed_garmentcode_files_are_rejected(tmp_path):

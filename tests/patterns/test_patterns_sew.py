@@ -21,8 +21,6 @@ def test_sewn_garment_is_closed_outside_the_body_and_untangled(name, female_body
     assert np.isfinite(g.vertices).all()
     assert rep["penetration"]["count"] == 0
     assert rep["self_intersections"] == 0
-    rounds = rep["sewing"]["untangling"]
-    assert not rounds or rounds[-1]["pairs_after_settling"] == 0
     assert rep["seam_gap_max_m"] <= 1e-3
     assert rep["sewing"]["gap_before_snap_m"] <= 1e-3  # closed by the simulation, not by the snap
     # the seams' 3D lengths follow the pattern: a sewn garment is not torn or crumpled

@@ -18,7 +18,8 @@ from ..metrics import garment_report
 from ..model import Body, BoltInputError, Garment
 from ..model.mesh import vertex_normals
 from .field import CollisionField, FieldConfig, outward_faces
-from .solver import ClothConfig, ClothSolver, SimulationResult
+from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
+from .untangle import UntangleConfig, untangle, untangle_and_settle
 
 
 @dataclass(frozen=True)
@@ -31,11 +32,14 @@ class DrapeConfig:
             between them).  Off by default: it slows the solver's convergence markedly (steps
             rejected by the line search), and at 1.5 cm edges the gap is below the collision
             offset.  The lower layers' vertices are always obstacles of the upper layers.
+        untangle: what settles a layer again when, draped, it intersects itself or a lower layer
+            (:func:`bolt.drape.untangle.untangle_and_settle`; ``rounds=0`` turns it off).
     """
 
     cloth: ClothConfig = ClothConfig()
     field: FieldConfig = FieldConfig()
     body_obstacles: bool = False
+    untangle: UntangleConfig = UntangleConfig()
 
 
 @dataclass
@@ -122,12 +126,27 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
             obstacles = (np.concatenate(first + [f.vertices for f in frozen]),
                          np.concatenate(first_n + frozen_normals))
         sim = ClothSolver(simulated, collider, config.cloth, obstacles=obstacles, device=device).run()
+        rounds, positions = [], sim.positions
+        if config.cloth.self_collision:
+            sim, rounds, positions = untangle_and_settle(simulated, sim, collider, config.cloth, config.untangle,
+                                                         obstacles=obstacles,
+                                                         fixed=[(f.vertices, f.triangles) for f in frozen],
+                                                         device=device)
         t_restore = time.perf_counter()
-        draped = g.with_vertices(sim.positions if px is None else px.restore(sim.positions))
+        draped = g.with_vertices(positions if px is None else px.restore(positions))
+        if px is not None and config.cloth.self_collision and config.untangle.rounds:
+            # the restored pieces (§6) can cross their host or a lower layer where the proxy
+            # folded; contour minimization alone (no settling: the pieces are not simulated)
+            fixed = untangle(draped, collider=collider, clearance=contact_clearance(draped, config.cloth),
+                             fixed=[(f.vertices, f.triangles) for f in frozen], config=config.untangle, device=device)
+            if fixed.pairs_before:
+                rounds.append({"restored": True, **fixed.summary()})
+                draped = draped.with_vertices(fixed.positions)
         t_restore = time.perf_counter() - t_restore
         report = garment_report(draped, body, frozen, device=device)
         report["simulation"] = sim.summary()
-        result.layers.append(LayerResult(draped, sim, report, simulated.with_vertices(sim.positions), t_restore))
+        report["untangling"] = rounds
+        result.layers.append(LayerResult(draped, sim, report, simulated.with_vertices(positions), t_restore))
         frozen.append(draped)
         faces = outward_faces(draped.vertices, draped.triangles, draped.triangle_panel, body_field)
         frozen_normals.append(vertex_normals(draped.vertices, faces))

@@ -1078,24 +1078,54 @@ def crossings_kernel(
         normal[6 * i + 3 + k] = na
 
 
+@wp.func
+def crossing_grad(g: wp.vec3d, p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, n: wp.vec3d):
+    """The end P of an intersection segment where the edge pq crosses the plane (a, n), and
+    ``g`` = dL/dP: dL/dp and dL/dq as the rows of a matrix (the plane held still)."""
+    dp = wp.dot(p - a, n)
+    dq = wp.dot(q - a, n)
+    den = dp - dq
+    s = dp / den
+    gq = wp.dot(g, q - p) / (den * den)
+    return wp.matrix_from_rows(g * (wp.float64(1.0) - s) - n * (gq * dq), g * s + n * (gq * dp),
+                               wp.vec3d())
+
+
+@wp.func
+def barycentric(x: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3d):
+    v0 = b - a
+    v1 = c - a
+    v2 = x - a
+    d00 = wp.dot(v0, v0)
+    d01 = wp.dot(v0, v1)
+    d11 = wp.dot(v1, v1)
+    d20 = wp.dot(v2, v0)
+    d21 = wp.dot(v2, v1)
+    den = d00 * d11 - d01 * d01
+    v = (d11 * d20 - d01 * d21) / den
+    w = (d00 * d21 - d01 * d20) / den
+    return wp.vec3d(wp.float64(1.0) - v - w, v, w)
+
+
 @wp.kernel
 def icm_kernel(
     pairs: wp.array(dtype=wp.vec2i), xa: wp.array(dtype=wp.vec3d), ta: wp.array(dtype=wp.vec3i),
     ga: wp.array(dtype=int), xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i), gb: wp.array(dtype=int),
-    b_moves: int, step: wp.float64, active: wp.array(dtype=int),
-    move_a: wp.array(dtype=wp.vec3d), count_a: wp.array(dtype=int),
-    move_b: wp.array(dtype=wp.vec3d), count_b: wp.array(dtype=int),
+    b_moves: int, active: wp.array(dtype=int),
+    grad_a: wp.array(dtype=wp.vec3d), grad_b: wp.array(dtype=wp.vec3d),
 ):
-    """One intersecting pair (triangle A of mesh a, B of mesh b): the gradient of the length of
-    their intersection segment with respect to A's translation relative to B, and a move of each
-    along the other's normal that shortens it (a descent step on the intersection contour's
-    length, so that the contour shrinks and vanishes).
+    """Intersection contour minimization (Volino & Magnenat-Thalmann 2006): one intersecting pair
+    (triangle A of mesh a, B of mesh b) adds the gradient of the length of its intersection
+    segment with respect to the vertices to their seam groups' rows of ``grad``.
 
-    The segment's ends are where an edge of one triangle crosses the other.  An end P on an edge
-    of A (direction e) crossing B's plane (normal n_B) moves by (I − e n_Bᵀ/(n_B·e)) δ when A
-    moves by δ; an end on an edge of B moves by minus the same with A's normal.  Each triangle's
-    three vertices add ``step`` × the clamped normal component to their seam group's move.
-    Pairs with ``active`` = 0 are left out."""
+    Each end P of the segment is where an edge pq of one triangle crosses the other's plane:
+    P = p + s (q − p), s = d_p / (d_p − d_q) with d the signed distances to that plane.  The
+    end's edge vertices take dL/dp, dL/dq (dL/dP = the unit vector from the other end); the
+    pierced triangle takes minus their sum by P's barycentric weights (moving the triangle is
+    moving the edge the other way).  Summed over all pairs, the contributions of a contour point
+    shared by two segments cancel where the contour runs straight: what is left shrinks it from
+    its ends and its bends.  Pairs that only touch (a vertex on the other's plane) push each
+    triangle on to the side it is on.  Pairs with ``active`` = 0 are left out."""
     i = wp.tid()
     if active[i] == 0:
         return
@@ -1108,76 +1138,75 @@ def icm_kernel(
     found = int(0)
     p0 = wp.vec3d()
     p1 = wp.vec3d()
-    e0 = wp.vec3d()
-    e1 = wp.vec3d()
-    own0 = int(0)
-    own1 = int(0)
+    k0 = int(0)
+    k1 = int(0)
     for side in range(2):
         for k in range(3):
-            p = TA[k]
-            q = TA[(k + 1) % 3]
-            hit = edge_crossing(p, q, TB[0], TB[1], TB[2], nb)
+            hit = edge_crossing(TA[k], TA[(k + 1) % 3], TB[0], TB[1], TB[2], nb)
             if side == 1:
-                p = TB[k]
-                q = TB[(k + 1) % 3]
-                hit = edge_crossing(p, q, TA[0], TA[1], TA[2], na)
+                hit = edge_crossing(TB[k], TB[(k + 1) % 3], TA[0], TA[1], TA[2], na)
             if hit[3] > wp.float64(0.0):
                 if found == 0:
                     p0 = wp.vec3d(hit[0], hit[1], hit[2])
-                    e0 = wp.normalize(q - p)
-                    own0 = side
+                    k0 = 3 * side + k
                 elif found == 1:
                     p1 = wp.vec3d(hit[0], hit[1], hit[2])
-                    e1 = wp.normalize(q - p)
-                    own1 = side
+                    k1 = 3 * side + k
                 found += 1
     span = wp.length(p1 - p0)
-    one = wp.float64(1.0)
-    da = wp.vec3d()
-    db = wp.vec3d()
     if found != 2 or span < wp.float64(1.0e-12):
-        # touching (a vertex or an edge on the other's plane): each goes on to the side it is on
+        # touching: each goes on to the side it is on (a unit gradient against that side)
         third = wp.float64(1.0 / 3.0)
-        da = nb * (step * wp.sign(wp.dot((TA[0] + TA[1] + TA[2]) * third - TB[0], nb)))
-        db = na * (step * wp.sign(wp.dot((TB[0] + TB[1] + TB[2]) * third - TA[0], na)))
-    else:
-        u = (p0 - p1) / span
-        g = wp.vec3d()
-        for end in range(2):
-            e = e0
-            own = own0
-            if end == 1:
-                e = e1
-                own = own1
-                u = -u
-            if own == 0:
-                g += u - nb * (wp.dot(e, u) / wp.dot(nb, e))
-            else:
-                g -= u - na * (wp.dot(e, u) / wp.dot(na, e))
-        da = nb * (-step * wp.clamp(wp.dot(g, nb), -one, one))
-        db = na * (step * wp.clamp(wp.dot(g, na), -one, one))
-    for r in range(3):
-        wp.atomic_add(move_a, ga[A[r]], da)
-        wp.atomic_add(count_a, ga[A[r]], 1)
-        if b_moves != 0:
-            wp.atomic_add(move_b, gb[B[r]], db)
-            wp.atomic_add(count_b, gb[B[r]], 1)
+        da = nb * wp.sign(wp.dot((TA[0] + TA[1] + TA[2]) * third - TB[0], nb))
+        db = na * wp.sign(wp.dot((TB[0] + TB[1] + TB[2]) * third - TA[0], na))
+        for r in range(3):
+            wp.atomic_sub(grad_a, ga[A[r]], da)
+            if b_moves != 0:
+                wp.atomic_sub(grad_b, gb[B[r]], db)
+        return
+    u = (p0 - p1) / span
+    for end in range(2):
+        k = k0
+        P = p0
+        if end == 1:
+            k = k1
+            P = p1
+            u = -u
+        j = k % 3
+        if k < 3:  # an edge of A through B
+            G = crossing_grad(u, TA[j], TA[(j + 1) % 3], TB[0], nb)
+            wp.atomic_add(grad_a, ga[A[j]], G[0])
+            wp.atomic_add(grad_a, ga[A[(j + 1) % 3]], G[1])
+            if b_moves != 0:
+                w = barycentric(P, TB[0], TB[1], TB[2])
+                for r in range(3):
+                    wp.atomic_sub(grad_b, gb[B[r]], (G[0] + G[1]) * w[r])
+        else:  # an edge of B through A
+            G = crossing_grad(u, TB[j], TB[(j + 1) % 3], TA[0], na)
+            if b_moves != 0:
+                wp.atomic_add(grad_b, gb[B[j]], G[0])
+                wp.atomic_add(grad_b, gb[B[(j + 1) % 3]], G[1])
+            w = barycentric(P, TA[0], TA[1], TA[2])
+            for r in range(3):
+                wp.atomic_sub(grad_a, ga[A[r]], (G[0] + G[1]) * w[r])
 
 
 @wp.kernel
 def icm_apply_kernel(
     x: wp.array(dtype=wp.vec3d), group: wp.array(dtype=int), move: wp.array(dtype=wp.vec3d),
-    count: wp.array(dtype=int), step: wp.float64, y: wp.array(dtype=wp.vec3d), moved: wp.array(dtype=int),
+    grad: wp.array(dtype=wp.vec3d), step: wp.float64, y: wp.array(dtype=wp.vec3d), moved: wp.array(dtype=int),
 ):
-    """Each vertex takes the sum of its seam group's moves, at most ``step`` long."""
+    """Each vertex takes its seam group's pocket move plus a step down the contour gradient
+    (``step`` × the gradient, its length capped at 1), at most ``step`` long in all."""
     i = wp.tid()
     g = group[i]
+    G = grad[g]
+    d = move[g] - G * (step / wp.max(wp.length(G), wp.float64(1.0)))
     y[i] = x[i]
     moved[i] = 0
-    if count[g] == 0:
-        return
-    d = move[g]
     length = wp.length(d)
+    if length == wp.float64(0.0):
+        return
     if length > step:
         d = d * (step / length)
     y[i] = x[i] + d

@@ -18,8 +18,8 @@ import scipy.sparse.linalg as spl
 
 from ..model import Garment
 from .field import CollisionField
-from .solver import ClothConfig, ClothSolver, SimulationResult
-from .untangle import UntangleConfig, untangle_and_settle
+from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
+from .untangle import UntangleConfig, untangle, untangle_and_settle
 
 
 @dataclass(frozen=True)
@@ -232,17 +232,27 @@ def sew(
     if gap >= config.gap_tolerance:
         notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
-    settling_solver = ClothSolver(sewn, collider, config.cloth, obstacles=obstacles, device=device)
-    settling = settling_solver.run()
+    settle_cfg = config.cloth
     rounds = []
+    if config.cloth.self_collision and config.untangle.rounds:
+        # what the closing phase passed through the cloth, before contact can hold it there
+        first = untangle(sewn, collider=collider, clearance=contact_clearance(sewn, config.cloth),
+                         config=config.untangle, device=device)
+        if first.pairs_before:
+            rounds.append({"sewn": True, **first.summary()})
+            sewn = sewn.with_vertices(first.positions)
+            settle_cfg = dataclasses.replace(settle_cfg, edge_contact=config.untangle.edge_contact)
+    settling = ClothSolver(sewn, collider, settle_cfg, obstacles=obstacles, device=device).run()
+    positions = settling.positions
     if config.cloth.self_collision:
-        settling, rounds = untangle_and_settle(sewn, settling, collider, config.cloth, config.untangle,
-                                               obstacles=obstacles, device=device)
-        if rounds and rounds[-1]["pairs_after_settling"]:
-            notes.append(f"{rounds[-1]['pairs_after_settling']} self-intersecting triangle pairs left after "
-                         f"{len(rounds)} untangling rounds")
+        settling, more, positions = untangle_and_settle(sewn, settling, collider, config.cloth, config.untangle,
+                                                        obstacles=obstacles, device=device)
+        rounds += more
+        if more and more[-1]["pairs_after"]:
+            notes.append(f"{more[-1]['pairs_after']} self-intersecting triangle pairs left after "
+                         f"{len(more)} untangling rounds")
     return SewResult(
-        garment=garment.with_vertices(settling.positions), closing=closing, settling=settling,
+        garment=garment.with_vertices(positions), closing=closing, settling=settling,
         gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes, untangling=rounds,
     )
 

@@ -2,13 +2,21 @@
 
 Penalty contact keeps apart cloth that is apart: it pushes each pair to the side it was found on.
 A fold that has already passed through the cloth (left by a phase run without cloth–cloth contact,
-or crossed by a step's edges between vertices) is held there by the same rule.  Intersection
-contour minimization (Volino & Magnenat-Thalmann 2006) undoes it without knowing which side is
-right: the intersecting triangle pairs are found exactly, and each pair's triangles are moved along
-each other's normals down the gradient of the length of their intersection segment, a little at a
-time, until no pair is left.  The intersection contour shrinks and vanishes.  The cloth then
-settles again with contact on every edge (``edge_contact="all"``), so that the small folds it
-resolved do not fold back through between vertices.
+or crossed by a step's edges between vertices) is held there by the same rule.  Two methods undo
+it without knowing beforehand which side is right, a small step at a time until no triangle pair
+intersects (pairs found by the exact predicates of :mod:`bolt.metrics`):
+
+- **Global intersection analysis** (Baraff, Witkin & Kass 2003): the edges that pierce a triangle
+  are cut from the mesh graph.  Where an intersection contour closes round part of the cloth, the
+  cut separates it, and the smaller part (the pocket that went through) moves as one towards the
+  side of the pierced triangles its cut edges lead to.
+- **Intersection contour minimization** (Volino & Magnenat-Thalmann 2006) for the rest (contours
+  that end in the cloth or at a seam, folds smaller than a triangle): every vertex moves down the
+  gradient of the total length of the intersection contour, which shrinks and vanishes.
+
+Seam groups move as one, so seams stay closed, and a moved vertex never goes closer to the body
+than its contact clearance.  The cloth then settles again with contact on every edge
+(``edge_contact="all"``), so that the folds it resolved do not fold back through between vertices.
 """
 
 from __future__ import annotations
@@ -38,12 +46,16 @@ class UntangleConfig:
         max_iterations: iterations per round before giving up on the pairs left [-].
         rounds: untangle–settle rounds while intersections remain after settling (0: off) [-].
         edge_contact: the solver's edge contact while settling after a round.
+        separation: once no pair is left, the last moves go on (while they make no new pair)
+            until the sheets they parted are this far apart [m], so that the settling starts
+            from a gap its contact sees.
     """
 
     step: float = 0.0005
     max_iterations: int = 200
     rounds: int = 3
     edge_contact: str = "all"
+    separation: float = 0.002
 
     def __post_init__(self) -> None:
         if not self.step > 0.0:
@@ -108,7 +120,7 @@ def untangle(
                 arr(np.zeros(len(v), np.int32), int), np.asarray(v, np.float64), np.asarray(f, np.int32))
                for v, f in fixed]
     move = wp.zeros(V, dtype=wp.vec3d, device=device)  # per seam group, indexed by its smallest vertex
-    count = wp.zeros(V, dtype=int, device=device)
+    grad = wp.zeros(V, dtype=wp.vec3d, device=device)
     w_clear = arr(np.broadcast_to(np.asarray(clearance, np.float32), (V,)).copy(), float)
     y = wp.zeros(V, dtype=wp.vec3d, device=device)
     moved = wp.zeros(V, dtype=int, device=device)
@@ -128,24 +140,38 @@ def untangle(
     while left and iterations < config.max_iterations:
         w_x = arr(x, wp.vec3d)
         found = [(own, w_x, w_tri, w_group, 1)] + [(p, fx, ft, fg, 0) for p, (fx, ft, fg, *_) in zip(others, w_fixed)]
-        region_move, region_count, fallback = graph.pocket_moves(x, found, config.step, device)
+        region_move, fallback = graph.pocket_moves(x, found, config.step, device)
         move.assign(region_move)
-        count.assign(region_count)
+        grad.zero_()
         for (pairs, bx, bt, bg, b_moves), active in zip(found, fallback):
             if len(pairs):
                 wp.launch(kernels.icm_kernel, dim=len(pairs), device=device,
                           inputs=[arr(pairs.astype(np.int32), wp.vec2i), w_x, w_tri, w_group, bx, bt, bg, b_moves,
-                                  step, arr(active.astype(np.int32), int)],
-                          outputs=[move, count, move, count])
-        wp.launch(kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, count, step],
+                                  arr(active.astype(np.int32), int)],
+                          outputs=[grad, grad])
+        wp.launch(kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, grad, step],
                   outputs=[y, moved])
         if collider is not None:
             collider.query_wp(arr(y.numpy().astype(np.float32), wp.vec3), distance, normal)
             wp.launch(kernels.push_out_kernel, dim=V, device=device, inputs=[y, moved, distance, normal, w_clear])
-        x = y.numpy()
+        last, x = y.numpy() - x, y.numpy()
         iterations += 1
         own, others = find(x)
         left = len(own) + sum(len(o) for o in others)
+    if before and not left:
+        # the last moves part the sheets only just: carry them on so that the cloth settles
+        # from a gap contact can see, as long as no new pair appears
+        for _ in range(int(np.ceil(config.separation / config.step))):
+            ahead = x + last
+            if len(self_intersections(ahead, tri, vertex_group=group, device=device)) or any(
+                    len(mesh_intersections(ahead, tri, v, f, device=device)) for *_, v, f in w_fixed):
+                break
+            if collider is not None:
+                going = np.linalg.norm(last, axis=1) > 0
+                d, _ = collider.query(ahead[going])
+                if (d < np.broadcast_to(clearance, (V,))[going]).any():
+                    break
+            x = ahead
     return UntangleResult(x, before, left, iterations, time.perf_counter() - t0)
 
 
@@ -191,10 +217,9 @@ class _Graph:
         cut = np.concatenate([r[:, :2] for r in cut_rows]) if cut_rows else np.zeros((0, 2), np.int64)
         cut = np.unique(np.sort(self.group[cut], axis=1), axis=0) if len(cut) else cut.reshape(0, 2)
         move = np.zeros((self.n, 3))
-        count = np.zeros(self.n, np.int32)
         fallback = [np.ones(len(p), bool) for p, *_ in found]
         if not len(cut):
-            return move, count, fallback
+            return move, fallback
         keys = self.edges[:, 0] * self.n + self.edges[:, 1]
         kept = self.edges[~np.isin(keys, cut[:, 0] * self.n + cut[:, 1])]
         graph = sp.coo_matrix((np.ones(len(kept)), (kept[:, 0], kept[:, 1])), shape=(self.n, self.n))
@@ -219,8 +244,7 @@ class _Graph:
         direction = np.where(pocket[:, None], votes / np.maximum(length, 1e-30)[:, None], 0.0)
         on = pocket[label[self.nodes]]
         move[self.nodes[on]] = step * direction[label[self.nodes[on]]]
-        count[self.nodes[on]] = 1
-        return move, count, fallback
+        return move, fallback
 
 
 def untangle_and_settle(garment: Garment, settled, collider: CollisionField, cloth, config: UntangleConfig, *,
@@ -229,7 +253,12 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
     :class:`~bolt.drape.solver.SimulationResult`) leaves the garment intersecting itself or one of
     the ``fixed`` meshes (vertices, faces: the layers under it).
 
-    Returns the last settling run and one summary per round (empty when nothing intersected)."""
+    When the last round's settling folds the cloth through again (a fold between near
+    neighbours, which contact leaves out), a last untangling without settling follows: its
+    moves are a few steps long.
+
+    Returns the last settling run, one summary per round (empty when nothing intersected) and the
+    final positions."""
     from .solver import ClothSolver, contact_clearance
 
     def pairs(x) -> int:
@@ -250,4 +279,10 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
         rounds.append({**result.summary(), "settling_steps": settled.steps, "pairs_after_settling": after})
         if after == 0:
             break
-    return settled, rounds
+    positions = settled.positions
+    if rounds and rounds[-1]["pairs_after_settling"]:
+        last = untangle(garment, positions, collider=collider, clearance=clearance, fixed=fixed, config=config,
+                        device=device)
+        rounds.append({"settled": False, **last.summary()})
+        positions = last.positions
+    return settled, rounds, positions

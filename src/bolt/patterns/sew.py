@@ -146,7 +146,9 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> Non
               "seconds": round(time.perf_counter() - t0, 3), **sewn.report}
     write_text_atomic(out.with_name("report.json"), json.dumps(report, indent=2))
     pen = report["penetration"]
+    rounds = report["sewing"]["untangling"]
+    untangled = f" (untangled from {rounds[0]['pairs_before']})" if rounds else ""
     click.echo(f"{g.name}: {g.vertex_count} vertices, inside body {pen['count']}, crossing the body "
-               f"{report['body_intersections']}, self-intersections {report['self_intersections']}, "
+               f"{report['body_intersections']}, self-intersections {report['self_intersections']}{untangled}, "
                f"seam gap {report['seam_gap_max_m'] * 1000:.2f} mm; "
                f"wrote {out}, {png.name}, report.json")
