@@ -78,10 +78,12 @@ def test_two_tubes_on_a_body_end_ordered(female_body):
         assert r["self_intersections"] == 0
         assert r["simulation"]["settled"]
     # every outer vertex ends outside the inner garment (the paper's vertex-against-field
-    # guarantee); triangle pairs can still cross where the inner's vertices poke between the
-    # outer's (edge-edge contact is not modelled): a few, at the outer's rim, are tolerated
+    # guarantee), and no triangle of one crosses the other: where the inner's vertices poked
+    # between the outer's, the untangling took the outer back out before it settled again (44
+    # pairs crossed before it, measured with DrapeConfig(untangle=UntangleConfig(rounds=0)))
     pairs = mesh_intersections(g_in.vertices, g_in.triangles, g_out.vertices, g_out.triangles)
-    assert len(np.unique(pairs[:, 1])) <= 0.03 * len(g_out.triangles), len(pairs)
+    assert len(pairs) == 0
+    assert result.report()["garments"][1]["lower_layer_intersections"] == {"inner": 0}
     inner_field = CollisionField([(g_in.vertices, g_in.triangles)], FieldConfig(eps_sdf=0.0))
     body_field = CollisionField([(female_body.vertices, female_body.faces)])
     from bolt.drape.field import outward_faces
