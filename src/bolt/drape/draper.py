@@ -73,6 +73,35 @@ class DrapeResult:
         }
 
 
+def _untangle_pieces(draped: Garment, collider, body_field, frozen, config: DrapeConfig, device):
+    """The restored decorative pieces (§6) untangled from their host, themselves and the layers
+    under it, by moving the pieces alone (they are not simulated, so there is no settling).
+
+    Where the proxy folded, the host's ridges poke through the pieces bound over them, and a
+    piece can end under its host.  The pieces sit on top of their host, so the host joins the
+    collider (signed by its winding number, like a lower layer): a piece vertex under it goes
+    back out first, and none is moved into it."""
+    deco = np.array([p.is_decorative for p in draped.panels])
+    if not deco.any() or deco.all():
+        return draped, None
+    pieces, index = draped.select_panels(deco)
+    host, _ = draped.select_panels(~deco)
+    faces = outward_faces(host.vertices, host.triangles, host.triangle_panel, body_field)
+    field = collider.union(CollisionField([(host.vertices, faces)], config.field, device=device))
+    clearance = contact_clearance(pieces, config.cloth)
+    distance, normal = field.query(pieces.vertices)
+    start = pieces.vertices + np.clip(clearance - distance, 0.0, None)[:, None] * normal
+    result = untangle(pieces, start, collider=field, clearance=clearance,
+                      fixed=[(host.vertices, host.triangles)] + [(f.vertices, f.triangles) for f in frozen],
+                      config=config.untangle, device=device)
+    if not result.pairs_before and np.array_equal(start, pieces.vertices):
+        return draped, None
+    x = draped.vertices.copy()
+    x[index] = result.positions
+    return draped.with_vertices(x), {"pieces": True, "pushed_out": int((distance < clearance).sum()),
+                                     **result.summary()}
+
+
 def layer_order(garments: list[Garment]) -> list[Garment]:
     """Garments sorted by layer number (stable: equal layers keep the given order)."""
     names = [g.name for g in garments]
@@ -135,13 +164,9 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
         t_restore = time.perf_counter()
         draped = g.with_vertices(positions if px is None else px.restore(positions))
         if px is not None and config.cloth.self_collision and config.untangle.rounds:
-            # the restored pieces (§6) can cross their host or a lower layer where the proxy
-            # folded; contour minimization alone (no settling: the pieces are not simulated)
-            fixed = untangle(draped, collider=collider, clearance=contact_clearance(draped, config.cloth),
-                             fixed=[(f.vertices, f.triangles) for f in frozen], config=config.untangle, device=device)
-            if fixed.pairs_before:
-                rounds.append({"restored": True, **fixed.summary()})
-                draped = draped.with_vertices(fixed.positions)
+            draped, summary = _untangle_pieces(draped, collider, body_field, frozen, config, device)
+            if summary is not None:
+                rounds.append(summary)
         t_restore = time.perf_counter() - t_restore
         report = garment_report(draped, body, frozen, device=device)
         report["simulation"] = sim.summary()

@@ -447,3 +447,23 @@ class Garment:
     def with_pattern(self, pattern: np.ndarray) -> "Garment":
         """The same garment with new 2D pattern coordinates (e.g. after refit)."""
         return dataclasses.replace(self, pattern=pattern)
+
+    def select_panels(self, keep: np.ndarray) -> tuple["Garment", np.ndarray]:
+        """The garment made of the panels where ``keep`` [panels] is true, with the seams that
+        join kept vertices only, and the indices of its vertices in this garment."""
+        keep = np.asarray(keep, dtype=bool)
+        keep_vertex = keep[self.vertex_panel]
+        kept = np.flatnonzero(keep_vertex)
+        new_index = np.full(self.vertex_count, -1, dtype=np.int64)
+        new_index[kept] = np.arange(len(kept))
+        keep_tri = keep[self.triangle_panel]
+        panel_index = np.full(len(self.panels), -1, dtype=np.int64)
+        panel_index[keep] = np.arange(int(keep.sum()))
+        seams = tuple(Seam(new_index[s.side_a], new_index[s.side_b], gathering=s.gathering, name=s.name)
+                      for s in self.seams if keep_vertex[s.side_a].all() and keep_vertex[s.side_b].all())
+        part = Garment(
+            name=self.name, vertices=self.vertices[kept], pattern=self.pattern[kept],
+            triangles=new_index[self.triangles[keep_tri]], triangle_panel=panel_index[self.triangle_panel[keep_tri]],
+            panels=tuple(p for p, k in zip(self.panels, keep) if k), seams=seams, layer=self.layer, file=self.file,
+        )
+        return part, kept

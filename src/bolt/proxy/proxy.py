@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from ..model import BoltInputError, Garment, Seam
+from ..model import BoltInputError, Garment
 
 #: Farthest a removed vertex may sit from the proxy surface [m]; farther breaks §6's assumption.
 MAX_BIND_DISTANCE = 0.05
@@ -113,24 +113,8 @@ def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE
         raise BoltInputError("every panel is decorative (pocket, strap, trim): the proxy would be empty",
                              file=garment.file, element=f"garment {garment.name!r}",
                              fix="label the garment's main pieces with a structural label (front, back, ...)")
-    keep_vertex = ~drop[garment.vertex_panel]
-    kept = np.flatnonzero(keep_vertex)
-    removed = np.flatnonzero(~keep_vertex)
-    new_index = np.full(garment.vertex_count, -1, dtype=np.int64)
-    new_index[kept] = np.arange(len(kept))
-    keep_tri = ~drop[garment.triangle_panel]
-    panel_index = np.full(len(garment.panels), -1, dtype=np.int64)
-    panel_index[~drop] = np.arange(int((~drop).sum()))
-    seams = []
-    for s in garment.seams:
-        if keep_vertex[s.side_a].all() and keep_vertex[s.side_b].all():
-            seams.append(Seam(new_index[s.side_a], new_index[s.side_b], gathering=s.gathering, name=s.name))
-    proxy_garment = Garment(
-        name=garment.name, vertices=garment.vertices[kept], pattern=garment.pattern[kept],
-        triangles=new_index[garment.triangles[keep_tri]], triangle_panel=panel_index[garment.triangle_panel[keep_tri]],
-        panels=tuple(p for p, d in zip(garment.panels, drop) if not d), seams=tuple(seams), layer=garment.layer,
-        file=garment.file,
-    )
+    proxy_garment, kept = garment.select_panels(~drop)
+    removed = np.flatnonzero(drop[garment.vertex_panel])
     face, bary, offset = _bind(proxy_garment.vertices, proxy_garment.triangles, garment.vertices[removed],
                                max_bind_distance, frame == "local", device)
     unbound = face < 0
@@ -142,8 +126,9 @@ def make_proxy(garment: Garment, *, max_bind_distance: float = MAX_BIND_DISTANCE
             fix="sew decorative pieces (pockets, straps, trims) onto a structural panel, or label the piece "
             "with a structural label so that it is simulated",
         )
-    return Proxy(garment, proxy_garment, kept, removed, face, bary, offset,
-                 tuple(p.name for p, d in zip(garment.panels, drop) if d), len(garment.seams) - len(seams), frame)
+    removed_panels = tuple(p.name for p, d in zip(garment.panels, drop) if d)
+    return Proxy(garment, proxy_garment, kept, removed, face, bary, offset, removed_panels,
+                 len(garment.seams) - len(proxy_garment.seams), frame)
 
 
 def identity_proxy(garment: Garment) -> Proxy:
