@@ -10,7 +10,7 @@ import scipy.linalg
 from tests.conftest import box_corner_garment, grid_panel, tube_garment
 from tests.refit.refit_garments import arched_tube_garment, bulge, pocket_garment
 
-from bolt.model import FABRICS, Garment, Panel
+from bolt.model import FABRICS, BoltInputError, Garment, Panel
 from bolt.transfer import RefitConfig, refit_pattern
 from bolt.transfer.refit import PatternRefitter, cotan_laplacian, signed_areas
 
@@ -173,9 +173,30 @@ def test_refit_grows_the_pattern_where_the_3d_garment_grew(name):
 def test_tying_scales_across_seams_equalizes_seam_lengths():
     g = arched_tube_garment()
     target = bulge(g.vertices)
-    tied = refit_pattern(g, target)
-    untied = refit_pattern(g, target, dataclasses.replace(RefitConfig(), tie_seam_scales=False))
+    soft = RefitConfig(seam_tolerance=0.0)  # the tie alone, without the evening after it
+    tied = refit_pattern(g, target, soft)
+    untied = refit_pattern(g, target, dataclasses.replace(soft, tie_seam_scales=False))
     assert tied.quality["seam_mismatch_max"] < untied.quality["seam_mismatch_max"]
+
+
+def test_seams_the_soft_tie_leaves_apart_are_evened_and_edges_stay_straight():
+    """Without the tie the refit leaves the tube's side seams 2 % apart (the garment validator
+    allows 1 %); evening scales both sides to their mean length and blends the outline edges
+    that meet them, so that straight edges stay straight and the strain does not change."""
+    g = arched_tube_garment()
+    target = bulge(g.vertices)
+    untied = dataclasses.replace(RefitConfig(), tie_seam_scales=False, seam_tolerance=0.0)
+    apart = refit_pattern(g, target, untied)
+    assert apart.quality["seam_mismatch_max"] > 0.01
+    r = refit_pattern(g, target, dataclasses.replace(untied, seam_tolerance=0.005))
+    assert r.quality["seams_evened"] >= 1
+    assert r.quality["seam_mismatch_max"] <= 0.005
+    assert r.quality["straight_deviation_max"] <= max(1.2 * apart.quality["straight_deviation_max"], 2e-4)
+    assert r.quality["strain_error_max"] == pytest.approx(apart.quality["strain_error_max"], rel=0.02)
+    assert r.quality["inverted_triangles"] == 0
+    assert r.garment.seams  # building it validates every seam against the 1 % tolerance
+    with pytest.raises(BoltInputError, match="seam_tolerance"):
+        RefitConfig(seam_tolerance=-0.1)
 
 
 def test_refitter_reuses_its_precomputation_for_several_targets():
@@ -223,8 +244,8 @@ def test_gathered_seam_keeps_its_gathering_ratio():
     x = g.vertices
     target = np.column_stack([x[:, 0] + 0.4 * x[:, 0] ** 2, 1.0 + (x[:, 1] - 1.0) * (1 + 0.5 * x[:, 0]),
                               0.05 * np.sin(6 * x[:, 0])])
-    r = refit_pattern(g, target)
-    quad = refit_pattern(g, target, QUADRATIC_ONLY)
+    r = refit_pattern(g, target, RefitConfig(seam_tolerance=0.0))  # the tie alone, not evened after
+    quad = refit_pattern(g, target, dataclasses.replace(QUADRATIC_ONLY, seam_tolerance=0.0))
     assert r.quality["seam_mismatch_max"] < 0.01
     assert r.quality["seam_mismatch_max"] < quad.quality["seam_mismatch_max"]
     assert r.garment.seams[0].gathering == 1.2  # the refit garment validates with its gathering

@@ -50,6 +50,7 @@ from ..model import (
     NonFiniteError,
     TopologyMismatchError,
 )
+from ..model.garment import polyline_length
 from ..model.mesh import connected_groups, triangle_areas
 from ..model.tol import tol
 
@@ -79,6 +80,10 @@ class RefitConfig:
             measurement: 4 left the demo t-shirt's over-arm seam 1.7 % apart on the child (the
             garment validator allows 1 %); 16 leaves 0.8 % there and 0.009 % on the refit
             benchmark's obese-2 torso (4: 0.037 %), at equal strain error and 2.4× the ADMM time.
+        seam_tolerance: a seam whose sides still differ by more than this relative amount after
+            the ADMM is evened: each side is scaled about its centroid to their mean length
+            (not in the paper; the soft tie above makes no promise, the garment validator allows
+            1 %) [-]; 0 turns it off.  The tidy-up then follows with the interior.
         tidy_up: run the Dirichlet tidy-up of interior vertices (§4.2.5).
         device: Warp device of the kernels; None = ``wp.get_device()``.
     """
@@ -90,6 +95,7 @@ class RefitConfig:
     admm_tolerance: float = 1e-6
     tie_seam_scales: bool = True
     seam_weight: float = 16.0
+    seam_tolerance: float = 0.005
     tidy_up: bool = True
     device: str | None = None
 
@@ -100,6 +106,7 @@ class RefitConfig:
             "admm_rho": self.admm_rho > 0,
             "admm_tolerance": self.admm_tolerance >= 0,
             "seam_weight": self.seam_weight > 0,
+            "seam_tolerance": 0 <= self.seam_tolerance < 0.5,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -435,6 +442,44 @@ class PatternRefitter:
     def segments(self) -> list[tuple[np.ndarray, bool]]:
         return outline_segments(self.source.pattern, self.source.boundary_loops, _seam_ends(self.source))
 
+    def _even_seams(self, x: np.ndarray, passes: int = 8) -> tuple[np.ndarray, int]:
+        """Scale both sides of every seam still more than ``seam_tolerance`` apart about their
+        centroids to their mean length (the gathering ratio kept).  The outline segments whose
+        ends that moves follow by a linear blend along their arc length, so that a straight
+        edge stays straight.  A corner shared by two seams moves with each, so this repeats
+        until none is over (at most ``passes`` times).  Returns the pattern and how many seams
+        were evened."""
+        tol_rel = self.config.seam_tolerance
+        seams = self.source.seams
+        if tol_rel <= 0 or not seams:
+            return x, 0
+        x = x.copy()
+        evened = set()
+        for _ in range(passes):
+            before = x.copy()
+            for k, seam in enumerate(seams):
+                la = polyline_length(x, seam.side_a)
+                lb = seam.gathering * polyline_length(x, seam.side_b)
+                if abs(la - lb) <= tol_rel * max(la, lb):
+                    continue
+                evened.add(k)
+                mean = 0.5 * (la + lb)
+                for side, length in ((seam.side_a, la), (seam.side_b, lb)):
+                    centre = x[side].mean(axis=0)
+                    x[side] = centre + (x[side] - centre) * (mean / length)
+            moved = (x != before).any(axis=1)
+            if not moved.any():
+                break
+            for chain, _straight in self.segments:
+                inner = chain[1:-1]
+                if not len(inner) or moved[inner].any() or not (moved[chain[0]] or moved[chain[-1]]):
+                    continue
+                arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(before[chain], axis=0), axis=1))])
+                t = (arc / max(arc[-1], 1e-30))[1:-1, None]
+                x[inner] = before[inner] + (1.0 - t) * (x[chain[0]] - before[chain[0]]) + t * (
+                    x[chain[-1]] - before[chain[-1]])
+        return x, len(evened)
+
     @cached_property
     def _tidy(self):
         """(free vertices, pinned vertices, L_fp, factorization of L_ff) of §4.2.5."""
@@ -538,6 +583,10 @@ class PatternRefitter:
         timings["admm"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
+        x, evened = self._even_seams(x)
+        timings["even_seams"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
         if cfg.tidy_up:
             free, fixed, l_fp, lu = self._tidy
             if len(free):
@@ -547,6 +596,7 @@ class PatternRefitter:
 
         t0 = time.perf_counter()
         quality = pattern_quality(g, target, x, self.segments)
+        quality["seams_evened"] = evened
         timings["quality"] = time.perf_counter() - t0
         x.setflags(write=False)
         timings["total"] = time.perf_counter() - t_start
