@@ -75,6 +75,7 @@ def test_two_tubes_on_a_body_end_ordered(female_body):
     g_in, g_out = result.garments
     for r in result.report()["garments"]:
         assert r["penetration"]["count"] == 0, r
+        assert r["body_intersections"] == 0  # the body's vertices and edges are obstacles too
         assert r["self_intersections"] == 0
         assert r["simulation"]["settled"]
     # every outer vertex ends outside the inner garment (the paper's vertex-against-field
@@ -91,3 +92,42 @@ def test_two_tubes_on_a_body_end_ordered(female_body):
     faces = outward_faces(g_in.vertices, g_in.triangles, g_in.triangle_panel, body_field)
     inner_field = CollisionField([(g_in.vertices, faces)], FieldConfig(eps_sdf=0.0))
     assert inner_field.query(g_out.vertices)[0].min() > 0.0
+
+
+def test_restored_pieces_cut_by_their_host_go_back_on_top_of_it():
+    """A pocket restored half under its host (a tube around a cylinder body): the pieces' pass
+    moves the pocket alone, out of the host's field and on until nothing crosses; the host stays
+    put."""
+    from tests.conftest import grid_panel
+
+    from bolt.drape.draper import _untangle_pieces
+    from bolt.model import FABRICS, Garment, Panel
+
+    tube = tube_garment(radius=0.15, height=0.4, nu=25, nv=17)
+    uv, tris, _ = grid_panel(0.08, 0.08, 6, 6)
+    theta = np.pi / 2 + (uv[:, 0] - 0.04) / 0.15
+    y = 1.06 + uv[:, 1]
+    radius = np.where(y < 1.1, 0.145, 0.156)  # the lower half inside the tube
+    pocket = np.stack([radius * np.cos(theta), y, radius * np.sin(theta)], axis=1)
+    n = tube.vertex_count
+    garment = Garment(
+        name="tube-with-pocket", vertices=np.concatenate([tube.vertices, pocket]),
+        pattern=np.concatenate([tube.pattern, uv + [1.0, 0.0]]), triangles=np.concatenate([tube.triangles, tris + n]),
+        triangle_panel=np.concatenate([tube.triangle_panel, np.full(len(tris), 2)]),
+        panels=tube.panels + (Panel("pocket", "pocket", FABRICS["polyester"]),), seams=tube.seams,
+    )
+    host_tris = garment.triangles[garment.triangle_panel < 2]
+    pocket_tris = garment.triangles[garment.triangle_panel == 2]
+    before = mesh_intersections(garment.vertices, pocket_tris, garment.vertices, host_tris)
+    assert len(before) > 5
+    body = trimesh.creation.cylinder(radius=0.08, height=0.6)
+    body.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (1, 0, 0)))
+    body.apply_translation((0, 1.1, 0))
+    field = CollisionField([(body.vertices, body.faces)])
+    out, summary = _untangle_pieces(garment, field, field, [], DrapeConfig(), None)
+    x = out.vertices
+    assert summary["pieces"] and summary["pushed_out"] >= 6 and summary["pairs_after"] == 0
+    assert len(mesh_intersections(x, pocket_tris, x, host_tris)) == 0
+    np.testing.assert_array_equal(x[:n], garment.vertices[:n])  # the host does not move
+    # every pocket vertex ends outside the host's cylinder (r = 0.15), on top of it
+    assert (np.linalg.norm(x[n:, [0, 2]], axis=1) > 0.15).all()

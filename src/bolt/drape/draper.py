@@ -16,7 +16,7 @@ import numpy as np
 
 from ..metrics import garment_report
 from ..model import Body, BoltInputError, Garment
-from ..model.mesh import vertex_normals
+from ..model.mesh import edge_topology, vertex_normals
 from .field import CollisionField, FieldConfig, outward_faces
 from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
 from .untangle import UntangleConfig, untangle, untangle_and_settle
@@ -27,18 +27,21 @@ class DrapeConfig:
     """Progressive-drape settings: the cloth solver's and the collision field's.
 
     Attributes:
-        body_obstacles: also keep the body's vertices off the cloth's faces (the field keeps the
-            cloth's vertices out of the body; on coarse cloth a convex body part can still poke
-            between them).  Off by default: it slows the solver's convergence markedly (steps
-            rejected by the line search), and at 1.5 cm edges the gap is below the collision
-            offset.  The lower layers' vertices are always obstacles of the upper layers.
+        body_obstacles: also keep the body's vertices and edges off the cloth's faces (the field
+            keeps the cloth's vertices out of the body; a convex body part can still poke between
+            them).  On by default, by measurement on the demo (cloth triangles crossed by body
+            triangles, trousers / t-shirt, off → on): obese-1 107 / 541 → 12 / 18, elderly
+            0 / 80 → 0 / 0, female-slim 8 / 59 → 0 / 0, drape time 21.3 / 16.7 / 25.4 s →
+            19.4 / 20.2 / 11.3 s.  (Anny bodies cross themselves at 660–720 triangle pairs, in
+            the armpits and the groin: cloth there can be cut by two body sheets at once.)  The
+            lower layers' vertices are always obstacles of the upper layers.
         untangle: what settles a layer again when, draped, it intersects itself or a lower layer
             (:func:`bolt.drape.untangle.untangle_and_settle`; ``rounds=0`` turns it off).
     """
 
     cloth: ClothConfig = ClothConfig()
     field: FieldConfig = FieldConfig()
-    body_obstacles: bool = False
+    body_obstacles: bool = True
     untangle: UntangleConfig = UntangleConfig()
 
 
@@ -143,6 +146,7 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
     frozen: list[Garment] = []
     frozen_normals: list[np.ndarray] = []
     body_normals = vertex_normals(body.vertices, body.faces)
+    body_edges = edge_topology(np.asarray(body.faces))[0] if config.body_obstacles else None
     for i, g in enumerate(order):
         px = proxy_of[g.name]
         simulated = g if px is None else px.proxy_of(g)
@@ -154,6 +158,8 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
         if first or frozen:
             obstacles = (np.concatenate(first + [f.vertices for f in frozen]),
                          np.concatenate(first_n + frozen_normals))
+            if config.body_obstacles:  # the body's edges too (its vertices come first)
+                obstacles += (body_edges,)
         sim = ClothSolver(simulated, collider, config.cloth, obstacles=obstacles, device=device).run()
         rounds, positions = [], sim.positions
         if config.cloth.self_collision:

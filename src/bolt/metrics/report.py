@@ -22,14 +22,18 @@ def skin_weight_report(joints: np.ndarray, weights: np.ndarray, joint_count: int
 
 
 def garment_report(garment: Garment, body: Body | None = None, lower: list[Garment] = (), *, device=None) -> dict:
-    """Penetration into ``body``, self- and lower-layer intersections, seams and strain."""
+    """Penetration into ``body``, cloth triangles crossed by the body's (``body_intersections``:
+    a body ridge between cloth vertices), self- and lower-layer intersections, seams and strain."""
     out: dict = {"vertices": garment.vertex_count, "triangles": len(garment.triangles)}
     if body is not None:
         out["penetration"] = body_penetration(body.vertices, body.faces, garment.vertices, device=device).summary()
+        out["body_intersections"] = int(len(mesh_intersections(garment.vertices, garment.triangles, body.vertices,
+                                                               body.faces, device=device)))
     out["self_intersections"] = int(len(self_intersections(garment.vertices, garment.triangles,
                                                            vertex_group=garment.seam_group_of, device=device)))
     out["lower_layer_intersections"] = {
-        g.name: int(len(mesh_intersections(garment.vertices, garment.triangles, g.vertices, g.triangles, device=device)))
+        g.name: int(len(mesh_intersections(garment.vertices, garment.triangles, g.vertices, g.triangles,
+                                           device=device)))
         for g in lower
     }
     gaps = seam_gaps(garment)

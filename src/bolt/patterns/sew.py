@@ -62,7 +62,7 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     The report's ``body_intersections`` counts those crossings."""
     from ..drape import CollisionField
     from ..drape.sewing import SewConfig, sew
-    from ..metrics import garment_report, mesh_intersections
+    from ..metrics import garment_report
     from ..model.mesh import vertex_normals
     from .meshing import mesh_pattern
 
@@ -75,8 +75,6 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
         obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
     result = sew(placed, field, config or SewConfig(), obstacles=obstacles, device=device)
     report = garment_report(result.garment, body, device=device)
-    report["body_intersections"] = int(len(mesh_intersections(result.garment.vertices, result.garment.triangles,
-                                                              body.vertices, body.faces, device=device)))
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
     return SewnGarment(result.garment, report)
