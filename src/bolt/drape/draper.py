@@ -35,8 +35,10 @@ class DrapeConfig:
             19.4 / 20.2 / 11.3 s.  (Anny bodies cross themselves at 660–720 triangle pairs, in
             the armpits and the groin: cloth there can be cut by two body sheets at once.)  The
             lower layers' vertices are always obstacles of the upper layers.
-        untangle: what settles a layer again when, draped, it intersects itself or a lower layer
-            (:func:`bolt.drape.untangle.untangle_and_settle`; ``rounds=0`` turns it off).
+        untangle: what settles a layer again when, draped, it intersects itself, a lower layer or
+            (with ``body_obstacles``) the body (:func:`bolt.drape.untangle.untangle_and_settle`;
+            ``rounds=0`` turns it off).  On the demo's child the t-shirt otherwise kept 8 cloth
+            triangles crossed by the body and 1 vertex inside it.
     """
 
     cloth: ClothConfig = ClothConfig()
@@ -163,10 +165,11 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
         sim = ClothSolver(simulated, collider, config.cloth, obstacles=obstacles, device=device).run()
         rounds, positions = [], sim.positions
         if config.cloth.self_collision:
+            # crossed by the body (where its vertices and edges are obstacles) or by a lower layer
+            under = [(body.vertices, body.faces)] if config.body_obstacles else []
+            under += [(f.vertices, f.triangles) for f in frozen]
             sim, rounds, positions = untangle_and_settle(simulated, sim, collider, config.cloth, config.untangle,
-                                                         obstacles=obstacles,
-                                                         fixed=[(f.vertices, f.triangles) for f in frozen],
-                                                         device=device)
+                                                         obstacles=obstacles, fixed=under, device=device)
         t_restore = time.perf_counter()
         draped = g.with_vertices(positions if px is None else px.restore(positions))
         if px is not None and config.cloth.self_collision and config.untangle.rounds:
