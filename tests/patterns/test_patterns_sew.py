@@ -42,6 +42,7 @@ def test_library_garment_sews_onto_the_average_bodies(name, body_name, request):
     assert rep["body_intersections"] == len(mesh_intersections(g.vertices, g.triangles, body.vertices, body.faces))
     assert rep["body_intersections"] == 0
     assert rep["seam_gap_max_m"] <= 1e-3
+    assert rep["sewing"]["gap_before_snap_m"] <= 1e-3  # closed by the simulation, not by the snap
     assert rep["sewing"]["settling"]["settled"]
     assert rep["self_intersections"] == 0
 
