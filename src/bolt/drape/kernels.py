@@ -1057,11 +1057,11 @@ def edge_crossing(p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3
 def crossings_kernel(
     pairs: wp.array(dtype=wp.vec2i), xa: wp.array(dtype=wp.vec3d), ta: wp.array(dtype=wp.vec3i),
     xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i),
-    edge: wp.array(dtype=wp.vec3i), normal: wp.array(dtype=wp.vec3d),
+    edge: wp.array(dtype=wp.vec3i), normal: wp.array(dtype=wp.vec3d), point: wp.array(dtype=wp.vec3d),
 ):
     """The edges of an intersecting pair's triangles that pierce the other triangle: six slots per
-    pair, ``edge`` = (first vertex, second vertex, 0 for an edge of A / 1 of B / −1 none) and the
-    pierced triangle's unit normal."""
+    pair (A's edges, then B's), ``edge`` = (first vertex, second vertex, 0 for an edge of A / 1 of
+    B / −1 none), the pierced triangle's unit normal and where the edge pierces it."""
     i = wp.tid()
     A = ta[pairs[i][0]]
     B = tb[pairs[i][1]]
@@ -1073,9 +1073,11 @@ def crossings_kernel(
         hit = edge_crossing(TA[k], TA[(k + 1) % 3], TB[0], TB[1], TB[2], nb)
         edge[6 * i + k] = wp.vec3i(A[k], A[(k + 1) % 3], wp.where(hit[3] > wp.float64(0.0), 0, -1))
         normal[6 * i + k] = nb
+        point[6 * i + k] = wp.vec3d(hit[0], hit[1], hit[2])
         hit = edge_crossing(TB[k], TB[(k + 1) % 3], TA[0], TA[1], TA[2], na)
         edge[6 * i + 3 + k] = wp.vec3i(B[k], B[(k + 1) % 3], wp.where(hit[3] > wp.float64(0.0), 1, -1))
         normal[6 * i + 3 + k] = na
+        point[6 * i + 3 + k] = wp.vec3d(hit[0], hit[1], hit[2])
 
 
 @wp.func
@@ -1111,7 +1113,7 @@ def barycentric(x: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3d):
 def icm_kernel(
     pairs: wp.array(dtype=wp.vec2i), xa: wp.array(dtype=wp.vec3d), ta: wp.array(dtype=wp.vec3i),
     ga: wp.array(dtype=int), xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i), gb: wp.array(dtype=int),
-    b_moves: int, active: wp.array(dtype=int),
+    b_moves: int, active: wp.array(dtype=int), edge: wp.array(dtype=wp.vec3i), point: wp.array(dtype=wp.vec3d),
     grad_a: wp.array(dtype=wp.vec3d), grad_b: wp.array(dtype=wp.vec3d),
 ):
     """Intersection contour minimization (Volino & Magnenat-Thalmann 2006): one intersecting pair
@@ -1125,7 +1127,8 @@ def icm_kernel(
     moving the edge the other way).  Summed over all pairs, the contributions of a contour point
     shared by two segments cancel where the contour runs straight: what is left shrinks it from
     its ends and its bends.  Pairs that only touch (a vertex on the other's plane) push each
-    triangle on to the side it is on.  Pairs with ``active`` = 0 are left out."""
+    triangle on to the side it is on.  Pairs with ``active`` = 0 are left out.  ``edge`` and
+    ``point`` are :func:`crossings_kernel`'s for the same pairs and positions."""
     i = wp.tid()
     if active[i] == 0:
         return
@@ -1140,19 +1143,15 @@ def icm_kernel(
     p1 = wp.vec3d()
     k0 = int(0)
     k1 = int(0)
-    for side in range(2):
-        for k in range(3):
-            hit = edge_crossing(TA[k], TA[(k + 1) % 3], TB[0], TB[1], TB[2], nb)
-            if side == 1:
-                hit = edge_crossing(TB[k], TB[(k + 1) % 3], TA[0], TA[1], TA[2], na)
-            if hit[3] > wp.float64(0.0):
-                if found == 0:
-                    p0 = wp.vec3d(hit[0], hit[1], hit[2])
-                    k0 = 3 * side + k
-                elif found == 1:
-                    p1 = wp.vec3d(hit[0], hit[1], hit[2])
-                    k1 = 3 * side + k
-                found += 1
+    for k in range(6):
+        if edge[6 * i + k][2] >= 0:
+            if found == 0:
+                p0 = point[6 * i + k]
+                k0 = k
+            elif found == 1:
+                p1 = point[6 * i + k]
+                k1 = k
+            found += 1
     span = wp.length(p1 - p0)
     if found != 2 or span < wp.float64(1.0e-12):
         # touching: each goes on to the side it is on (a unit gradient against that side)

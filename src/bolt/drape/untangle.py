@@ -34,6 +34,7 @@ from ..metrics import mesh_intersections, self_intersections
 from ..model import BoltInputError, Garment
 from . import kernels
 from .field import CollisionField
+from .solver import ClothSolver, contact_clearance
 
 
 @dataclass(frozen=True)
@@ -117,8 +118,7 @@ def untangle(
     arr = lambda a, dtype: wp.array(a, dtype=dtype, device=device)
     w_tri, w_group = arr(tri, wp.vec3i), arr(group, int)
     w_fixed = [(arr(np.asarray(v, np.float64), wp.vec3d), arr(np.asarray(f, np.int32), wp.vec3i),
-                arr(np.zeros(len(v), np.int32), int), np.asarray(v, np.float64), np.asarray(f, np.int32))
-               for v, f in fixed]
+                arr(np.zeros(len(v), np.int32), int)) for v, f in fixed]
     move = wp.zeros(V, dtype=wp.vec3d, device=device)  # per seam group, indexed by its smallest vertex
     grad = wp.zeros(V, dtype=wp.vec3d, device=device)
     w_clear = arr(np.broadcast_to(np.asarray(clearance, np.float32), (V,)).copy(), float)
@@ -128,43 +128,51 @@ def untangle(
     normal = wp.zeros(V, dtype=wp.vec3, device=device)
     step = wp.float64(config.step)
 
-    def find(x):
-        own = self_intersections(x, tri, vertex_group=group, device=device)
-        others = [mesh_intersections(x, tri, v, f, device=device) for *_, v, f in w_fixed]
-        return own, others
-
-    own, others = find(x)
+    own, others = _intersections(x, tri, group, fixed, device)
     before = len(own) + sum(len(o) for o in others)
     left, iterations = before, 0
     graph = _Graph(garment)
     while left and iterations < config.max_iterations:
         w_x = arr(x, wp.vec3d)
-        found = [(own, w_x, w_tri, w_group, 1)] + [(p, fx, ft, fg, 0) for p, (fx, ft, fg, *_) in zip(others, w_fixed)]
-        region_move, fallback = graph.pocket_moves(x, found, config.step, device)
+        found = []  # per set of pairs: (pairs, mesh b's arrays, whether b moves, its crossings)
+        for pairs, (bx, bt, bg), b_moves in [(own, (w_x, w_tri, w_group), 1)] + [
+                (p, f, 0) for p, f in zip(others, w_fixed)]:
+            if not len(pairs):
+                continue
+            w_pairs = arr(pairs.astype(np.int32), wp.vec2i)
+            edge = wp.zeros(6 * len(pairs), dtype=wp.vec3i, device=device)
+            edge_normal = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
+            point = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
+            wp.launch(kernels.crossings_kernel, dim=len(pairs), device=device,
+                      inputs=[w_pairs, w_x, w_tri, bx, bt], outputs=[edge, edge_normal, point])
+            found.append((w_pairs, bx, bt, bg, b_moves, edge, edge_normal, point))
+        region_move, fallback = graph.pocket_moves(
+            x, [(edge.numpy(), edge_normal.numpy(), b_moves) for *_, b_moves, edge, edge_normal, _ in found],
+            config.step)
         move.assign(region_move)
         grad.zero_()
-        for (pairs, bx, bt, bg, b_moves), active in zip(found, fallback):
-            if len(pairs):
-                wp.launch(kernels.icm_kernel, dim=len(pairs), device=device,
-                          inputs=[arr(pairs.astype(np.int32), wp.vec2i), w_x, w_tri, w_group, bx, bt, bg, b_moves,
-                                  arr(active.astype(np.int32), int)],
-                          outputs=[grad, grad])
+        for (w_pairs, bx, bt, bg, b_moves, edge, _, point), active in zip(found, fallback):
+            wp.launch(kernels.icm_kernel, dim=w_pairs.shape[0], device=device,
+                      inputs=[w_pairs, w_x, w_tri, w_group, bx, bt, bg, b_moves, arr(active.astype(np.int32), int),
+                              edge, point],
+                      outputs=[grad, grad])
         wp.launch(kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, grad, step],
                   outputs=[y, moved])
         if collider is not None:
             collider.query_wp(arr(y.numpy().astype(np.float32), wp.vec3), distance, normal)
             wp.launch(kernels.push_out_kernel, dim=V, device=device, inputs=[y, moved, distance, normal, w_clear])
-        last, x = y.numpy() - x, y.numpy()
+        new = y.numpy()
+        last, x = new - x, new
         iterations += 1
-        own, others = find(x)
+        own, others = _intersections(x, tri, group, fixed, device)
         left = len(own) + sum(len(o) for o in others)
     if before and not left:
         # the last moves part the sheets only just: carry them on so that the cloth settles
         # from a gap contact can see, as long as no new pair appears
         for _ in range(int(np.ceil(config.separation / config.step))):
             ahead = x + last
-            if len(self_intersections(ahead, tri, vertex_group=group, device=device)) or any(
-                    len(mesh_intersections(ahead, tri, v, f, device=device)) for *_, v, f in w_fixed):
+            own, others = _intersections(ahead, tri, group, fixed, device)
+            if len(own) or any(len(o) for o in others):
                 break
             if collider is not None:
                 going = np.linalg.norm(last, axis=1) > 0
@@ -173,6 +181,13 @@ def untangle(
                     break
             x = ahead
     return UntangleResult(x, before, left, iterations, time.perf_counter() - t0)
+
+
+def _intersections(x, tri, group, fixed, device):
+    """Intersecting triangle pairs of the garment (x, tri; seam ``group`` per vertex) with itself,
+    and with each of the ``fixed`` meshes (vertices, faces)."""
+    own = self_intersections(x, tri, vertex_group=group, device=device)
+    return own, [mesh_intersections(x, tri, v, f, device=device) for v, f in fixed]
 
 
 class _Graph:
@@ -186,10 +201,11 @@ class _Graph:
         self.edges = np.unique(np.sort(edges, axis=1), axis=0)
         self.nodes = np.unique(self.group)
         self.n = len(self.group)
-        self._tri = np.asarray(garment.triangles, dtype=np.int32)
 
-    def pocket_moves(self, x, found, step: float, device):
-        """Moves of the pockets, and per pair list whether contour minimization must handle it.
+    def pocket_moves(self, x, crossings, step: float):
+        """Moves of the pockets, and per set of pairs whether contour minimization must handle
+        each pair.  ``crossings``: per set of pairs, :func:`bolt.drape.kernels.crossings_kernel`'s
+        edge records [6n, 3] and normals [6n, 3], and whether mesh b is the garment itself.
 
         Each crossing edge of the garment (an edge through a triangle of an intersecting pair) is
         cut from the graph.  Where a cut edge's ends fall in different components, the contour
@@ -197,27 +213,16 @@ class _Graph:
         the far side of the triangles its cut edges pierce.  Pairs with no such edge (a contour
         that ends in the cloth, or a fold smaller than a triangle) are left to contour
         minimization (:func:`bolt.drape.kernels.icm_kernel`)."""
-        records = []  # per found set: (edge records [6n, 3], normals [6n, 3])
-        for pairs, bx, bt, _, b_moves in found:
-            if not len(pairs):
-                records.append((np.zeros((0, 3), np.int64), np.zeros((0, 3))))
-                continue
-            w_pairs = wp.array(pairs.astype(np.int32), dtype=wp.vec2i, device=device)
-            edge = wp.zeros(6 * len(pairs), dtype=wp.vec3i, device=device)
-            normal = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
-            wp.launch(kernels.crossings_kernel, dim=len(pairs), device=device,
-                      inputs=[w_pairs, wp.array(x, dtype=wp.vec3d, device=device),
-                              wp.array(self._tri, dtype=wp.vec3i, device=device), bx, bt],
-                      outputs=[edge, normal])
-            e = edge.numpy().astype(np.int64)
-            # the edges of the garment: both sides within one garment, side A against a fixed mesh
-            keep = (e[:, 2] == 0) | ((e[:, 2] == 1) & bool(b_moves))
-            records.append((np.where(keep[:, None], e, -1), normal.numpy()))
+        records = []  # per set: the garment's crossing edges (others -1), normals
+        for e, n, b_is_garment in crossings:
+            e = e.astype(np.int64)
+            keep = (e[:, 2] == 0) | ((e[:, 2] == 1) & bool(b_is_garment))
+            records.append((np.where(keep[:, None], e, -1), n))
         cut_rows = [e[e[:, 2] >= 0] for e, _ in records]
         cut = np.concatenate([r[:, :2] for r in cut_rows]) if cut_rows else np.zeros((0, 2), np.int64)
         cut = np.unique(np.sort(self.group[cut], axis=1), axis=0) if len(cut) else cut.reshape(0, 2)
         move = np.zeros((self.n, 3))
-        fallback = [np.ones(len(p), bool) for p, *_ in found]
+        fallback = [np.ones(len(e) // 6, bool) for e, _ in records]
         if not len(cut):
             return move, fallback
         keys = self.edges[:, 0] * self.n + self.edges[:, 1]
@@ -259,11 +264,9 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
 
     Returns the last settling run, one summary per round (empty when nothing intersected) and the
     final positions."""
-    from .solver import ClothSolver, contact_clearance
-
     def pairs(x) -> int:
-        own = len(self_intersections(x, garment.triangles, vertex_group=garment.seam_group_of, device=device))
-        return own + sum(len(mesh_intersections(x, garment.triangles, v, f, device=device)) for v, f in fixed)
+        own, others = _intersections(x, garment.triangles, garment.seam_group_of, fixed, device)
+        return len(own) + sum(len(o) for o in others)
 
     rounds = []
     settle_cfg = dataclasses.replace(cloth, edge_contact=config.edge_contact)
