@@ -1,5 +1,6 @@
 """GarmentCode import: both published samples convert (cm → m, curvature, stitches), are placed
-clear of an Anny body and sew onto it cleanly; malformed files are rejected with the file named."""
+clear of an Anny body and sew onto it cleanly; malformed files are rejected with a typed error
+naming the file, the panel, edge or stitch, and the fix."""
 
 from __future__ import annotations
 
@@ -10,8 +11,9 @@ import numpy as np
 import pytest
 
 from bolt.metrics import body_penetration, mesh_intersections
-from bolt.model import FileFormatError
+from bolt.model import BoltInputError, FileFormatError, PatternError, UnitsError
 from bolt.patterns import garmentcode_to_pattern, mesh_pattern, read_garmentcode
+from bolt.patterns.garmentcode import signed_area
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "garmentcode"
 SAMPLES = {"shirt_mean": (8, 18), "dress_pencil": (6, 23)}
@@ -35,10 +37,11 @@ def test_samples_import_with_their_panels_and_stitches(name):
         sign = -1.0 if gc_name in result.mirrored else 1.0
         assert np.allclose(starts[:, 0], sign * verts[[e["endpoints"][0] for e in gc["edges"]], 0], atol=1e-12)
         assert np.allclose(starts[:, 1], verts[[e["endpoints"][0] for e in gc["edges"]], 1], atol=1e-12)
-        # a panel listed clockwise (seen from the front: a back panel) is the one mirrored
-        x, y = verts[:, 0], verts[:, 1]
-        clockwise = x @ np.roll(y, -1) - y @ np.roll(x, -1) < 0
-        assert clockwise == (gc_name in result.mirrored)
+        # a panel whose outline (curves included) GarmentCode lists clockwise (seen from the
+        # front: a back panel) is the one mirrored
+        gc_outline = [e.transformed(np.diag([sign, 1.0]), np.zeros(2)) for e in panel.edges]
+        assert (signed_area(gc_outline) < 0) == (gc_name in result.mirrored)
+        assert panel.area > 0
     assert all("torso" in m or "back" in m or "_b" in m for m in result.mirrored)
 
 
@@ -65,7 +68,7 @@ def test_circle_curvature_becomes_an_arc_of_the_given_radius():
                                                                                       "params": [30, 0, 1]}},
                                                    {"endpoints": [3, 0]}]}},
                         "stitches": []}}
-    edge = garmentcode_to_pattern(spec).pattern.panel("p").edges[2]
+    edge = garmentcode_to_pattern(spec, allow_no_stitches=True).pattern.panel("p").edges[2]
     half = 0.2
     theta = 2 * np.arcsin(half / 0.3)
     assert edge.kind == "arc" and edge.length == pytest.approx(0.3 * theta, rel=1e-9)
@@ -167,7 +170,108 @@ def test_malformed_garmentcode_files_are_rejected(tmp_path):
     spec = _spec("shirt_mean")
     spec["pattern"]["stitches"][0][0]["edge"] = 99
     bad.write_text(json.dumps(spec))
-    with pytest.raises(FileFormatError, match="bad stitch"):
+    with pytest.raises(FileFormatError, match="names edge 99"):
         read_garmentcode(bad)
     with pytest.raises(FileFormatError, match="does not exist"):
         read_garmentcode(tmp_path / "missing.json")
+
+
+# -- refusals: each bad spec is built from the good shirt --------------------------------------
+
+
+def _refused(tmp_path, spec, error, *parts, **options):
+    """Write ``spec``, read it, and check the typed error names the file, ``parts`` and a fix."""
+    path = tmp_path / "bad_specification.json"
+    path.write_text(json.dumps(spec))
+    with pytest.raises(error) as info:
+        read_garmentcode(path, **options)
+    message = str(info.value)
+    assert isinstance(info.value, BoltInputError)
+    assert str(path) in message and "Fix:" in message
+    for part in parts:
+        assert part in message, (part, message)
+    return message
+
+
+@pytest.mark.parametrize("key", ["vertices", "edges"])
+def test_a_panel_without_vertices_or_edges_is_refused(tmp_path, key):
+    spec = _spec("shirt_mean")
+    del spec["pattern"]["panels"]["left_ftorso"][key]
+    _refused(tmp_path, spec, FileFormatError, "panel 'left_ftorso'", f"no '{key}'")
+
+
+@pytest.mark.parametrize("vertex", [[1.0, "a"], [1.0, 2.0, 3.0], 5.0, [float("nan"), 1.0], [True, 1.0]])
+def test_a_vertex_that_is_not_two_numbers_is_refused(tmp_path, vertex):
+    spec = _spec("shirt_mean")
+    spec["pattern"]["panels"]["left_ftorso"]["vertices"][3] = vertex
+    _refused(tmp_path, spec, FileFormatError, "panel 'left_ftorso' vertex 3", "not two finite numbers", "[x, y]")
+
+
+def test_a_spec_without_stitches_is_refused(tmp_path):
+    spec = _spec("shirt_mean")
+    del spec["pattern"]["stitches"]
+    _refused(tmp_path, spec, FileFormatError, "pattern.stitches", "missing", "no seams")
+    # allow_no_stitches is for an explicit empty list only
+    _refused(tmp_path, spec, FileFormatError, "pattern.stitches", "missing", allow_no_stitches=True)
+
+
+def test_an_empty_stitch_list_is_refused_unless_allowed(tmp_path):
+    spec = _spec("shirt_mean")
+    spec["pattern"]["stitches"] = []
+    _refused(tmp_path, spec, FileFormatError, "pattern.stitches", "empty", "allow_no_stitches=True")
+    path = tmp_path / "loose_specification.json"
+    path.write_text(json.dumps(spec))
+    pattern = read_garmentcode(path, allow_no_stitches=True).pattern
+    assert len(pattern.panels) == 8 and pattern.seams == ()
+
+
+@pytest.mark.parametrize("broken", ["no properties", "no units_in_meter"])
+def test_a_spec_without_units_is_refused_not_guessed(tmp_path, broken):
+    spec = _spec("shirt_mean")
+    if broken == "no properties":
+        del spec["properties"]
+    else:
+        del spec["properties"]["units_in_meter"]
+    _refused(tmp_path, spec, FileFormatError, "properties.units_in_meter", "missing", '"units_in_meter": 100')
+
+
+def test_a_zero_length_edge_names_the_panel_edge_and_vertices(tmp_path):
+    spec = _spec("shirt_mean")
+    panel = spec["pattern"]["panels"]["left_ftorso"]
+    i, j = panel["edges"][2]["endpoints"]
+    panel["vertices"][j] = list(panel["vertices"][i])
+    _refused(tmp_path, spec, PatternError, f"panel 'left_ftorso' edge 2 (vertices {i} -> {j})", "zero-length edge",
+             "remove the edge")
+
+
+def test_a_stitch_to_a_missing_edge_or_panel_names_the_stitch_and_the_range(tmp_path):
+    spec = _spec("shirt_mean")
+    side = spec["pattern"]["stitches"][4][1]
+    n = len(spec["pattern"]["panels"][side["panel"]]["edges"])
+    side["edge"] = 99
+    _refused(tmp_path, spec, FileFormatError, f"stitch 4 (panel {side['panel']!r} edge 99)",
+             f"which has {n} edges", f"from 0 to {n - 1}")
+    side["edge"], side["panel"] = 0, "nope"
+    _refused(tmp_path, spec, FileFormatError, "stitch 4", "panel 'nope'", "use one of the panels", "left_ftorso")
+    spec = _spec("shirt_mean")
+    spec["pattern"]["stitches"][2].append("inside_out")
+    _refused(tmp_path, spec, FileFormatError, "stitch 2", "'inside_out'", "right_wrong")
+
+
+@pytest.mark.parametrize(("units", "parts"), [
+    (1, ("panel is", "no garment panel is larger than 3 m", "centimetres",
+         "set properties.units_in_meter to 100")),
+    (10000, ("the whole pattern is tiny", "smaller than 2 cm", "centimetres", "set properties.units_in_meter to 100")),
+    (10, ("no garment panel is larger than 3 m", "centimetres", "units_in_meter to 100")),
+])
+def test_absurd_units_are_refused_with_the_panel_size_and_the_units_fix(tmp_path, units, parts):
+    spec = _spec("shirt_mean")
+    spec["properties"]["units_in_meter"] = units
+    message = _refused(tmp_path, spec, UnitsError, f"units_in_meter {units}", *parts)
+    # the measured size of the largest panel (right_ftorso, 46 cm across) and what it would become
+    assert "'right_ftorso'" in message and "would then be 46 cm across" in message
+
+
+def test_the_unit_bounds_leave_the_samples_alone():
+    for name in SAMPLES:
+        read_garmentcode(DATA / f"{name}_specification.json")

@@ -4,14 +4,18 @@ GarmentCode (Korosteleva & Sorkine-Hornung 2023) writes a pattern as panels of 2
 centimetres (``properties.units_in_meter: 100``), edges over vertex indices with optional
 ``curvature``, and ``stitches`` pairing (panel, edge) with (panel, edge).  The conversions:
 
-- units: cm → m (``units_in_meter``);
+- units: ``properties.units_in_meter`` is required (a spec without it is refused rather than
+  guessed); a panel larger than :data:`MAX_PANEL_SIZE` (3 m) or a pattern whose largest panel
+  is smaller than :data:`MIN_PATTERN_SIZE` (2 cm) is refused with the likely units fix;
 - curvature, ``relative`` coordinates: a control point (t, k) sits at ``start + t·e + k·e⊥``
   with e = end − start and e⊥ = (−e_y, e_x); ``quadratic`` has one, ``cubic`` two;
   ``circle`` carries (radius, large_arc, right) and becomes an arc of bulge −2·c_y, where
   c_y = (r ∓ √(r² − d²/4))/d is GarmentCode's relative sagitta (negated when ``right``);
 - outlines: GarmentCode lists each loop counter-clockwise as seen from outside the body, so
-  the back panels are clockwise in their own 2D frame; Bolt wants counter-clockwise 2D
-  outlines, so those panels' 2D frame is mirrored (u → −u) and their 3D transform composed
+  the back panels (and mirrored pieces: skirt backs, waistband backs) are clockwise in their
+  own 2D frame.  The orientation is decided from the exact signed area of the outline, curves
+  included (a circle-skirt panel's vertices alone can be collinear, or wind the other way than
+  its arcs); a clockwise panel's 2D frame is mirrored (u → −u) and its 3D transform composed
   with the same mirror: the rest shape and the 3D panel are unchanged;
 - placement: ``translation`` (cm) and ``rotation`` (XYZ Euler, degrees) place each flat panel
   around a Y-up body facing +Z, as in Bolt; the translation is scaled from GarmentCode's body
@@ -22,19 +26,23 @@ centimetres (``properties.units_in_meter: 100``), edges over vertex indices with
 - stitches → seams: each stitch runs its sides in the direction that brings the 3D end points
   together (a dart's two edges meet at their shared apex).  GarmentCode has no gathering
   ratio: a stitch whose sides differ by more than 1 % gets the ratio of their lengths, and
-  the import reports it.
+  the import reports it.  A third entry ``"right_wrong"`` (right side sewn to wrong side) is
+  sewn as a plain seam and reported.  A spec without ``stitches`` is refused; an empty list
+  only with ``allow_no_stitches=True``.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..model import FABRICS, PANEL_LABELS, Body, BoltInputError, FileFormatError
+from ..model import FABRICS, PANEL_LABELS, Body, BoltInputError, FileFormatError, PatternError, UnitsError
 from .pattern import (
+    CLOSE_TOL,
     SEAM_LENGTH_REL,
     Edge,
     Pattern,
@@ -47,6 +55,14 @@ from .pattern import (
 #: GarmentCode's reference body (assets/bodies/mean_all): height and bust [m].
 GC_BODY_HEIGHT = 1.7199
 GC_BODY_BUST = 0.998407
+#: A panel larger than this [m] (either side of its bounding box) says the units are wrong.
+MAX_PANEL_SIZE = 3.0
+#: A pattern whose largest panel is smaller than this [m] says the units are wrong.
+MIN_PATTERN_SIZE = 0.02
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_UNIT_NAMES = {1.0: "metres", 10.0: "decimetres", 100.0: "centimetres", 1000.0: "millimetres"}
+_MIRROR_U = np.diag([-1.0, 1.0])
 
 
 @dataclass
@@ -55,7 +71,7 @@ class GarmentCodeImport:
 
     Attributes:
         pattern: the Bolt pattern.
-        mirrored: panels whose 2D frame was mirrored to run counter-clockwise.
+        mirrored: panels whose 2D frame was mirrored (u → −u) to run counter-clockwise.
         notes: one line per conversion worth reporting (gathering ratios set, ...).
     """
 
@@ -82,40 +98,149 @@ def _rotation(euler_deg) -> np.ndarray:
     return Rotation.from_euler("xyz", np.asarray(euler_deg, dtype=np.float64), degrees=True).as_matrix()
 
 
-def _edges(panel_name, spec, scale, file) -> list[Edge]:
-    verts = np.asarray(spec["vertices"], dtype=np.float64) * scale
-    edges = []
-    for k, e in enumerate(spec["edges"]):
-        where = f"panel {panel_name!r} edge {k}"
-        try:
-            i, j = (int(x) for x in e["endpoints"])
-            start, end = verts[i], verts[j]
-        except (KeyError, IndexError, TypeError, ValueError) as err:
-            raise FileFormatError(f"bad edge end points: {err}", file=file, element=where,
-                                  fix="give 'endpoints': [i, j] into the panel's vertices") from err
-        curv = e.get("curvature")
-        name = f"e{k}"
-        if curv is None:
-            edges.append(Edge(name, start, end))
-            continue
-        kind = curv.get("type")
-        params = curv.get("params", [])
-        d = end - start
-        perp = np.array([-d[1], d[0]])
-        if kind in ("quadratic", "cubic"):
-            controls = np.array([start + c[0] * d + c[1] * perp for c in params], dtype=np.float64)
-            edges.append(Edge(name, start, end, kind, controls))
-        elif kind == "circle":
-            radius, large_arc, right = float(params[0]) * scale, bool(params[1]), bool(params[2])
-            chord = float(np.linalg.norm(d))
-            centre = np.sqrt(max(radius**2 - chord**2 / 4, 0.0))
-            cy = (radius + centre if large_arc else radius - centre) / chord
-            cy = -cy if right else cy
-            edges.append(Edge(name, start, end, "arc", bulge=-2.0 * cy))
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _is_index(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def signed_area(edges) -> float:
+    """Exact signed area [m²] enclosed by a closed outline of edges, curves included; positive
+    counter-clockwise.  Green's theorem edge by edge: a line's chord term; an arc's chord term
+    plus its circular segment r²/2·(θ − sin θ), θ the signed sweep; a Bézier's ½∫ B × B′ dt by
+    8-point Gauss–Legendre (exact for cubics and lower)."""
+    total = 0.0
+    for e in edges:
+        chord = 0.5 * float(e.start[0] * e.end[1] - e.start[1] * e.end[0])
+        if e.kind == "line" or (e.kind == "arc" and e.bulge == 0.0):
+            total += chord
+        elif e.kind == "arc":
+            _, radius, _, theta = e._arc()
+            total += chord + 0.5 * radius**2 * (theta - math.sin(theta))
         else:
-            raise FileFormatError(f"unknown curvature type {kind!r}", file=file, element=where,
-                                  fix="use quadratic, cubic or circle")
-    return edges
+            p = np.concatenate([e.start[None], e.controls, e.end[None]])
+            n = len(p) - 1
+            t = 0.5 * (_GL_X + 1.0)
+            b = sum(math.comb(n, k) * (t**k * (1 - t) ** (n - k))[:, None] * p[k] for k in range(n + 1))
+            d = n * np.diff(p, axis=0)
+            db = sum(math.comb(n - 1, k) * (t**k * (1 - t) ** (n - 1 - k))[:, None] * d[k] for k in range(n))
+            total += 0.25 * float(_GL_W @ (b[:, 0] * db[:, 1] - b[:, 1] * db[:, 0]))
+    return total
+
+
+def _vertices(panel_name, spec, scale, file) -> np.ndarray:
+    """A panel's vertices [m], shape [n, 2], each checked to be two finite numbers."""
+    where = f"panel {panel_name!r}"
+    if not isinstance(spec, dict):
+        raise FileFormatError(f"panel is a {type(spec).__name__}, not an object", file=file, element=where,
+                              fix="give each panel as an object with 'vertices', 'edges', 'translation' "
+                              "and 'rotation'")
+    for key in ("vertices", "edges"):
+        if key not in spec:
+            raise FileFormatError(f"panel has no {key!r} list", file=file, element=where,
+                                  fix=f"give the panel's {key!r} (GarmentCode writes 'vertices' and 'edges' "
+                                  "for every panel)")
+    verts = spec["vertices"]
+    if not isinstance(verts, list) or len(verts) < 2:
+        raise FileFormatError(f"'vertices' must be a list of at least 2 [x, y] points, got {str(verts)[:60]}",
+                              file=file, element=where, fix="give the outline's corner points as [x, y] pairs")
+    for i, v in enumerate(verts):
+        if not (isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v)):
+            raise FileFormatError(f"vertex {i} is {str(v)[:60]}, not two finite numbers", file=file,
+                                  element=f"{where} vertex {i}",
+                                  fix="give each vertex as [x, y] in the spec's units (units_in_meter)")
+    for key in ("translation", "rotation"):
+        value = spec.get(key, [0, 0, 0])
+        if not (isinstance(value, list) and len(value) == 3 and all(_is_number(x) for x in value)):
+            raise FileFormatError(f"{key!r} is {str(value)[:60]}, not three finite numbers", file=file,
+                                  element=where, fix=f"give the panel's {key} as [x, y, z]"
+                                  + (" in degrees (XYZ Euler)" if key == "rotation" else ""))
+    return np.asarray(verts, dtype=np.float64) * scale
+
+
+def _curved_edge(name, start, end, curv, scale, file, where) -> Edge:
+    counts = {"quadratic": 1, "cubic": 2, "circle": 3}
+    kind = curv.get("type") if isinstance(curv, dict) else None
+    if kind not in counts:
+        raise FileFormatError(f"unknown curvature type {kind!r}", file=file, element=where,
+                              fix="use quadratic, cubic or circle, as {\"type\": ..., \"params\": [...]}")
+    params = curv.get("params")
+    d = end - start
+    if kind == "circle":
+        if not (isinstance(params, list) and len(params) == 3 and _is_number(params[0]) and params[0] > 0):
+            raise FileFormatError(f"circle curvature params {str(params)[:60]} are not [radius, large_arc, right]",
+                                  file=file, element=where, fix="give a positive radius and two flags")
+        radius, large_arc, right = float(params[0]) * scale, bool(params[1]), bool(params[2])
+        chord = float(np.linalg.norm(d))
+        centre = np.sqrt(max(radius**2 - chord**2 / 4, 0.0))
+        cy = (radius + centre if large_arc else radius - centre) / chord
+        cy = -cy if right else cy
+        return Edge(name, start, end, "arc", bulge=-2.0 * cy)
+    if not (isinstance(params, list) and len(params) == counts[kind]
+            and all(isinstance(c, list) and len(c) == 2 and all(_is_number(x) for x in c) for c in params)):
+        raise FileFormatError(f"{kind} curvature params {str(params)[:60]} are not {counts[kind]} [t, k] pair(s)",
+                              file=file, element=where,
+                              fix=f"give {counts[kind]} control point(s) in coordinates relative to the edge")
+    perp = np.array([-d[1], d[0]])
+    controls = np.array([start + c[0] * d + c[1] * perp for c in params], dtype=np.float64)
+    return Edge(name, start, end, kind, controls)
+
+
+def _edges(panel_name, spec, verts, scale, file) -> tuple[list[Edge], list[tuple[int, int]]]:
+    """A panel's edges [m] and each edge's (start, end) vertex indices."""
+    raw = spec["edges"]
+    if not isinstance(raw, list) or not raw:
+        raise FileFormatError("'edges' must be a non-empty list", file=file, element=f"panel {panel_name!r}",
+                              fix="give the outline's edges as {\"endpoints\": [i, j]} objects")
+    n = len(verts)
+    edges, ends = [], []
+    for k, e in enumerate(raw):
+        where = f"panel {panel_name!r} edge {k}"
+        pts = e.get("endpoints") if isinstance(e, dict) else None
+        if not (isinstance(pts, list) and len(pts) == 2 and all(_is_index(x) and 0 <= x < n for x in pts)):
+            raise FileFormatError(f"bad edge end points {str(pts)[:60]}", file=file, element=where,
+                                  fix=f"give 'endpoints': [i, j], vertex indices from 0 to {n - 1}")
+        i, j = pts
+        start, end = verts[i], verts[j]
+        if np.linalg.norm(end - start) < CLOSE_TOL:
+            raise PatternError(f"zero-length edge: vertices {i} and {j} are at the same point "
+                               f"({start[0] / scale:.6g}, {start[1] / scale:.6g}) in the spec's units", file=file,
+                               element=f"{where} (vertices {i} -> {j})",
+                               fix="remove the edge (join its neighbours) or move one of the two vertices")
+        try:
+            curv = e.get("curvature")
+            edges.append(Edge(f"e{k}", start, end) if curv is None
+                         else _curved_edge(f"e{k}", start, end, curv, scale, file, where))
+        except BoltInputError as err:
+            if err.file is not None:
+                raise
+            raise type(err)(err.problem, file=file, element=where, fix=err.fix) from None
+        ends.append((i, j))
+    return edges, ends
+
+
+def _check_size(vertices: dict[str, np.ndarray], units: float, file) -> None:
+    """Refuse a pattern whose units make it absurdly large or small (before meshing)."""
+    sizes = {name: float(np.ptp(v, axis=0).max()) for name, v in vertices.items()}
+    name, big = max(sizes.items(), key=lambda kv: kv[1])
+    if MIN_PATTERN_SIZE <= big <= MAX_PANEL_SIZE:
+        return
+    # the power of ten that brings the largest panel nearest a typical 0.5 m
+    factor = min((10.0**k for k in (-3, -2, -1, 1, 2, 3)), key=lambda c: abs(math.log(big * c / 0.5)))
+    new_units = units / factor
+    named = _UNIT_NAMES.get(new_units)
+    likely = f"the coordinates look like {named}: " if named else ""
+    fix = (f"{likely}set properties.units_in_meter to {new_units:g} (the largest panel would then be "
+           f"{big * factor * 100:.3g} cm across), or rescale the vertices")
+    ext = np.ptp(vertices[name], axis=0)
+    if big > MAX_PANEL_SIZE:
+        raise UnitsError(f"panel is {ext[0]:.3g} m × {ext[1]:.3g} m with units_in_meter {units:g}; no garment panel "
+                         f"is larger than {MAX_PANEL_SIZE:g} m", file=file, element=f"panel {name!r}", fix=fix)
+    raise UnitsError(f"the whole pattern is tiny: its largest panel, {name!r}, is {big * 100:.3g} cm across with "
+                     f"units_in_meter {units:g}; no garment's largest panel is smaller than "
+                     f"{MIN_PATTERN_SIZE * 100:g} cm", file=file, element="pattern", fix=fix)
 
 
 def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height_scale: float) -> Placement | None:
@@ -179,8 +304,40 @@ def _sleeve_placement(edges, matrix, body: Body):
     return turned, Placement(part, angle=90.0 if front else -90.0, v0=v0), best, shift
 
 
+
+def _stitch_sides(s, st, by_name, file):
+    """The two (panel, edge index) sides of stitch ``s`` and its third entry (or None)."""
+    where = f"stitch {s}"
+    if not (isinstance(st, list) and len(st) in (2, 3)):
+        raise FileFormatError(f"stitch is {str(st)[:60]}, not a list of two sides", file=file, element=where,
+                              fix="give each stitch as [{\"panel\": P, \"edge\": E}, {\"panel\": P, \"edge\": E}]"
+                              " (optionally followed by \"right_wrong\")")
+    extra = st[2] if len(st) == 3 else None
+    if extra not in (None, "right_wrong"):
+        raise FileFormatError(f"unknown third entry {extra!r}", file=file, element=where,
+                              fix="give \"right_wrong\" (right side sewn to wrong side) or nothing")
+    sides = []
+    for k, side in enumerate(st[:2]):
+        pname = side.get("panel") if isinstance(side, dict) else None
+        edge = side.get("edge") if isinstance(side, dict) else None
+        if not isinstance(pname, str) or not _is_index(edge):
+            raise FileFormatError(f"side {k} is {str(side)[:60]}, not {{panel, edge}}", file=file, element=where,
+                                  fix="give each side as {\"panel\": name, \"edge\": index}")
+        if pname not in by_name:
+            raise FileFormatError(f"side {k} names panel {pname!r}, which the spec does not have", file=file,
+                                  element=where, fix=f"use one of the panels: {', '.join(by_name)}")
+        n = len(by_name[pname].edges)
+        if not 0 <= edge < n:
+            raise FileFormatError(f"side {k} names edge {edge} of panel {pname!r}, which has {n} edges",
+                                  file=file, element=f"{where} (panel {pname!r} edge {edge})",
+                                  fix=f"give an edge index from 0 to {n - 1}")
+        sides.append((pname, edge))
+    return sides[0], sides[1], extra
+
+
 def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = "garmentcode",
-                           file: str | None = None, wrap: bool = True) -> GarmentCodeImport:
+                           file: str | None = None, wrap: bool = True,
+                           allow_no_stitches: bool = False) -> GarmentCodeImport:
     """Convert a parsed GarmentCode specification (see the module docstring).
 
     Args:
@@ -188,54 +345,87 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         body: the body the pattern will be placed on; the panels' translations are scaled from
             GarmentCode's body to it.  None keeps GarmentCode's translations.
         name: the pattern's name.
+        file: the file the spec came from, for messages.
         wrap: wrap unrotated front and back panels around the torso (as the library's are)
             instead of holding them flat where GarmentCode puts them; rotated panels (sleeves)
             keep GarmentCode's transform either way.
+        allow_no_stitches: accept an explicit empty ``stitches`` list (loose panels, no seams);
+            a spec with no ``stitches`` key is refused either way.
+
+    Raises:
+        FileFormatError, PatternError, SeamError, UnitsError (all :class:`BoltInputError`),
+        naming the file, the panel, edge or stitch, and the fix.
     """
     f = file or "<garmentcode>"
-    try:
-        props = spec.get("properties", {})
-        pattern = spec["pattern"]
-        panels_spec = pattern["panels"]
-        stitches = pattern.get("stitches", [])
-    except (AttributeError, KeyError, TypeError) as err:
+    pattern = spec.get("pattern") if isinstance(spec, dict) else None
+    panels_spec = pattern.get("panels") if isinstance(pattern, dict) else None
+    if not isinstance(panels_spec, dict) or not panels_spec:
         raise FileFormatError("not a GarmentCode specification (no pattern.panels)", file=f,
-                              fix="give a GarmentCode *_specification.json") from err
+                              fix="give a GarmentCode *_specification.json")
+    props = spec.get("properties")
+    if not isinstance(props, dict) or "units_in_meter" not in props:
+        raise FileFormatError("missing: the units of the vertices are unknown (not guessed)", file=f,
+                              element="properties.units_in_meter",
+                              fix="add \"properties\": {\"units_in_meter\": 100, \"curvature_coords\": \"relative\"}"
+                              " (100 for vertices in centimetres, as GarmentCode writes them)")
+    units = props["units_in_meter"]
+    if not (_is_number(units) and units > 0):
+        raise FileFormatError(f"{units!r} is not a positive number", file=f,
+                              element="properties.units_in_meter",
+                              fix="give how many pattern units make a metre (100 for centimetres)")
     if props.get("curvature_coords", "relative") != "relative":
-        raise FileFormatError(f"curvature_coords {props.get('curvature_coords')!r} is not supported", file=f,
+        raise FileFormatError(f"{props.get('curvature_coords')!r} is not supported", file=f,
+                              element="properties.curvature_coords",
                               fix="export the pattern with relative curvature coordinates (GarmentCode's default)")
-    scale = 1.0 / float(props.get("units_in_meter", 100))
+    if "stitches" not in pattern:
+        raise FileFormatError("missing: the panels would make a garment with no seams", file=f,
+                              element="pattern.stitches",
+                              fix="give the spec's stitches (GarmentCode writes them in pattern.stitches); for "
+                              "loose panels give \"stitches\": [] and import with allow_no_stitches=True")
+    stitches = pattern["stitches"]
+    if not isinstance(stitches, list):
+        raise FileFormatError("not a list", file=f, element="pattern.stitches",
+                              fix="give a list of [side, side] stitches")
+    if not stitches and not allow_no_stitches:
+        raise FileFormatError("empty: the panels would make a garment with no seams", file=f,
+                              element="pattern.stitches",
+                              fix="give the stitches, or import with allow_no_stitches=True for loose panels")
+    scale = 1.0 / float(units)
+    order = pattern.get("panel_order") or list(panels_spec)
+    if not isinstance(order, list) or any(not isinstance(p, str) or p not in panels_spec for p in order):
+        raise FileFormatError("names a panel that pattern.panels does not have", file=f,
+                              element="pattern.panel_order", fix=f"list panels among: {', '.join(panels_spec)}")
+    order = list(dict.fromkeys(order)) + [p for p in panels_spec if p not in order]
+    verts = {pname: _vertices(pname, panels_spec[pname], scale, f) for pname in order}
+    _check_size(verts, float(units), f)
     sy, sxz = 1.0, 1.0
     if body is not None:
         sy = float(body.measurements.get("height", GC_BODY_HEIGHT)) / GC_BODY_HEIGHT
         sxz = max(1.0, float(body.measurements.get("bust", GC_BODY_BUST)) / GC_BODY_BUST)
-    order = pattern.get("panel_order") or list(panels_spec)
     result_panels, mirrored, transforms, vertex_index = [], [], {}, {}
     for pname in order:
         ps = panels_spec[pname]
-        edges = _edges(pname, ps, scale, f)
-        verts = np.array([e.start for e in edges])
-        area = 0.5 * float(verts[:, 0] @ np.roll(verts[:, 1], -1) - verts[:, 1] @ np.roll(verts[:, 0], -1))
+        edges, vertex_index[pname] = _edges(pname, ps, verts[pname], scale, f)
         rot = _rotation(ps.get("rotation", [0, 0, 0]))
         t = np.asarray(ps.get("translation", [0, 0, 0]), dtype=np.float64) * scale * np.array([sxz, sy, sxz])
         flip = np.eye(3)
-        if area < 0:
+        # the orientation from the exact area of the outline, curves included: a circle skirt's
+        # vertices alone can be collinear or wind against its arcs
+        mirror = signed_area(edges) < 0
+        if mirror:
             flip[0, 0] = -1.0
-            m2 = np.diag([-1.0, 1.0])
-            edges = [Edge(e.name, e.start @ m2, e.end @ m2, e.kind, e.controls @ m2 if len(e.controls) else e.controls,
-                          -e.bulge) for e in edges]
+            edges = [e.transformed(_MIRROR_U, np.zeros(2)) for e in edges]
             mirrored.append(pname)
         matrix = np.eye(4)
         matrix[:3, :3] = rot @ flip
         matrix[:3, 3] = t
         transforms[pname] = matrix
-        vertex_index[pname] = [tuple(int(x) for x in e["endpoints"]) for e in ps["edges"]]
         placement = Placement("rigid", matrix=tuple(tuple(float(x) for x in row) for row in matrix))
         grain = np.pi / 2
         if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
             placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
                                                                                dtype=np.float64) * scale,
-                                        mirrored=area < 0, height_scale=sy) or placement
+                                        mirrored=mirror, height_scale=sy) or placement
         elif wrap and body is not None and _label(pname, ps.get("label")) == "sleeve":
             sleeve = _sleeve_placement(edges, matrix, body)
             if sleeve is not None:
@@ -261,12 +451,7 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
 
     seams, notes = [], []
     for s, st in enumerate(stitches):
-        try:
-            (pa, ea), (pb, eb) = ((side["panel"], int(side["edge"])) for side in st[:2])
-            _ = by_name[pa].edges[ea], by_name[pb].edges[eb]  # the edges exist
-        except (KeyError, IndexError, TypeError, ValueError) as err:
-            raise FileFormatError(f"bad stitch: {err}", file=f, element=f"stitch {s}",
-                                  fix="give two {panel, edge} sides naming existing panels and edges") from err
+        (pa, ea), (pb, eb), extra = _stitch_sides(s, st, by_name, f)
         if pa == pb and set(vertex_index[pa][ea]) & set(vertex_index[pb][eb]):
             a_ends, b_ends = vertex_index[pa][ea], vertex_index[pb][eb]
             reverse = a_ends[1] == b_ends[0] or a_ends[0] == b_ends[1]
@@ -281,6 +466,9 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
             gathering = la / lb
             notes.append(f"stitch {s} ({pa}:{ea} - {pb}:{eb}): sides {la * 100:.1f} and {lb * 100:.1f} cm, "
                          f"sewn with gathering ratio {gathering:.3f}")
+        if extra == "right_wrong":
+            notes.append(f"stitch {s} ({pa}:{ea} - {pb}:{eb}): right_wrong (right side to wrong side), "
+                         "sewn as a plain seam")
         seams.append(PatternSeam(SeamSide(pa, f"e{ea}"), SeamSide(pb, f"e{eb}", reverse=reverse), gathering,
                                  name=f"stitch-{s}"))
     try:
@@ -291,7 +479,8 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
     return GarmentCodeImport(out, mirrored, notes)
 
 
-def read_garmentcode(path, *, body: Body | None = None, wrap: bool = True) -> GarmentCodeImport:
+def read_garmentcode(path, *, body: Body | None = None, wrap: bool = True,
+                     allow_no_stitches: bool = False) -> GarmentCodeImport:
     """Read a GarmentCode ``*_specification.json`` (see :func:`garmentcode_to_pattern`)."""
     path = Path(path)
     try:
@@ -301,4 +490,5 @@ def read_garmentcode(path, *, body: Body | None = None, wrap: bool = True) -> Ga
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise FileFormatError(f"not valid JSON: {err}", file=str(path), fix="give a GarmentCode specification") from err
     name = path.name.removesuffix(".json").removesuffix("_specification")
-    return garmentcode_to_pattern(spec, body=body, name=name, file=str(path), wrap=wrap)
+    return garmentcode_to_pattern(spec, body=body, name=name, file=str(path), wrap=wrap,
+                                  allow_no_stitches=allow_no_stitches)

@@ -1,0 +1,129 @@
+"""GarmentCode corpus: 40 random designs from GarmentCode's own sampler (tests/data/garmentcode/
+corpus, MIT) all import into valid patterns, run counter-clockwise, keep GarmentCode's 3D
+placement exactly (the mirrored skirt and waistband backs included), sew sides of matching
+lengths and mesh (at a coarse 5 cm edge, to keep the 40 designs to seconds)."""
+
+from __future__ import annotations
+
+import csv
+import functools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from bolt.model import UnitsError
+from bolt.patterns import mesh_pattern, read_garmentcode
+from bolt.patterns.garmentcode import signed_area
+from bolt.patterns.pattern import SEAM_LENGTH_REL
+
+CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
+SPECS = sorted(CORPUS.glob("rand_s*/rand_s*_specification.json"))
+#: the designs refused with "outline runs clockwise" while the mirror was decided from the
+#: vertices alone (circle-skirt and waistband backs whose arcs wind against their vertices)
+ONCE_REFUSED = {"rand_s01001", "rand_s01019", "rand_s01050", "rand_s01077", "rand_s01093", "rand_s01106",
+                "rand_s01152", "rand_s01183"}
+
+
+def test_the_corpus_holds_the_40_designs_of_its_index():
+    with (CORPUS / "index.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 40 == len(SPECS)
+    assert sorted(r["file"] for r in rows) == [p.relative_to(CORPUS).as_posix() for p in SPECS]
+
+
+@functools.lru_cache(maxsize=None)
+def _flat(path):
+    """The design imported without a body or torso wrap: GarmentCode's rigid placements."""
+    return read_garmentcode(path, wrap=False)
+
+
+def _gc_to_3d(gc, points_cm):
+    """GarmentCode's own placement (pattern/core.py _point_in_3D): R_xyz · (x, y, 0) + t, in metres."""
+    p = np.c_[np.asarray(points_cm, dtype=np.float64), np.zeros(len(points_cm))] / 100.0
+    return Rotation.from_euler("xyz", gc["rotation"], degrees=True).apply(p) + np.asarray(gc["translation"]) / 100.0
+
+
+def _to_3d(panel, points):
+    m = np.asarray(panel.placement.matrix)
+    return np.c_[points, np.zeros(len(points)), np.ones(len(points))] @ m[:3].T
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.parent.name)
+def test_corpus_design_imports_and_keeps_garmentcode_placement(path):
+    spec = json.loads(path.read_text())
+    gc_panels, stitches = spec["pattern"]["panels"], spec["pattern"]["stitches"]
+    result = _flat(path)
+    pattern = result.pattern
+    assert sorted(p.name for p in pattern.panels) == sorted(gc_panels)
+    assert len(pattern.seams) == len(stitches)
+    if path.parent.name in ONCE_REFUSED:
+        assert result.mirrored
+    for panel in pattern.panels:
+        gc = gc_panels[panel.name]
+        # counter-clockwise, the exact area (curves included) and the validator's polyline agreeing
+        assert panel.area > 0 and signed_area(panel.edges) == pytest.approx(panel.area, rel=0.01)
+        # GarmentCode's 3D placement, unchanged by the mirror: vertices and Bézier controls
+        assert panel.placement.part == "rigid"
+        starts = np.array([e.start for e in panel.edges])
+        first = [e["endpoints"][0] for e in gc["edges"]]
+        np.testing.assert_allclose(_to_3d(panel, starts), _gc_to_3d(gc, np.asarray(gc["vertices"])[first]),
+                                   atol=1e-6, rtol=0)
+        for edge, e in zip(panel.edges, gc["edges"]):
+            curv = e.get("curvature", {})
+            if curv.get("type") in ("quadratic", "cubic"):
+                a, b = (np.asarray(gc["vertices"][i], dtype=np.float64) for i in e["endpoints"])
+                d = b - a
+                controls = [a + t * d + k * np.array([-d[1], d[0]]) for t, k in curv["params"]]
+                np.testing.assert_allclose(_to_3d(panel, edge.controls), _gc_to_3d(gc, controls), atol=1e-6, rtol=0)
+        # the mirror is what makes an outline listed clockwise run counter-clockwise, and the 2D
+        # face (u × v) of an unrotated panel then points away from the body, as GarmentCode's
+        m = np.asarray(panel.placement.matrix)[:3, :3]
+        assert (np.linalg.det(m) < 0) == (panel.name in result.mirrored)
+        if np.allclose(gc["rotation"], 0.0):
+            normal = np.sign(np.linalg.det(m)) * m[:, 2]
+            assert normal[2] == pytest.approx(np.sign(gc["translation"][2]))
+    # seams: the validator's length rule after the gathering ratio; notes for every ratio set
+    # and every right_wrong stitch; darts (same-panel stitches) kept
+    for seam in pattern.seams:
+        la, lb = pattern.side_length(seam.a), seam.gathering * pattern.side_length(seam.b)
+        assert abs(la - lb) / max(la, lb) <= SEAM_LENGTH_REL
+    gathered = sum(s.gathering != 1.0 for s in pattern.seams)
+    right_wrong = sum(len(st) == 3 and st[2] == "right_wrong" for st in stitches)
+    assert sum("gathering ratio" in n for n in result.notes) == gathered
+    assert sum("right_wrong" in n for n in result.notes) == right_wrong
+    assert (sum(s.a.panel == s.b.panel for s in pattern.seams)
+            == sum(st[0]["panel"] == st[1]["panel"] for st in stitches))
+
+
+#: designs whose panels, laid side by side, run more than 6 m: mesh_pattern builds its flat
+#: layout as a Garment (3D = the layout) before placing it, and the garment check refuses a
+#: garment over 6 m across (ruffled skirts of 1.3-1.7 m strips): a meshing limit, not an import one
+LONG_LAYOUT = {"rand_s01016", "rand_s01029", "rand_s01077", "rand_s01089", "rand_s01093", "rand_s01106"}
+
+
+@pytest.mark.parametrize("path", [
+    pytest.param(p, marks=pytest.mark.xfail(strict=True, raises=UnitsError,
+                                            reason="mesh_pattern's flat layout of these panels is over 6 m long"))
+    if p.parent.name in LONG_LAYOUT else p for p in SPECS], ids=lambda p: p.parent.name)
+def test_corpus_design_meshes_with_exact_seam_pairs(path):
+    pattern = _flat(path).pattern
+    garment, _ = mesh_pattern(pattern, edge_length=0.05)
+    assert len(garment.seams) == len(pattern.seams)
+    assert all(len(s.side_a) == len(s.side_b) > 0 for s in garment.seams)
+
+
+def test_the_corpus_has_right_wrong_stitches_darts_and_mirrored_circle_skirts():
+    specs = {p.parent.name: json.loads(p.read_text()) for p in SPECS}
+    right_wrong = [n for n, s in specs.items() if any(len(st) == 3 for st in s["pattern"]["stitches"])]
+    darts = [n for n, s in specs.items() if any(st[0]["panel"] == st[1]["panel"] for st in s["pattern"]["stitches"])]
+    # (the shared corpus README says 5 designs: the specs hold 8 right_wrong stitches in 2)
+    assert right_wrong == ["rand_s01134", "rand_s01162"] and len(darts) >= 10
+    # a circle-skirt back: its four vertices lie on one line (no polygon area), its arcs wind clockwise
+    gc = specs["rand_s01001"]["pattern"]["panels"]["skirt_back"]
+    v = np.asarray(gc["vertices"], dtype=np.float64)
+    assert abs(v[:, 0] @ np.roll(v[:, 1], -1) - v[:, 1] @ np.roll(v[:, 0], -1)) < 1e-6
+    result = read_garmentcode(CORPUS / "rand_s01001" / "rand_s01001_specification.json")
+    assert "skirt_back" in result.mirrored and "skirt_front" not in result.mirrored
