@@ -100,7 +100,8 @@ def body(preset, list_, out, phenotype, local_change, influences, png):
         b = make_body(pheno, changes, name=out.stem)
     else:
         raise click.UsageError("give a PRESET (see --list) or --phenotype values")
-    if out.suffix.lower() == ".glb":
+    glb = out.suffix.lower() == ".glb"
+    if glb:
         write_body_glb(out, b, max_influences=int(influences))
     else:
         write_body_obj(out, b)
@@ -109,17 +110,38 @@ def body(preset, list_, out, phenotype, local_change, influences, png):
 
         save_png(png, render([(b.vertices, b.faces, BODY_COLOR)], view="front"))
     click.echo(f"wrote {out}")
-    click.echo(_summary(b))
+    click.echo(_summary(b, influences_written=int(influences) if glb else 0))
 
 
-def _summary(asset) -> str:
+def _summary(asset, *, influences_written: int | None = None) -> str:
+    """A few lines describing a body or a garment.
+
+    Args:
+        influences_written: for a body just written, the skin influences per vertex the file
+            holds (0: the file holds no rig, e.g. an OBJ); None describes the asset as it is
+            (what ``bolt info`` read).
+    """
     from .model import Body
 
     if isinstance(asset, Body):
         lines = [f"body {asset.name!r}: {asset.vertex_count} vertices, {len(asset.faces)} triangles, "
                  f"{'closed' if asset.is_closed else 'open'} surface"]
-        if asset.skeleton is not None:
-            lines.append(f"  rig: {asset.skeleton.joint_count} joints, up to {asset.skin_weights.shape[1]} influences")
+        if asset.skeleton is not None and asset.skin_weights is not None:
+            slots = asset.skin_weights.shape[1]
+            used = int((asset.skin_weights > 0).sum(axis=1).max())
+            rig = f"  rig: {asset.skeleton.joint_count} joints, "
+            if influences_written is None:
+                lines.append(rig + f"{slots} influences per vertex (at most {used} non-zero)")
+            elif influences_written == 0:
+                lines.append(rig + "not written (the file holds the mesh only; write a .glb for the rig)")
+            else:
+                kept = min(used, influences_written)
+                note = (f"the {influences_written} largest of up to {used} kept and renormalized"
+                        if used > influences_written else f"at most {kept} non-zero")
+                lines.append(rig + f"{influences_written} influences per vertex written ({note})")
+        for repair in asset.provenance.get("repairs", ()):
+            detail = repair.get("detail", repair) if isinstance(repair, dict) else repair
+            lines.append(f"  repaired on loading: {detail}")
         m = dict(asset.measurements)
         if not m:
             lo, hi = asset.vertices.min(0), asset.vertices.max(0)

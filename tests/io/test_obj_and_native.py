@@ -117,3 +117,26 @@ def test_atomic_outputs_get_the_umask_mode_not_0600(tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE(os.stat(tmp_path / "a.txt").st_mode) == 0o644
+
+
+def test_obj_faces_are_found_with_any_line_ending_or_leading_blanks(tmp_path):
+    from bolt.io import read_obj_data
+
+    text = "v 0 0 0\nv 0.5 0 0\nv 0 1.7 0\nv 0 0 0.5\n  f 1 3 2\n\tf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    for name, newline in (("lf.obj", "\n"), ("crlf.obj", "\r\n"), ("cr.obj", "\r")):
+        (tmp_path / name).write_bytes(text.replace("\n", newline).encode())
+        body = read_body_obj(tmp_path / name)
+        assert body.is_closed and len(body.faces) == 4, name
+    data = read_obj_data(tmp_path / "lf.obj")
+    assert len(data.v) == 4 and data.v[2] == [0.0, 1.7, 0.0] and np.array(data.faces).shape == (4, 3)
+    assert list(data.v)[1] == [0.5, 0.0, 0.0] and not data.vt
+
+
+def test_obj_without_faces_is_refused_by_the_body_reader_but_parsed_on_request(tmp_path):
+    from bolt.io import read_obj_data
+    from bolt.model import EmptyMeshError
+
+    (tmp_path / "p.obj").write_text("# inf is not a face\nv 0 0 0\nv 1 1 1\nvn 0 1 0\n")
+    with pytest.raises(EmptyMeshError, match="about 2 vertex lines"):
+        read_body_obj(tmp_path / "p.obj")
+    assert len(read_obj_data(tmp_path / "p.obj").v) == 2  # the raw parser (used by the DCC importer) keeps it

@@ -172,3 +172,17 @@ def test_a_piece_may_be_sewn_onto_the_inside_of_a_panel(tube):
     assert (g.seam_group_of[column] == np.minimum(column, s.side_a)).all()
     with pytest.raises(SeamError, match="inside its panel"):  # but side a is an outline
         replace(tube, seams=(Seam(column, s.side_a, name="reversed"),))
+
+
+def test_a_folded_panel_is_refused_and_a_mirrored_one_is_not(tube):
+    from bolt.model import FoldedPatternError
+
+    uv = tube.pattern.copy()
+    du, dv = uv[1, 0] - uv[0, 0], uv[13, 1] - uv[0, 1]
+    uv[13 * 4 + 6] += (1.5 * du, 0.3 * dv)  # an interior vertex pushed over its neighbours
+    with pytest.raises(FoldedPatternError, match="2 of 192 triangles") as err:
+        tube.with_pattern(uv)
+    assert err.value.element == "panel 'front' triangle 85 [45, 59, 58]"
+    mirrored = tube.pattern.copy()
+    mirrored[: 13 * 9, 0] *= -1.0  # the whole front panel turns clockwise: a mirrored panel
+    assert tube.with_pattern(mirrored).panels == tube.panels

@@ -114,3 +114,46 @@ def test_edge_topology_and_boundary_loops_of_an_open_square():
 def test_connected_groups_labels_by_smallest_member():
     labels = mesh.connected_groups(np.array([[3, 1], [1, 5], [7, 8]]), 10)
     assert labels.tolist() == [0, 1, 2, 1, 4, 1, 6, 7, 7, 9]
+
+
+def test_an_inside_out_body_is_refused_unless_flipping_is_asked_for():
+    from bolt.model import OrientationError
+
+    with pytest.raises(OrientationError, match="inside out") as err:
+        body(f=TETRA_F[:, ::-1], file="in.obj")
+    assert "flip_inverted=True" in err.value.fix and err.value.element.startswith("face 0")
+    b = body(f=TETRA_F[:, ::-1], flip_inverted=True, provenance={"model": "test"})
+    assert mesh.signed_volume(b.vertices, b.faces) == pytest.approx(1 / 6)
+    assert b.provenance["model"] == "test" and b.provenance["repairs"][0]["faces"] == 4
+    assert "repairs" not in body(flip_inverted=True).provenance  # nothing to repair, nothing recorded
+
+
+def test_one_inside_out_closed_part_is_refused_and_an_open_part_is_not_judged():
+    from bolt.model import OrientationError
+
+    v = np.vstack([TETRA, TETRA + [0.9, 0, 0]])
+    f = np.vstack([TETRA_F, TETRA_F[:, ::-1] + 4])
+    with pytest.raises(OrientationError, match="1 closed part\\(s\\) of the mesh \\(4 of 8 faces\\)") as err:
+        body(v, f)
+    assert err.value.element.startswith("face 4")
+    fixed = body(v, f, flip_inverted=True)
+    assert np.array_equal(fixed.faces[:4], TETRA_F) and fixed.provenance["repairs"][0]["faces"] == 4
+    body(f=TETRA_F[1:, ::-1])  # open: no volume to judge its winding by
+
+
+def test_a_face_wound_against_its_neighbours_is_named():
+    from bolt.model import OrientationError
+
+    f = TETRA_F.copy()
+    f[2] = f[2, ::-1]
+    with pytest.raises(OrientationError, match="1 of 4 faces turn the other way") as err:
+        body(f=f)
+    assert err.value.element == "face 2 [2, 3, 0]"
+    same = mesh.same_direction_edges(f, *mesh.edge_topology(f))
+    assert same.sum() == 3
+
+
+def test_units_hints_follow_the_measured_height():
+    for scale, hint in ((1000.0, "scale it by 0.001"), (1 / 0.0254, "inches: scale it by 0.0254")):
+        with pytest.raises(UnitsError, match=hint):
+            body(TETRA * 1.7 * scale)

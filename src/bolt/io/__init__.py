@@ -8,29 +8,72 @@ from ..model import Body, FileFormatError, Garment
 from .atomic import atomic_path, write_bytes_atomic, write_text_atomic
 from .garment_file import garment_from_dict, garment_to_dict, read_garment, write_garment
 from .glb import GlbScene, SkinnedMesh, glb_bytes, read_body_glb, read_glb, write_body_glb, write_glb
-from .obj import read_body_obj, read_garment_obj, read_obj_data, write_body_obj, write_garment_obj, write_obj
+from .obj import (
+    check_file_size,
+    read_body_obj,
+    read_garment_obj,
+    read_obj_data,
+    write_body_obj,
+    write_garment_obj,
+    write_obj,
+)
 
 
-def load_asset(path: str | Path) -> Body | Garment:
-    """Read any asset Bolt knows, validating it: a body (.glb, .obj) or a garment (.bolt.json, .obj with vt)."""
+def load_asset(path: str | Path, *, flip_inverted: bool = False) -> Body | Garment:
+    """Read any asset Bolt knows, validating it: a body (.glb, .obj) or a garment (.bolt.json, .obj with vt).
+
+    Args:
+        flip_inverted: for a body, reverse the winding of a closed surface that is inside out
+            instead of refusing it, and record the repair in ``body.provenance["repairs"]``.
+
+    Raises:
+        FileFormatError: no such file, unknown type, or a file larger than
+            ``tol.max_mesh_file_bytes`` (checked before reading it); the readers' errors otherwise.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileFormatError("no such file", file=str(path), fix="check the path")
     name = path.name.lower()
+    if name.endswith((".glb", ".json", ".obj")):
+        check_file_size(path, what=f"{path.suffix.lstrip('.').upper()} file")
     if name.endswith(".glb"):
+        if flip_inverted:
+            return _read_body_glb_flipping(path)
         return read_body_glb(path)
     if name.endswith(".json"):
         return read_garment(path)
     if name.endswith(".obj"):
-        data = read_obj_data(path)
-        return read_garment_obj(path) if data.vt else read_body_obj(path)
+        data = read_obj_data(path, require_faces=True)
+        if data.vt:
+            return read_garment_obj(path, data=data)
+        return read_body_obj(path, data=data, flip_inverted=flip_inverted)
     raise FileFormatError(f"unknown file type {path.suffix!r}", file=str(path),
                           fix="give a .glb or .obj body, or a .bolt.json or .obj garment")
+
+
+def _read_body_glb_flipping(path: Path) -> Body:
+    """:func:`read_body_glb` with ``flip_inverted=True`` (the same steps; the GLB reader itself
+    takes no such option yet)."""
+    import numpy as np
+
+    from ..model import MAX_INFLUENCES, limit_influences
+
+    scene = read_glb(path)
+    if not scene.meshes:
+        raise FileFormatError("GLB has no mesh", file=str(path), fix="export the body mesh")
+    m = scene.meshes[0]
+    joints, weights = m.joints, m.weights
+    if joints is not None and joints.shape[1] > MAX_INFLUENCES:
+        joints, weights = limit_influences(joints, weights, MAX_INFLUENCES)
+    if joints is not None:
+        joints = np.where(weights > 0, joints, 0)
+    return Body(vertices=m.vertices, faces=m.faces, skeleton=scene.skeleton if joints is not None else None,
+                skin_joints=joints, skin_weights=weights, name=m.name, file=str(path), flip_inverted=True)
 
 
 __all__ = [
     "atomic_path", "write_bytes_atomic", "write_text_atomic", "garment_from_dict", "garment_to_dict",
     "read_garment", "write_garment", "GlbScene", "SkinnedMesh", "glb_bytes", "read_body_glb", "read_glb",
     "write_body_glb", "write_glb", "read_body_obj", "read_garment_obj", "read_obj_data", "write_body_obj",
-    "write_garment_obj", "write_obj", "load_asset",
+    "write_garment_obj", "write_obj", "load_asset", "check_file_size",
 ]

@@ -129,8 +129,11 @@ def _reject_constant(token: str):
 
 
 def read_garment(path: str | Path) -> Garment:
-    """Read a native garment file."""
+    """Read a native garment file (refused unread when larger than ``tol.max_mesh_file_bytes``)."""
+    from .obj import check_file_size
+
     file = str(path)
+    check_file_size(path, what="garment file")
     try:
         d = json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=_reject_constant)
     except json.JSONDecodeError as err:

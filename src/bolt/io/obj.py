@@ -9,21 +9,63 @@ message instead (see MEASURED.md on trimesh's ``process=True``).
 from __future__ import annotations
 
 import math
+from array import array
 from pathlib import Path
 
 import numpy as np
 
-from ..model import FABRICS, Body, FileFormatError, Garment, Panel, PatternError
+from ..model import FABRICS, Body, EmptyMeshError, FileFormatError, Garment, Panel, PatternError, tol
 from .atomic import write_text_atomic
 
 
+class Rows:
+    """Rows of ``width`` numbers kept in one flat typed array (8 bytes a number, not a Python
+    list per row).  ``len()`` counts rows, ``np.array(rows)`` is the [n, width] array, and
+    indexing or iterating gives rows as lists."""
+
+    __slots__ = ("flat", "width")
+
+    def __init__(self, typecode: str, width: int) -> None:
+        self.flat = array(typecode)
+        self.width = width
+
+    def __len__(self) -> int:
+        return len(self.flat) // self.width
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        kind = np.float64 if self.flat.typecode == "d" else np.int64
+        out = np.array(self.flat, dtype=kind).reshape(-1, self.width)
+        return out if dtype is None else out.astype(dtype, copy=False)
+
+    def __getitem__(self, i: int) -> list:
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(i)
+        return self.flat[i * self.width:(i + 1) * self.width].tolist()
+
+    def __iter__(self):
+        w = self.width
+        flat = self.flat
+        return (flat[i:i + w].tolist() for i in range(0, len(flat), w))
+
+
 class ObjData:
-    """Raw OBJ content: vertices, texture coordinates, faces with their vt and group."""
+    """Raw OBJ content: vertices, texture coordinates, faces with their vt and group.
+
+    Attributes:
+        v: vertex coordinates, :class:`Rows` of 3 (``np.array(v)`` is [V, 3]).
+        vt: texture coordinates, :class:`Rows` of 2.
+        faces: 0-based vertex indices of each triangle, :class:`Rows` of 3.
+        face_vt: per face, its three 0-based texture coordinate indices, or None.
+        face_group: per face, the name of its ``g``/``o`` group.
+    """
 
     def __init__(self) -> None:
-        self.v: list[list[float]] = []
-        self.vt: list[list[float]] = []
-        self.faces: list[list[int]] = []
+        self.v = Rows("d", 3)
+        self.vt = Rows("d", 2)
+        self.faces = Rows("q", 3)
         self.face_vt: list[list[int] | None] = []
         self.face_group: list[str] = []
 
@@ -48,90 +90,190 @@ def _index(token: str, count: int, line_no: int, file: str, kind: str) -> int:
     return i
 
 
-def read_obj_data(path: str | Path) -> ObjData:
-    """Parse an OBJ file without changing anything in it."""
+def check_file_size(path: str | Path, *, limit: int | None = None, what: str = "mesh file") -> int:
+    """Refuse a file larger than any body or garment Bolt can use, before reading it.
+
+    Args:
+        limit: the largest accepted size [bytes]; ``tol.max_mesh_file_bytes`` by default, None
+            for no limit.
+
+    Returns:
+        The file's size [bytes].
+    """
+    size = Path(path).stat().st_size
+    limit = tol.max_mesh_file_bytes if limit is None else limit
+    if size > limit:
+        raise FileFormatError(
+            f"{what} is {size / 2**20:.1f} MiB; Bolt reads bodies and garments up to "
+            f"{limit / 2**20:.0f} MiB (a body or garment it can drape is a few MiB)",
+            file=str(path), element="file size",
+            fix="check that this is the right file; decimate or remesh the mesh (an Anny body is "
+            "about 14k vertices, a garment a few 10k) and export it again",
+        )
+    return size
+
+
+_CHUNK = 1 << 22
+
+
+def _has_face_line(block: bytes) -> bool:
+    """Whether ``block`` (whole lines) holds a line starting with "f" and a blank (leading
+    blanks allowed). Plain byte searches: a block without any "f" (vertices only) costs one
+    memchr; otherwise one step per line that has an "f"."""
+    pos = block.find(b"f")
+    while pos != -1:
+        start = max(block.rfind(b"\n", 0, pos), block.rfind(b"\r", 0, pos)) + 1
+        if not block[start:pos].strip(b" \t") and block[pos + 1:pos + 2] in (b" ", b"\t"):
+            return True
+        ends = [e for e in (block.find(b"\n", pos), block.find(b"\r", pos)) if e != -1]
+        if not ends:
+            return False
+        pos = block.find(b"f", min(ends))
+    return False
+
+
+def _scan_for_faces(path: str | Path) -> tuple[bool, int]:
+    """(has a face line, vertex lines counted until the first face) in one streaming pass over
+    the bytes, without parsing numbers: a file of vertices only is refused in about a second
+    per 100 MB instead of being parsed whole."""
+    vertices = 0
+    tail = b""
+    with open(path, "rb") as fh:
+        while True:
+            chunk = fh.read(_CHUNK)
+            if not chunk:
+                block, tail = tail, b""
+            else:
+                buf = tail + chunk
+                cut = max(buf.rfind(b"\n"), buf.rfind(b"\r")) + 1
+                block, tail = buf[:cut], buf[cut:]
+            if _has_face_line(block):
+                return True, vertices
+            vertices += block.count(b"\nv ") + block.count(b"\rv ") + block.startswith(b"v ")
+            if not chunk:
+                return False, vertices
+
+
+def read_obj_data(path: str | Path, *, max_bytes: int | None = None, require_faces: bool = False) -> ObjData:
+    """Parse an OBJ file without changing anything in it.
+
+    The file is streamed line by line into flat arrays (about 24 bytes per vertex). Before
+    parsing, a file larger than ``max_bytes`` (``tol.max_mesh_file_bytes`` by default) is refused,
+    and, with ``require_faces`` (what the body and garment readers ask), so is one without a
+    single face line, after a scan of its bytes that parses no numbers.
+
+    Raises:
+        FileFormatError: too large, not text, or a malformed line. EmptyMeshError: no faces.
+    """
     file = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise FileFormatError("not a text OBJ file", file=file, fix="give a Wavefront OBJ file") from err
+    check_file_size(path, limit=max_bytes, what="OBJ file")
+    if require_faces:
+        has_faces, vertices = _scan_for_faces(path)
+        if not has_faces:
+            raise EmptyMeshError(
+                f"mesh has no faces (the file holds about {vertices} vertex lines and no 'f' line)",
+                file=file, fix="export the mesh with its triangles (not as a point cloud)",
+            )
     data = ObjData()
+    v, vt, faces = data.v.flat, data.vt.flat, data.faces.flat
+    face_vt, face_group = data.face_vt, data.face_group
     group = "default"
-    for line_no, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].strip()
-        if not line:
-            continue
-        tag, *rest = line.split()
-        if tag == "v":
-            if len(rest) not in (3, 4, 6, 7):
-                raise FileFormatError(
-                    f"vertex line has {len(rest)} values, expected 3", file=file, element=f"line {line_no}",
-                    fix="the file is malformed or truncated; re-export it",
-                )
-            try:
-                data.v.append([float(x) for x in rest[:3]])
-            except ValueError:
-                raise FileFormatError(f"vertex line {raw.strip()!r} is not numeric", file=file,
-                                      element=f"line {line_no}", fix="re-export the file") from None
-        elif tag == "vt":
-            if len(rest) not in (2, 3):
-                raise FileFormatError(
-                    f"texture line has {len(rest)} values, expected 2", file=file, element=f"line {line_no}",
-                    fix="the file is malformed or truncated; re-export it",
-                )
-            try:
-                data.vt.append([float(x) for x in rest[:2]])
-            except ValueError:
-                raise FileFormatError(f"texture line {raw.strip()!r} is not numeric", file=file,
-                                      element=f"line {line_no}", fix="re-export the file") from None
-        elif tag == "f":
-            if len(rest) < 3:
-                raise FileFormatError(
-                    f"face has {len(rest)} corners", file=file, element=f"line {line_no}",
-                    fix="the file is malformed or truncated; re-export it",
-                )
-            if len(rest) > 3:
-                raise FileFormatError(
-                    f"face has {len(rest)} corners; Bolt reads triangles only", file=file,
-                    element=f"line {line_no}", fix="triangulate the mesh before export",
-                )
-            vs, vts = [], []
-            for corner in rest:
-                parts = corner.split("/")
-                vs.append(_index(parts[0], len(data.v), line_no, file, "vertex"))
-                if len(parts) > 1 and parts[1]:
-                    vts.append(_index(parts[1], len(data.vt), line_no, file, "texture coordinate"))
-            if vts and len(vts) != 3:
-                raise FileFormatError("face mixes corners with and without texture coordinates", file=file,
-                                      element=f"line {line_no}", fix="re-export the file")
-            data.faces.append(vs)
-            data.face_vt.append(vts or None)
-            data.face_group.append(group)
-        elif tag in ("g", "o"):
-            group = " ".join(rest) or "default"
-        # other tags (vn, s, mtllib, usemtl, l) carry nothing Bolt needs
+    line_no = 0
+    try:
+        with open(path, encoding="utf-8", newline=None) as fh:
+            for line_no, raw in enumerate(fh, start=1):
+                line = raw.split("#", 1)[0] if "#" in raw else raw
+                parts = line.split()
+                if not parts:
+                    continue
+                tag = parts[0]
+                if tag == "v":
+                    n = len(parts) - 1
+                    if n not in (3, 4, 6, 7):
+                        raise FileFormatError(
+                            f"vertex line has {n} values, expected 3", file=file, element=f"line {line_no}",
+                            fix="the file is malformed or truncated; re-export it",
+                        )
+                    try:
+                        v.extend((float(parts[1]), float(parts[2]), float(parts[3])))
+                    except ValueError:
+                        raise FileFormatError(f"vertex line {raw.strip()!r} is not numeric", file=file,
+                                              element=f"line {line_no}", fix="re-export the file") from None
+                elif tag == "vt":
+                    n = len(parts) - 1
+                    if n not in (2, 3):
+                        raise FileFormatError(
+                            f"texture line has {n} values, expected 2", file=file, element=f"line {line_no}",
+                            fix="the file is malformed or truncated; re-export it",
+                        )
+                    try:
+                        vt.extend((float(parts[1]), float(parts[2])))
+                    except ValueError:
+                        raise FileFormatError(f"texture line {raw.strip()!r} is not numeric", file=file,
+                                              element=f"line {line_no}", fix="re-export the file") from None
+                elif tag == "f":
+                    rest = parts[1:]
+                    if len(rest) < 3:
+                        raise FileFormatError(
+                            f"face has {len(rest)} corners", file=file, element=f"line {line_no}",
+                            fix="the file is malformed or truncated; re-export it",
+                        )
+                    if len(rest) > 3:
+                        raise FileFormatError(
+                            f"face has {len(rest)} corners; Bolt reads triangles only", file=file,
+                            element=f"line {line_no}", fix="triangulate the mesh before export",
+                        )
+                    vcount, tcount = len(v) // 3, len(vt) // 2
+                    vs, vts = [], []
+                    for corner in rest:
+                        ref = corner.split("/")
+                        vs.append(_index(ref[0], vcount, line_no, file, "vertex"))
+                        if len(ref) > 1 and ref[1]:
+                            vts.append(_index(ref[1], tcount, line_no, file, "texture coordinate"))
+                    if vts and len(vts) != 3:
+                        raise FileFormatError("face mixes corners with and without texture coordinates",
+                                              file=file, element=f"line {line_no}", fix="re-export the file")
+                    faces.extend(vs)
+                    face_vt.append(vts or None)
+                    face_group.append(group)
+                elif tag in ("g", "o"):
+                    group = " ".join(parts[1:]) or "default"
+                # other tags (vn, s, mtllib, usemtl, l) carry nothing Bolt needs
+    except UnicodeDecodeError as err:
+        raise FileFormatError("not a text OBJ file", file=file, element=f"line {line_no + 1}",
+                              fix="give a Wavefront OBJ file") from err
     return data
 
 
-def read_body_obj(path: str | Path, *, name: str | None = None) -> Body:
-    """A body (no rig) from an OBJ file in metres, +Y up."""
-    d = read_obj_data(path)
+def read_body_obj(path: str | Path, *, name: str | None = None, flip_inverted: bool = False,
+                  data: ObjData | None = None) -> Body:
+    """A body (no rig) from an OBJ file in metres, +Y up.
+
+    Args:
+        flip_inverted: reverse the winding of a closed surface that is inside out instead of
+            refusing it; the repair is recorded in ``body.provenance["repairs"]``.
+        data: the file's parsed content, when the caller has already read it.
+    """
+    d = read_obj_data(path, require_faces=True) if data is None else data
     return Body(
         vertices=np.array(d.v, dtype=np.float64).reshape(-1, 3),
         faces=np.array(d.faces, dtype=np.int64).reshape(-1, 3),
         name=name or Path(path).stem,
         file=str(path),
+        flip_inverted=flip_inverted,
     )
 
 
-def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int = 0, fabric: str = "cotton-jersey") -> Garment:
+def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int = 0, fabric: str = "cotton-jersey",
+                     data: ObjData | None = None) -> Garment:
     """A garment from an OBJ whose ``vt`` are the pattern coordinates [m], one per vertex.
 
     Groups become panels (label ``body``, given fabric); seams are not stored in OBJ, so the
-    garment has none: use the native garment format to keep them.
+    garment has none: use the native garment format to keep them. ``data``: the file's parsed
+    content, when the caller has already read it.
     """
     file = str(path)
-    d = read_obj_data(path)
+    d = read_obj_data(path, require_faces=True) if data is None else data
     v = np.array(d.v, dtype=np.float64).reshape(-1, 3)
     faces = np.array(d.faces, dtype=np.int64).reshape(-1, 3)
     if not d.vt or any(fv is None for fv in d.face_vt):
@@ -140,12 +282,13 @@ def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int = 
             fix="export the garment with its sewing pattern as UVs in metres",
         )
     face_vt = np.array(d.face_vt, dtype=np.int64)
+    vt = np.array(d.vt, dtype=np.float64).reshape(-1, 2)
     pattern = np.full((len(v), 2), np.nan)
     for k in range(3):
-        pattern[faces[:, k]] = np.array(d.vt)[face_vt[:, k]]
+        pattern[faces[:, k]] = vt[face_vt[:, k]]
     conflict = np.zeros(len(v), dtype=bool)
     for k in range(3):
-        conflict[faces[:, k]] |= np.any(np.array(d.vt)[face_vt[:, k]] != pattern[faces[:, k]], axis=1)
+        conflict[faces[:, k]] |= np.any(vt[face_vt[:, k]] != pattern[faces[:, k]], axis=1)
     if conflict.any():
         i = int(np.flatnonzero(conflict)[0])
         raise PatternError(

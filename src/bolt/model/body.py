@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from functools import cached_property
 from typing import Any, Mapping
 
@@ -10,12 +10,14 @@ import numpy as np
 
 from . import mesh
 from .errors import (
+    OrientationError,
     SkeletonError,
     SkinWeightError,
     TopologyMismatchError,
     UnitsError,
 )
 from .tol import tol
+from .units import scale_fix
 
 MAX_INFLUENCES = 8
 
@@ -212,9 +214,18 @@ class Body:
         skin_joints, skin_weights: sparse skin weights, shape [V, K] (K ≤ 8), or None.
         measurements: named measurements [m] (height, girths, ...), see ``bolt.bodies``.
         landmarks: named 3D points [m].
-        provenance: how the body was made (e.g. body-model parameters), JSON-serialisable.
+        provenance: how the body was made (e.g. body-model parameters), JSON-serialisable;
+            ``provenance["repairs"]`` lists the repairs made on loading, if any were asked for.
         name: a short name for reports.
         file: the file the body was read from, for messages.
+        flip_inverted: (init only) reverse the winding of closed surfaces that are inside out
+            (negative signed volume) instead of refusing them, and record that in
+            ``provenance["repairs"]``. Off by default: Bolt repairs nothing unless asked.
+
+    Raises:
+        OrientationError: a closed surface is inside out (unless ``flip_inverted``), or a face
+            is wound against its neighbours (always).
+        UnitsError: a height that is not a body's in metres, or a body lying down (not +Y up).
     """
 
     vertices: np.ndarray
@@ -228,26 +239,23 @@ class Body:
     name: str = "body"
     file: str | None = None
 
-    def __post_init__(self) -> None:
+    flip_inverted: InitVar[bool] = False
+
+    def __post_init__(self, flip_inverted: bool = False) -> None:
         v = mesh.as_points(self.vertices, 3, what="vertex", file=self.file)
+        if len(v):
+            _check_body_units(v, self.file)
         f = mesh.as_triangles(self.faces, len(v), file=self.file)
         object.__setattr__(self, "vertices", v)
-        object.__setattr__(self, "faces", f)
-        height = float(v[:, 1].max() - v[:, 1].min())
-        if height > tol.max_body_height:
-            raise UnitsError(
-                f"body is {height:.1f} units tall; Bolt works in metres",
-                file=self.file, fix="the mesh looks like centimetres: scale it by 0.01",
-            )
-        if height < tol.min_body_height:
-            raise UnitsError(
-                f"body is {height:.3g} units tall along +Y",
-                file=self.file,
-                fix="give the body in metres with +Y up (a Z-up mesh must be rotated; "
-                "millimetre data scaled by 0.001 is too small here)",
-            )
         mesh.check_areas(v, f, what="3D", file=self.file)
-        mesh.edge_topology(f, file=self.file)
+        topology = mesh.edge_topology(f, file=self.file)
+        f, topology, repair = _check_orientation(v, f, topology, self.file, flip_inverted=flip_inverted)
+        object.__setattr__(self, "faces", f)
+        object.__setattr__(self, "topology", topology)  # the cached property's value
+        if repair is not None:
+            provenance = dict(self.provenance)
+            provenance["repairs"] = [*provenance.get("repairs", ()), repair]
+            object.__setattr__(self, "provenance", provenance)
         if (self.skin_joints is None) != (self.skin_weights is None):
             raise SkinWeightError(
                 "skin joint indices and weights must be given together", file=self.file,
@@ -303,6 +311,105 @@ class Body:
         import dataclasses
 
         return dataclasses.replace(self, vertices=vertices, **changes)
+
+
+_AXES = "XYZ"
+
+
+def _check_body_units(v: np.ndarray, file: str | None) -> None:
+    """Raise UnitsError for a body that is not in metres or not +Y up, with the factor to apply."""
+    extent = v.max(axis=0) - v.min(axis=0)
+    height = float(extent[1])
+    fix_args = dict(noun="tall body", lo=tol.min_body_height, hi=tol.max_body_height, typical=1.7,
+                    penalty={"inches": 0.5, "feet": 0.5})
+    if height > tol.max_body_height:
+        raise UnitsError(
+            f"body is {height:.4g} units tall; Bolt works in metres",
+            file=file, element="vertices", fix=scale_fix(height, what="the mesh", **fix_args),
+        )
+    lying = int(np.argmax(extent))
+    if lying != 1 and extent[lying] > tol.max_up_ratio * max(height, 1e-30):
+        axis = _AXES[lying]
+        raise UnitsError(
+            f"body is {height:.3g} units tall along +Y but {float(extent[lying]):.3g} along {axis}: "
+            f"it lies along {axis}",
+            file=file, element="vertices",
+            fix=f"give the body +Y up (a {axis}-up mesh must be rotated so that {axis} becomes +Y), "
+            "standing on y = 0",
+        )
+    if height < tol.min_body_height:
+        raise UnitsError(
+            f"body is {height:.3g} units tall along +Y; Bolt works in metres",
+            file=file, element="vertices",
+            fix=f"give the body in metres: a factor of about {1.7 / max(height, 1e-30):.3g} would make it "
+            "1.7 m tall; check the exporter's unit setting",
+        )
+
+
+def _check_orientation(v: np.ndarray, f: np.ndarray, topology, file: str | None, *, flip_inverted: bool):
+    """Refuse inconsistent windings and inside-out closed surfaces (or flip those, if asked).
+
+    Returns:
+        (faces, topology, repair): the faces (flipped where repaired), their topology, and the
+        provenance record of the repair, or None.
+    """
+    edges, edge_faces, face_edges = topology
+    same = mesh.same_direction_edges(f, edges, edge_faces, face_edges)
+    if same.any():
+        _, flipped, orientable = mesh.orientation_classes(edge_faces, same, len(f))
+        e = int(np.flatnonzero(same)[0])
+        if not orientable.all():
+            bad = int(np.flatnonzero(~orientable)[0])
+            raise OrientationError(
+                f"the surface is not orientable (a Möbius-like strip): no winding of its faces is "
+                f"consistent; faces {edge_faces[e].tolist()} both run along edge {edges[e].tolist()} "
+                "the same way",
+                file=file, element=f"face {bad} {f[bad].tolist()}",
+                fix="rebuild that part of the mesh as an orientable (two-sided) surface",
+            )
+        bad = np.flatnonzero(flipped)
+        first = int(bad[0])
+        raise OrientationError(
+            f"face is wound against its neighbours: {len(bad)} of {len(f)} faces turn the other way "
+            f"({int(same.sum())} edges are walked the same way by both of their faces)",
+            file=file, element=f"face {first} {f[first].tolist()}",
+            fix="make the winding consistent and outward (e.g. 'recalculate normals outside' in the "
+            "modelling tool) and export again; Bolt does not reorient single faces",
+        )
+    component = mesh.face_components(edge_faces, len(f))
+    open_faces = np.unique(edge_faces[edge_faces[:, 1] < 0, 0])
+    closed = np.ones(len(f), dtype=bool)
+    closed[np.isin(component, component[open_faces])] = False
+    volume = mesh.component_signed_volumes(v, f, component)
+    inside_out = closed & (volume[component] < 0)
+    if not inside_out.any():
+        return f, topology, None
+    labels = np.unique(component[inside_out])
+    count = int(inside_out.sum())
+    total = float(volume[labels].sum())
+    which = "the closed surface" if count == len(f) else \
+        f"{len(labels)} closed part(s) of the mesh ({count} of {len(f)} faces)"
+    if not flip_inverted:
+        first = int(np.flatnonzero(inside_out)[0])
+        raise OrientationError(
+            f"the faces are inside out: {which} has a negative signed volume ({total:.4g} m³), "
+            "so its normals point inwards",
+            file=file, element=f"face {first} {f[first].tolist()}",
+            fix="flip the faces (reverse their winding) in the modelling tool and export again, or "
+            "load the body with flip_inverted=True (bolt.io.load_asset / read_body_obj / Body), "
+            "which flips them and records the repair in the body's provenance",
+        )
+    f = f.copy()
+    f[inside_out] = f[inside_out][:, [0, 2, 1]]
+    f.setflags(write=False)
+    repair = {
+        "repair": "flip_inverted",
+        "faces": count,
+        "signed_volume_before": total,
+        "detail": f"{which} was inside out (signed volume {total:.4g} m³); the winding of its "
+                  f"{count} faces was reversed on loading",
+    }
+    return f, mesh.edge_topology(f, file=file), repair
 
 
 def check_same_topology(source: Body, target: Body) -> None:

@@ -86,8 +86,13 @@ class EmptyMeshError(MeshError):
     """A mesh with no vertices or no faces."""
 
 
+class OrientationError(MeshError):
+    """Faces wound the wrong way: a closed surface inside out (negative signed volume), or a
+    face wound against its neighbours (two faces crossing an edge in the same direction)."""
+
+
 class UnitsError(BoltInputError):
-    """Coordinates whose size says they are not in metres."""
+    """Coordinates whose size says they are not in metres (or, for a body, not +Y up)."""
 
 
 class TopologyMismatchError(BoltInputError):
@@ -96,6 +101,11 @@ class TopologyMismatchError(BoltInputError):
 
 class PatternError(BoltInputError):
     """A garment's 2D pattern or panel data is missing or inconsistent."""
+
+
+class FoldedPatternError(PatternError):
+    """A panel whose 2D pattern folds over itself: some of its triangles turn clockwise and
+    others counter-clockwise."""
 
 
 class SeamError(BoltInputError):

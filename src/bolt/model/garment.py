@@ -9,8 +9,9 @@ from functools import cached_property
 import numpy as np
 
 from . import mesh
-from .errors import BoltInputError, PatternError, SeamError, UnitsError
+from .errors import BoltInputError, FoldedPatternError, PatternError, SeamError, UnitsError
 from .tol import tol
+from .units import scale_fix
 
 #: Semantic panel labels Bolt knows.  Decorative ones are dropped from the simulation proxy.
 PANEL_LABELS = frozenset(
@@ -167,6 +168,12 @@ class Seam:
         return np.stack([self.side_a, self.side_b], axis=1)
 
 
+# unit guesses for the fix of a units error: (plausible range, typical size [m]); inches are rarer
+_GARMENT_GUESS = dict(lo=0.05, hi=6.0, typical=1.0, penalty={"inches": 1.1, "feet": 3.0})
+_PATTERN_GUESS = dict(lo=0.05, hi=24.0, typical=2.0, penalty={"inches": 1.1, "feet": 3.0})
+_PANEL_GUESS = dict(lo=0.02, hi=6.0, typical=0.7, penalty={"inches": 1.1, "feet": 3.0})
+
+
 def polyline_length(points: np.ndarray, indices: np.ndarray) -> float:
     """Length of the polyline through ``points[indices]`` [m]."""
     p = points[indices]
@@ -214,6 +221,7 @@ class Garment:
                 f"{len(uv)} pattern coordinates for {len(v)} vertices", file=file,
                 fix="give exactly one pattern coordinate per vertex",
             )
+        self._check_units(v, uv)
         f = mesh.as_triangles(self.triangles, len(v), file=file)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "pattern", uv)
@@ -223,22 +231,87 @@ class Garment:
         if not isinstance(self.layer, (int, np.integer)) or self.layer < 0:
             raise PatternError(f"layer {self.layer!r} must be a non-negative integer", file=file,
                                fix="number layers from 0 (closest to the skin)")
-        extent = float(np.linalg.norm(v.max(0) - v.min(0)))
-        pattern_extent = float(np.linalg.norm(uv.max(0) - uv.min(0)))
-        if extent > tol.max_garment_extent or pattern_extent > tol.max_garment_extent * 4:
-            raise UnitsError(
-                f"garment spans {extent:.1f} units in 3D and {pattern_extent:.1f} in its pattern; "
-                "Bolt works in metres",
-                file=file, element=f"garment {self.name!r}",
-                fix="the data looks like centimetres: scale positions and pattern by 0.01",
-            )
         mesh.check_areas(v, f, what="3D", file=file)
         mesh.check_areas(uv, f, what="pattern (2D)", file=file)
         self._check_panels()
+        self._check_panel_sizes()
+        self._check_folds()
         object.__setattr__(self, "_topology", mesh.edge_topology(f, file=file))
         self._check_seams()
 
     # -- validation -------------------------------------------------------------------------
+
+    def _check_units(self, v: np.ndarray, uv: np.ndarray) -> None:
+        """Refuse a garment whose 3D size or pattern size says it is not in metres (cheap: runs
+        before any topology is built)."""
+        if not len(v):
+            return
+        extent = float(np.linalg.norm(v.max(0) - v.min(0)))
+        if extent > tol.max_garment_extent:
+            raise UnitsError(
+                f"garment spans {extent:.4g} units in 3D (bounding-box diagonal); Bolt works in metres "
+                f"and refuses garments over {tol.max_garment_extent:g} m",
+                file=self.file, element=f"garment {self.name!r}",
+                fix=scale_fix(extent, what="the garment", noun="garment", **_GARMENT_GUESS)
+                + "; scale its pattern coordinates by the same factor",
+            )
+        pattern_extent = float(np.linalg.norm(uv.max(0) - uv.min(0)))
+        if pattern_extent > tol.max_garment_extent * 4:
+            raise UnitsError(
+                f"the pattern spans {pattern_extent:.4g} units (bounding-box diagonal of all panels); "
+                "Bolt works in metres",
+                file=self.file, element=f"garment {self.name!r} pattern",
+                fix=scale_fix(pattern_extent, what="the pattern", noun="pattern layout", **_PATTERN_GUESS),
+            )
+
+    def _check_panel_sizes(self) -> None:
+        """Refuse a panel larger than any garment's: its pattern is not in metres."""
+        uv = self.pattern
+        vp = self._vertex_panel
+        count = len(self.panels)
+        lo = np.full((count, 2), np.inf)
+        hi = np.full((count, 2), -np.inf)
+        np.minimum.at(lo, vp, uv)
+        np.maximum.at(hi, vp, uv)
+        diag = np.linalg.norm(hi - lo, axis=1)
+        big = diag > tol.max_panel_extent
+        if big.any():
+            p = int(np.argmax(diag))
+            w, h = (hi[p] - lo[p]).tolist()
+            raise UnitsError(
+                f"panel is {w:.4g} x {h:.4g} units in the pattern; Bolt works in metres and no panel "
+                f"is over {tol.max_panel_extent:g} m across",
+                file=self.file, element=f"panel {self.panels[p].name!r}",
+                fix=scale_fix(float(diag[p]), what="the pattern", noun="panel (diagonal)", **_PANEL_GUESS)
+                + " (and the 3D positions too, if they are in the same units)",
+            )
+
+    def _check_folds(self) -> None:
+        """Refuse a panel whose pattern triangles turn both ways: the pattern folds over itself.
+
+        A panel whose triangles all turn clockwise is a mirrored panel, which is allowed (e.g.
+        from a DCC tool's UVs); only mixed windings within one panel are a fold.
+        """
+        sign = mesh.signed_areas(self.pattern, self.triangles) > 0
+        tp = self.triangle_panel
+        count = len(self.panels)
+        total = np.bincount(tp, minlength=count)
+        ccw = np.bincount(tp, weights=sign, minlength=count).astype(np.int64)
+        mixed = (ccw > 0) & (ccw < total)
+        if not mixed.any():
+            return
+        p = int(np.flatnonzero(mixed)[0])
+        minority_ccw = ccw[p] <= total[p] - ccw[p]
+        bad = np.flatnonzero((tp == p) & (sign == minority_ccw))
+        t = int(bad[0])
+        turn, other = ("counter-clockwise", "clockwise") if minority_ccw else ("clockwise", "counter-clockwise")
+        raise FoldedPatternError(
+            f"the pattern folds over itself: {len(bad)} of {int(total[p])} triangles of the panel turn "
+            f"{turn} while the others turn {other} (flipped, overlapping pattern triangles)",
+            file=self.file, element=f"panel {self.panels[p].name!r} triangle {t} {self.triangles[t].tolist()}",
+            fix="unfold the panel's pattern without overlaps (every triangle of a panel must turn the "
+            "same way in 2D; counter-clockwise is the convention); Bolt does not unfold patterns",
+        )
 
     def _check_panels(self) -> None:
         file = self.file

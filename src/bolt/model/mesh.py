@@ -258,3 +258,80 @@ def signed_volume(points: np.ndarray, faces: np.ndarray) -> float:
     """Signed volume enclosed by a closed, outward-oriented mesh [m³]."""
     a, b, c = (points[faces[:, k]] for k in range(3))
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def signed_areas(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Signed areas of 2D triangles [m²], shape (F,): positive when counter-clockwise."""
+    a, b, c = (points[faces[:, k]] for k in range(3))
+    u, v = b - a, c - a
+    return 0.5 * (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+
+
+def face_components(edge_faces: np.ndarray, face_count: int) -> np.ndarray:
+    """Edge-connected components of the faces: per face, the smallest face index of its component."""
+    interior = edge_faces[edge_faces[:, 1] >= 0]
+    return connected_groups(interior, face_count)
+
+
+def same_direction_edges(faces: np.ndarray, edges: np.ndarray, edge_faces: np.ndarray,
+                         face_edges: np.ndarray) -> np.ndarray:
+    """Interior edges whose two faces run along them in the same direction, shape (E,) bool.
+
+    In a consistently wound surface each interior edge is walked a→b by one face and b→a by the
+    other; where both walk it the same way one of the two faces is wound against the other.
+    Boundary edges are False.
+    """
+    interior = np.flatnonzero(edge_faces[:, 1] >= 0)
+    out = np.zeros(len(edges), dtype=bool)
+    if len(interior) == 0:
+        return out
+    forward = []
+    for side in (0, 1):
+        f = edge_faces[interior, side]
+        k = np.argmax(face_edges[f] == interior[:, None], axis=1)
+        # edges are sorted pairs: the face walks the edge forward when it starts at the smaller vertex
+        forward.append(faces[f, k] == edges[interior, 0])
+    out[interior] = forward[0] == forward[1]
+    return out
+
+
+def orientation_classes(edge_faces: np.ndarray, same: np.ndarray, face_count: int):
+    """Split each component's faces into the two windings implied by the edges.
+
+    Args:
+        same: per edge, True when its two faces run along it in the same direction
+            (:func:`same_direction_edges`).
+
+    Returns:
+        component: (F,) per face, the label of its edge-connected component.
+        flipped: (F,) bool, faces wound against the majority (by count) of their component.
+        orientable: (F,) bool, False for faces of a component no winding can make consistent
+            (a Möbius strip).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    inner = edge_faces[:, 1] >= 0
+    f, g = edge_faces[inner, 0], edge_faces[inner, 1]
+    cross = same[inner].astype(np.int64)  # faces on a "same" edge take opposite windings
+    n = face_count
+    rows = np.concatenate([f, f + n])
+    cols = np.concatenate([g + n * cross, g + n * (1 - cross)])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(2 * n, 2 * n))
+    _, labels = connected_components(graph, directed=False)
+    keep, other = labels[:n], labels[n:]
+    orientable = keep != other
+    component = np.minimum(keep, other)
+    winding = keep != component  # which of the component's two windings each face has
+    count = np.bincount(component, minlength=2 * n).astype(np.int64)
+    odd = np.bincount(component, weights=winding, minlength=2 * n).astype(np.int64)
+    minority_is_odd = odd <= count - odd
+    flipped = np.where(minority_is_odd[component], winding, ~winding) & orientable
+    return component, flipped, orientable
+
+
+def component_signed_volumes(points: np.ndarray, faces: np.ndarray, component: np.ndarray) -> np.ndarray:
+    """Signed volume [m³] of each component's faces, indexed by the component labels (F,)."""
+    a, b, c = (points[faces[:, k]] for k in range(3))
+    per_face = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    return np.bincount(component, weights=per_face, minlength=len(faces))

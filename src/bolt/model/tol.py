@@ -17,6 +17,12 @@ class Tolerances:
         max_garment_extent: a garment whose bounding-box diagonal exceeds this [m], or a
             pattern wider than this, is taken to be in centimetres.
         min_body_height: a body shorter than this [m] is taken to be in the wrong units.
+        max_panel_extent: a pattern panel whose bounding-box diagonal exceeds this [m] is taken
+            to be in centimetres (or other units).
+        max_up_ratio: a body whose extent along x or z is more than this many times its height
+            along +Y is taken to be lying down (a Z-up mesh) [-].
+        max_mesh_file_bytes: mesh files (OBJ, native garment JSON) larger than this [bytes] are
+            refused before parsing: no body or garment Bolt can drape is that large.
     """
 
     min_triangle_area: float = 1e-12
@@ -25,6 +31,9 @@ class Tolerances:
     max_body_height: float = 3.0
     min_body_height: float = 0.3
     max_garment_extent: float = 6.0
+    max_panel_extent: float = 6.0
+    max_up_ratio: float = 2.0
+    max_mesh_file_bytes: int = 128 * 2**20
 
 
 tol = Tolerances()
