@@ -6,11 +6,19 @@ workers' ``sys.path``: spawned local workers inherit the driver's; a Ray cluster
 A job's behaviour is the first word of its body name:
 
     ok      write out.txt and return
-    slow    sleep settings["sleep"] seconds (appending "pid start end" to <job id>.times), then as ok
     raise1  raise on the first attempt, then as ok         raise   raise every time
     crash1  SIGKILL itself on the first attempt, then ok   crash   SIGKILL itself every time
     hang1   sleep an hour on the first attempt, then ok    hang    sleep an hour every time
     bad     raise a BoltInputError (deterministic: not retried)
+    meet    wait (up to settings["meet_seconds"], default 600 s) until settings["meet"] jobs of this
+            kind are running at once, append "met" or "alone" to <job id>.meet, then as ok
+    gate    wait until the file settings["marks"]/gate exists (up to an hour), then as ok
+
+``settings["fail"]`` (``"raise"``, ``"crash"`` or ``"hang"``) makes every job fail that way, whatever
+its name, after it wrote its partial file (a re-run that fails, with the same names).
+
+No behaviour depends on how fast the machine is: a test that needs jobs to overlap makes them wait
+for each other (``meet``), one that needs a job still running holds it at a gate (``gate``).
 
 Every attempt appends a line ``<pid>`` to ``settings["marks"]/<job id>.attempts`` before doing
 anything, so a test can count executions and find a worker's pid.
@@ -41,6 +49,13 @@ def fault_job(spec: dict, out_dir: Path) -> dict:
     mode = spec["body"]["name"].split("-")[0]
     (out_dir / "partial.txt").write_text("an attempt in progress\n")  # must never be seen as an output
     first = attempt == 1
+    fail = settings.get("fail")
+    if fail == "raise":
+        raise RuntimeError(f"injected failure on attempt {attempt}")
+    if fail == "crash":
+        os.kill(os.getpid(), signal.SIGKILL)
+    if fail == "hang":
+        time.sleep(3600)
     if mode == "raise" or (mode == "raise1" and first):
         raise RuntimeError(f"injected failure on attempt {attempt}")
     if mode == "bad":
@@ -49,15 +64,33 @@ def fault_job(spec: dict, out_dir: Path) -> dict:
         os.kill(os.getpid(), signal.SIGKILL)
     if mode == "hang" or (mode == "hang1" and first):
         time.sleep(3600)
+    if mode == "meet":
+        _meet(marks, spec["job_id"], int(settings.get("meet", 2)), float(settings.get("meet_seconds", 600)))
+    if mode == "gate":
+        deadline = time.monotonic() + 3600
+        while not (marks / "gate").exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
     t0 = time.perf_counter()
-    if mode == "slow":
-        start = time.time()
-        time.sleep(float(settings.get("sleep", 1.0)))
-        with open(marks / f"{spec['job_id']}.times", "a") as fh:
-            fh.write(f"{os.getpid()} {start} {time.time()}\n")
     (out_dir / "partial.txt").unlink()
     (out_dir / "out.txt").write_text(f"{spec['job_id']}\n")
     return {"metrics": {"attempt": attempt}, "times": {"work": time.perf_counter() - t0}, "files": ["out.txt"]}
+
+
+def _meet(marks: Path, job_id: str, count: int, seconds: float) -> None:
+    """Wait until ``count`` meet jobs run at once (each holds a ``.running`` file while it waits)."""
+    running = marks / f"{job_id}.running"
+    running.write_text(f"{os.getpid()}\n")
+    deadline = time.monotonic() + seconds
+    met = False
+    while time.monotonic() < deadline:
+        if len(list(marks.glob("*.running"))) + len(list(marks.glob("*.left"))) >= count:
+            met = True
+            break
+        time.sleep(0.02)
+    (marks / f"{job_id}.left").write_text("")  # it was there: a partner that looks later still counts it
+    running.unlink()
+    with open(marks / f"{job_id}.meet", "a") as fh:
+        fh.write("met\n" if met else "alone\n")
 
 
 def fault_jobs(names, marks: Path, **settings) -> list[Job]:
@@ -82,8 +115,8 @@ def alive(pid: int) -> bool:
         return False
 
 
-def wait_dead(pids, seconds: float = 5.0) -> list[int]:
-    """The pids still alive after up to ``seconds``."""
+def wait_dead(pids, seconds: float = 120.0) -> list[int]:
+    """The pids still alive after up to ``seconds`` (generous: it returns as soon as they are dead)."""
     deadline = time.monotonic() + seconds
     while any(alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -105,13 +138,13 @@ def assert_nothing_lost(root: Path, census: dict, statuses: dict) -> None:
             assert st.state == QUARANTINED and st.reason and not folder.exists()
 
 
-def fault_manifest(tmp_path, names, **settings) -> Path:
-    """A manifest of fault jobs (one per name) writing to out/ beside it."""
+def fault_manifest(tmp_path, names, timeout="null", **settings) -> Path:
+    """A manifest of fault jobs (one per name) writing to out/ beside it (no timeout unless given)."""
     bodies = "\n".join(f"  - {{name: {n}, phenotype: {{}}}}" for n in names)
     settings = json.dumps({"marks": str(tmp_path / "marks"), **settings})
     (tmp_path / "marks").mkdir(exist_ok=True)
     path = tmp_path / "manifest.yaml"
-    path.write_text(f"job: tests.batch.batch_faults:fault_job\noutput: out\ntimeout: 20\nworkers: 2\n"
+    path.write_text(f"job: tests.batch.batch_faults:fault_job\noutput: out\ntimeout: {timeout}\nworkers: 2\n"
                     f"settings: {settings}\nbodies:\n{bodies}\n")
     return path
 
@@ -123,20 +156,30 @@ def done_jobs(root: Path) -> set[str]:
     return {p.stem for p in files if json.loads(p.read_text())["state"] == DONE}
 
 
-def kill_driver_mid_batch(manifest: Path, *args: str, after_done: int = 2, env=None) -> set[str]:
-    """Start ``bolt batch MANIFEST ARGS`` as a process, SIGKILL it once ``after_done`` jobs are done.
+def kill_driver_mid_batch(manifest: Path, *args: str, after_done: int = 2, running=(), until=None,
+                          env=None) -> set[str]:
+    """Start ``bolt batch MANIFEST ARGS`` as a process, SIGKILL it once ``after_done`` jobs are done
+    and every job of ``running`` has started (gate jobs: they are still running then), and
+    ``until()`` (if given) holds.
 
     Returns the ids of the jobs done when it died.
     """
     repo = Path(__file__).resolve().parents[2]
-    env = {**os.environ, "PYTHONPATH": str(repo), **(env or {})}
+    path = [str(repo)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(path), **(env or {})}
     driver = subprocess.Popen([sys.executable, "-c", "from bolt.batch.cli import command; command()",
                                str(manifest), "--no-progress", *args], env=env, cwd=manifest.parent,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     root = manifest.parent / "out"
-    deadline = time.monotonic() + 90
+    marks = manifest.parent / "marks"
+    deadline = time.monotonic() + 600
+
+    def ready():
+        return (len(done_jobs(root)) >= after_done and all(attempts(marks, j) for j in running)
+                and (until is None or until()))
+
     try:
-        while time.monotonic() < deadline and len(done_jobs(root)) < after_done and driver.poll() is None:
+        while time.monotonic() < deadline and not ready() and driver.poll() is None:
             time.sleep(0.05)
     finally:
         driver.kill()

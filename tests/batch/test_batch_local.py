@@ -17,16 +17,24 @@ from tests.batch.batch_faults import (
     wait_dead,
 )
 
-from bolt.batch import DONE, QUARANTINED, JobStore, LocalExecutor, RetryPolicy, run_batch, write_report
+from bolt.batch import DONE, QUARANTINED, Job, JobStore, LocalExecutor, RetryPolicy, run_batch, write_report
 from bolt.batch.cli import command
 
 REPO = Path(__file__).resolve().parents[2]
 
 
-def run_local(jobs, root, *, workers=2, timeout=None, policy=RetryPolicy()):
-    with JobStore(root, policy) as store, LocalExecutor(workers) as pool:
+def run_local(jobs, root, *, workers=2, timeout=None, policy=RetryPolicy(), **executor):
+    with JobStore(root, policy) as store, LocalExecutor(workers, **executor) as pool:
         run_batch(jobs, store, pool, timeout=timeout, poll_seconds=0.05)
         return store.census(jobs), {j.job_id: store.status(j.job_id) for j in jobs}
+
+
+def wait_for(condition, seconds=300.0):
+    """Wait until ``condition()`` holds (generous: it returns as soon as it does); its last value."""
+    deadline = time.monotonic() + seconds
+    while not (value := condition()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return value
 
 
 def test_small_batch_completes_once_per_job_and_writes_the_report(tmp_path):
@@ -47,14 +55,14 @@ def test_small_batch_completes_once_per_job_and_writes_the_report(tmp_path):
 
 
 def test_two_workers_run_two_jobs_at_once(tmp_path):
+    # each job waits for the other to be running (however slowly the workers start): one worker
+    # running them in turn would leave the first alone until meet_seconds
     marks = tmp_path / "marks"
-    jobs = fault_jobs([f"slow-{i}" for i in range(4)], marks, sleep=0.8)
+    jobs = fault_jobs(["meet-a", "meet-b"], marks, meet=2, meet_seconds=300)
     census, _ = run_local(jobs, tmp_path / "out", workers=2)
-    assert census["done"] == 4
-    lines = [line for j in jobs for line in (marks / f"{j.job_id}.times").read_text().splitlines()]
-    spans = [tuple(map(float, line.split())) for line in lines]
-    overlaps = [min(a[2], b[2]) - max(a[1], b[1]) for i, a in enumerate(spans) for b in spans[i + 1:] if a[0] != b[0]]
-    assert len({s[0] for s in spans}) == 2 and max(overlaps) > 0.6  # two processes, sleeping side by side
+    assert census["done"] == 2
+    assert [(marks / f"{j.job_id}.meet").read_text() for j in jobs] == ["met\n", "met\n"]
+    assert attempts(marks, "meet-a") != attempts(marks, "meet-b")  # two processes
 
 
 def test_rerun_skips_finished_jobs(tmp_path):
@@ -96,53 +104,79 @@ def test_a_worker_killed_from_outside_is_a_crash(tmp_path):
     jobs = fault_jobs(["hang1-a"], marks)
 
     def kill_when_started():
-        for _ in range(200):
-            if attempts(marks, "hang1-a"):
-                os.kill(attempts(marks, "hang1-a")[0], signal.SIGKILL)
-                return
-            time.sleep(0.05)
+        if wait_for(lambda: attempts(marks, "hang1-a")):
+            os.kill(attempts(marks, "hang1-a")[0], signal.SIGKILL)
 
     import threading
 
     killer = threading.Thread(target=kill_when_started)
     killer.start()
-    census, statuses = run_local(jobs, tmp_path / "out", timeout=60)
+    census, statuses = run_local(jobs, tmp_path / "out", timeout=None)
     killer.join()
     assert_nothing_lost(tmp_path / "out", census, statuses)
     assert [x["outcome"] for x in statuses["hang1-a"].attempts] == ["crash", "done"]
 
 
 def test_a_hung_job_is_killed_at_the_timeout(tmp_path):
+    # the retries start in freshly spawned workers: their start-up does not count toward the 1.5 s
     jobs = fault_jobs(["hang1-a", "hang-b", "ok-c"], tmp_path / "marks")
-    t0 = time.perf_counter()
     census, statuses = run_local(jobs, tmp_path / "out", timeout=1.5)
-    assert time.perf_counter() - t0 < 30
     assert_nothing_lost(tmp_path / "out", census, statuses)
     assert [x["outcome"] for x in statuses["hang1-a"].attempts] == ["timeout", "done"]
     assert statuses["hang-b"].state == QUARANTINED and "timed out" in statuses["hang-b"].reason
+    assert "still running after 1.5 s" in statuses["hang-b"].reason
+    assert all(a["seconds"] >= 1.5 for a in statuses["hang-b"].attempts)  # killed at the timeout, not before
     assert wait_dead(attempts(tmp_path / "marks", "hang-b")) == []  # the hung workers are gone
 
 
-def test_driver_killed_and_resumed_loses_nothing_and_repeats_only_interrupted_jobs(tmp_path):
-    names = [f"slow-{i}" for i in range(6)]
-    manifest = fault_manifest(tmp_path, names, sleep=1.0)
-    finished_before = kill_driver_mid_batch(manifest)
-    assert 2 <= len(finished_before) < 6, "the driver should be killed mid-batch"
-    assert wait_dead([p for n in names for p in attempts(tmp_path / "marks", n)]) == []  # died with the driver
+def test_the_timeout_counts_from_the_jobs_start_not_the_workers_start_up(tmp_path):
+    # the job's module takes 4 s to import in each new worker (a slow start-up); the job itself is
+    # instant: a 2 s timeout must not kill it
+    from tests.batch.slow_start_job import IMPORT_SECONDS, TARGET
 
+    jobs = [Job(j.job_id, TARGET, j.spec, body=j.body) for j in fault_jobs(["ok-a"], tmp_path / "marks")]
+    census, statuses = run_local(jobs, tmp_path / "out", workers=1, timeout=IMPORT_SECONDS / 2)
+    assert_nothing_lost(tmp_path / "out", census, statuses)
+    assert [x["outcome"] for x in statuses["ok-a"].attempts] == ["done"]
+    assert statuses["ok-a"].attempts[0]["seconds"] >= IMPORT_SECONDS  # the attempt did include the start-up
+
+
+def test_a_worker_that_never_starts_its_job_is_killed_at_the_startup_timeout(tmp_path):
+    from tests.batch.slow_start_job import IMPORT_SECONDS, TARGET
+
+    jobs = [Job(j.job_id, TARGET, j.spec, body=j.body) for j in fault_jobs(["ok-a"], tmp_path / "marks")]
+    census, statuses = run_local(jobs, tmp_path / "out", workers=1, timeout=None,
+                                 startup_timeout=IMPORT_SECONDS / 4)
+    st = statuses["ok-a"]
+    assert st.state == QUARANTINED and [a["outcome"] for a in st.attempts] == ["timeout", "timeout"]
+    assert "had not started after 1 s" in st.reason and census["ok"]
+    assert attempts(tmp_path / "marks", "ok-a") == []  # the job function never ran
+
+
+def test_driver_killed_and_resumed_loses_nothing_and_repeats_only_interrupted_jobs(tmp_path):
+    # two quick jobs finish; the driver is killed while two gate jobs are held running (two wait)
+    names = ["ok-0", "ok-1", "gate-2", "gate-3", "gate-4", "gate-5"]
+    manifest = fault_manifest(tmp_path, names)
+    finished_before = kill_driver_mid_batch(manifest, after_done=2, running=["gate-2", "gate-3"])
+    assert finished_before == {"ok-0", "ok-1"}
+    assert wait_dead([p for n in names for p in attempts(tmp_path / "marks", n)]) == []  # died with the driver
+    assert sorted(p.name for p in (tmp_path / "out" / "jobs").iterdir() if not p.name.startswith(".")) == [
+        "ok-0", "ok-1"]  # the interrupted ones left no folder in place
+
+    (tmp_path / "marks" / "gate").write_text("")
     result = CliRunner().invoke(command, [str(manifest), "--no-progress"])
     assert result.exit_code == 0, result.output
-    assert f"{len(finished_before)} already finished" in result.output
-    assert f"{6 - len(finished_before)} jobs finished in this run" in result.output
+    assert "2 already finished" in result.output and "4 jobs finished in this run" in result.output
     with JobStore(tmp_path / "out") as store:
-        jobs = fault_jobs(names, tmp_path / "marks", sleep=1.0)
+        jobs = fault_jobs(names, tmp_path / "marks")
         census = store.census(jobs)
         statuses = {j.job_id: store.status(j.job_id) for j in jobs}
     assert_nothing_lost(tmp_path / "out", census, statuses)
     for n in finished_before:  # finished jobs were not run again
         assert len(attempts(tmp_path / "marks", n)) == 1
     assert all(statuses[n].state == DONE for n in names)
-    assert sum(statuses[n].interrupted for n in names) >= 1  # the ones running when the driver died
+    assert statuses["gate-2"].interrupted == statuses["gate-3"].interrupted == 1  # running when the driver died
+    assert statuses["gate-2"].attempts[0]["outcome"] == "done"  # an interruption is no failed attempt
 
 
 def test_cli_exit_codes_and_summary(tmp_path):
@@ -162,6 +196,17 @@ def test_cli_exit_codes_and_summary(tmp_path):
     assert result.exit_code == 3 and "unknown body preset 'nobody'" in result.output
     result = CliRunner().invoke(command, [str(tmp_path / "none.yaml")])
     assert result.exit_code == 3 and "no such manifest file" in result.output
+
+
+def test_cli_help_documents_every_exit_code():
+    result = CliRunner().invoke(command, ["--help"])
+    assert result.exit_code == 0
+    text = result.output
+    assert "Exit codes:" in text
+    lines = {line.split()[0]: line for line in text.splitlines()[text.splitlines().index("  Exit codes:") + 1:]
+             if line.strip()[:1].isdigit()}
+    assert sorted(lines) == ["0", "1", "2", "3", "4", "5"]
+    assert "quarantined" in lines["5"] and "bad manifest" in lines["3"]
 
 
 def test_two_drivers_cannot_share_an_output_root(tmp_path):

@@ -50,7 +50,7 @@ def cluster():
         stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
         env={**os.environ, "PYTHONPATH": str(REPO), "RAY_USAGE_STATS_ENABLED": "0"})
     try:
-        deadline = time.monotonic() + 90
+        deadline = time.monotonic() + 600  # generous: a loaded machine starts Ray slowly
         while "Ray runtime started" not in (Path(temp) / "start.log").read_text():
             if head.poll() is not None or time.monotonic() > deadline:
                 pytest.fail("ray start failed:\n" + (Path(temp) / "start.log").read_text()[-3000:])
@@ -73,10 +73,10 @@ def cluster():
         shutil.rmtree(temp, ignore_errors=True)
 
 
-def run_ray(jobs, root, address, *, timeout=None, policy=RetryPolicy()):
+def run_ray(jobs, root, address, *, timeout=None, policy=RetryPolicy(), **executor):
     from bolt.batch.ray_backend import RayExecutor
 
-    with JobStore(root, policy) as store, RayExecutor(address) as executor:
+    with JobStore(root, policy) as store, RayExecutor(address, **executor) as executor:
         run_batch(jobs, store, executor, timeout=timeout, poll_seconds=0.05)
         return store.census(jobs), {j.job_id: store.status(j.job_id) for j in jobs}
 
@@ -103,17 +103,16 @@ def test_ray_worker_killed_with_sigkill_mid_job_is_retried(cluster, tmp_path):
     marks = tmp_path / "marks"
     jobs = fault_jobs(["hang1-a", "crash1-b", "crash-c", "ok-d"], marks)
 
-    def kill_when_started():  # SIGKILL from outside, while the job runs
-        for _ in range(600):
-            if attempts(marks, "hang1-a"):
-                time.sleep(0.2)
-                os.kill(attempts(marks, "hang1-a")[0], signal.SIGKILL)
-                return
+    def kill_when_started():  # SIGKILL from outside, while the job runs (it hangs: no hurry)
+        deadline = time.monotonic() + 600
+        while not attempts(marks, "hang1-a") and time.monotonic() < deadline:
             time.sleep(0.05)
+        if attempts(marks, "hang1-a"):
+            os.kill(attempts(marks, "hang1-a")[0], signal.SIGKILL)
 
     killer = threading.Thread(target=kill_when_started)
     killer.start()
-    census, statuses = run_ray(jobs, tmp_path / "out", cluster, timeout=60)
+    census, statuses = run_ray(jobs, tmp_path / "out", cluster, timeout=None)
     killer.join()
     assert_nothing_lost(tmp_path / "out", census, statuses)
     assert [x["outcome"] for x in statuses["hang1-a"].attempts] == ["crash", "done"]
@@ -132,25 +131,43 @@ def test_ray_job_that_raises_is_retried_then_quarantined(cluster, tmp_path):
 
 
 def test_ray_job_that_hangs_is_killed_at_the_timeout(cluster, tmp_path):
+    # the retries start in fresh Ray workers (the hung ones were killed): their start-up does not
+    # count toward the 3 s, only the job's own run does
     jobs = fault_jobs(["hang1-a", "hang-b"], tmp_path / "marks")
     census, statuses = run_ray(jobs, tmp_path / "out", cluster, timeout=3)
     assert_nothing_lost(tmp_path / "out", census, statuses)
     assert [x["outcome"] for x in statuses["hang1-a"].attempts] == ["timeout", "done"]
-    assert statuses["hang-b"].state == QUARANTINED and "timed out" in statuses["hang-b"].reason
+    assert statuses["hang-b"].state == QUARANTINED and "still running after 3 s" in statuses["hang-b"].reason
+    assert all(a["seconds"] >= 3 for a in statuses["hang-b"].attempts)
     hung = attempts(tmp_path / "marks", "hang-b") + attempts(tmp_path / "marks", "hang1-a")[:1]
-    assert wait_dead(hung, 10) == []  # the cancelled tasks' worker processes were killed
+    assert wait_dead(hung) == []  # the cancelled tasks' worker processes were killed
+
+
+def test_ray_timeout_counts_from_the_jobs_start_not_the_workers_start_up(cluster, tmp_path):
+    # the job's module takes 4 s to import in a Ray worker; the job is instant: a 2 s timeout holds
+    from tests.batch.slow_start_job import IMPORT_SECONDS, TARGET
+
+    from bolt.batch import Job
+
+    jobs = [Job(j.job_id, TARGET, j.spec, body=j.body) for j in fault_jobs(["ok-a"], tmp_path / "marks")]
+    census, statuses = run_ray(jobs, tmp_path / "out", cluster, timeout=IMPORT_SECONDS / 2)
+    assert_nothing_lost(tmp_path / "out", census, statuses)
+    assert [x["outcome"] for x in statuses["ok-a"].attempts] == ["done"]
+    assert statuses["ok-a"].attempts[0]["seconds"] >= IMPORT_SECONDS
 
 
 def test_ray_driver_killed_and_resumed_loses_nothing(cluster, tmp_path):
-    names = [f"slow-{i}" for i in range(6)]
-    manifest = fault_manifest(tmp_path, names, sleep=1.5)
-    finished_before = kill_driver_mid_batch(manifest, "--ray", cluster)
-    assert 2 <= len(finished_before) < 6, "the driver should be killed mid-batch"
+    # two quick jobs finish; the driver is killed while two gate jobs are held running (two wait)
+    names = ["ok-0", "ok-1", "gate-2", "gate-3", "gate-4", "gate-5"]
+    manifest = fault_manifest(tmp_path, names)
+    finished_before = kill_driver_mid_batch(manifest, "--ray", cluster, after_done=2, running=["gate-2", "gate-3"])
+    assert finished_before == {"ok-0", "ok-1"}
     first_driver_pids = {p for n in names for p in attempts(tmp_path / "marks", n)}
-    assert wait_dead(first_driver_pids, 15) == []  # Ray killed the dead driver's tasks
+    assert wait_dead(first_driver_pids) == []  # Ray killed the dead driver's tasks
+    (tmp_path / "marks" / "gate").write_text("")
     result = CliRunner().invoke(command, [str(manifest), "--no-progress", "--ray", cluster])
     assert result.exit_code == 0, result.output
-    assert f"{len(finished_before)} already finished" in result.output
+    assert "2 already finished" in result.output
     with JobStore(tmp_path / "out") as store:
         jobs = fault_jobs(names, tmp_path / "marks")
         census = store.census(jobs)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from pathlib import Path
@@ -28,8 +29,18 @@ def command(manifest, out, ray_address, workers, requeue_quarantined, progress):
     Each job writes OUT/jobs/<id>/ atomically and OUT/status/<id>.json; OUT/report.csv and
     OUT/report.json hold every job's metrics and times.  A job that raised is retried (the
     manifest's 'retries'); one that crashed or timed out twice, or was given bad input, is
-    quarantined with its reason.
-    Exit codes: 0 every job done, 3 bad manifest, 4 output not written, 5 some jobs quarantined.
+    quarantined with its reason.  A resume also runs again every job whose status file is
+    unreadable or whose outputs no longer match their checksums (with a warning naming them).
+
+    \b
+    Exit codes:
+      0  every job done, every output intact
+      1  internal error (a bug: please report it with the traceback)
+      2  usage error (unknown option)
+      3  bad manifest (the message names the file, the key and the fix)
+      4  output not written (or not readable)
+      5  the batch ran to its end, but some jobs are quarantined (or the census check
+         outputs + quarantined = inputs failed): see OUT/report.json
     """
     from ..model import BoltInputError
 
@@ -46,13 +57,8 @@ def command(manifest, out, ray_address, workers, requeue_quarantined, progress):
 
 
 def _run(manifest_path, out, ray_address, workers, requeue_quarantined, progress) -> int:
-    from tqdm import tqdm
-
     from ..model import BoltInputError
     from .manifest import load_manifest
-    from .report import summary_table, write_report
-    from .runner import run_batch
-    from .store import DONE, FAILED, JobStore, RetryPolicy
 
     m = load_manifest(manifest_path)
     root = out or m.output
@@ -61,6 +67,33 @@ def _run(manifest_path, out, ray_address, workers, requeue_quarantined, progress
                              fix="add 'output: DIR' to the manifest or pass --out DIR")
     jobs = m.jobs()
     workers = workers or m.workers
+    handler = _WarningEcho()
+    logger = logging.getLogger("bolt.batch")
+    logger.addHandler(handler)
+    propagate, logger.propagate = logger.propagate, False
+    try:
+        return _run_store(m, root, jobs, workers, ray_address, requeue_quarantined, progress)
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = propagate
+
+
+class _WarningEcho(logging.Handler):
+    """The store's warnings (unreadable status files, damaged outputs), one line each on stderr."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        from tqdm import tqdm
+
+        tqdm.write(f"bolt batch: warning: {record.getMessage()}", file=sys.stderr)
+
+
+def _run_store(m, root, jobs, workers, ray_address, requeue_quarantined, progress) -> int:
+    from tqdm import tqdm
+
+    from .report import summary_table, write_report
+    from .runner import run_batch
+    from .store import DONE, FAILED, JobStore, RetryPolicy
+
     with JobStore(root, RetryPolicy(m.retries, m.max_crashes)) as store:
         if requeue_quarantined:
             store.requeue_quarantined(jobs)

@@ -5,6 +5,11 @@ Workers are *spawned* (not forked: the driver may hold torch/OpenMP threads), li
 batch (Anny and the Warp kernels load once per worker) and die with the driver
 (``PR_SET_PDEATHSIG`` on Linux, a parent watch elsewhere).  A worker that overruns the timeout is
 killed (SIGKILL) and replaced; one that dies is reported as a crash and replaced.
+
+An attempt's timeout counts from the moment its job function starts: the worker says so over its
+pipe (``{"started": True}``) before it calls the function.  Spawning a worker and importing the job's
+module (seconds on a loaded machine, once per worker) are not the job's time; they are bounded by
+``startup_timeout`` instead.
 """
 
 from __future__ import annotations
@@ -19,6 +24,8 @@ from multiprocessing.connection import wait as wait_ready
 from typing import Self
 
 from .worker import THREAD_VARS, execute, single_thread_env
+
+STARTED = {"started": True}  # a worker's message: the job function starts now
 
 
 def _die_with_parent() -> None:
@@ -53,7 +60,7 @@ def _worker_main(conn, parent_pid: int) -> None:
             return
         if task is None:
             return
-        conn.send(execute(task))
+        conn.send(execute(task, on_start=lambda: conn.send(STARTED)))
 
 
 def _death_reason(exitcode: int | None) -> str:
@@ -91,20 +98,42 @@ class _Worker:
         self.conn.close()
 
 
+class _Attempt:
+    """A submitted attempt: its worker, and its deadline (start-up's until the job says it started)."""
+
+    def __init__(self, worker: _Worker, timeout: float | None, startup_timeout: float | None) -> None:
+        self.worker, self.timeout, self.startup_timeout = worker, timeout, startup_timeout
+        self.started = False
+        self.deadline = None if startup_timeout is None else time.monotonic() + float(startup_timeout)
+
+    def start(self) -> None:
+        self.started = True
+        self.deadline = None if self.timeout is None else time.monotonic() + float(self.timeout)
+
+    def overdue(self) -> str:
+        if self.started:
+            return f"timed out: still running after {self.timeout:g} s, worker killed"
+        return f"timed out: the job had not started after {self.startup_timeout:g} s (worker start-up), worker killed"
+
+
 class LocalExecutor:
     """Run attempts in ``workers`` spawned processes on this machine.
 
     Args:
         workers: how many at once; None = one per core (``os.cpu_count()``).
+        startup_timeout: seconds from a submission until the job function starts (spawning the
+            worker, importing the job's module) before the worker is killed and the attempt counted
+            as timed out; None = no limit.  The job's own ``timeout`` counts from its start.
     """
 
     name = "local"
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, *, startup_timeout: float | None = 600.0) -> None:
         self.slots = max(1, int(workers or os.cpu_count() or 1))
+        self.startup_timeout = startup_timeout
         self._ctx = mp.get_context("spawn")
         self._idle: list[_Worker] = []
-        self._busy: dict[str, tuple[_Worker, float | None, float | None]] = {}
+        self._busy: dict[str, _Attempt] = {}
 
     def __enter__(self) -> Self:
         return self
@@ -122,42 +151,44 @@ class LocalExecutor:
                 candidate.kill()
         if worker is None:
             worker = _Worker(self._ctx)
-        deadline = None if timeout is None else time.monotonic() + float(timeout)
         worker.conn.send(task)
-        self._busy[task["job_id"]] = (worker, deadline, timeout)
+        self._busy[task["job_id"]] = _Attempt(worker, timeout, self.startup_timeout)
 
     def poll(self, wait: float = 0.2) -> list[dict]:
         """Finished attempts (done, error, crash, timeout); waits up to ``wait`` seconds for one."""
         if not self._busy:
             return []
         now = time.monotonic()
-        deadlines = [d for _, d, _ in self._busy.values() if d is not None]
+        deadlines = [a.deadline for a in self._busy.values() if a.deadline is not None]
         wait = max(0.0, min([wait] + [d - now for d in deadlines]))
-        workers = [w for w, _, _ in self._busy.values()]
+        workers = [a.worker for a in self._busy.values()]
         handles = [w.conn for w in workers] + [w.process.sentinel for w in workers]
         wait_ready(handles, timeout=wait)
         events = []
-        now = time.monotonic()
-        for job_id, (worker, deadline, timeout) in list(self._busy.items()):
+        for job_id, attempt in list(self._busy.items()):
+            worker = attempt.worker
             event = None
-            if worker.conn.poll():
-                try:
-                    event = {"job_id": job_id, **worker.conn.recv()}
-                    self._idle.append(worker)
-                except (EOFError, OSError, pickle.UnpicklingError):  # died mid-send
-                    worker.process.join(5)
-                    event = {"job_id": job_id, "outcome": "crash", "error": _death_reason(worker.process.exitcode)}
-                    worker.kill()
-            elif not worker.process.is_alive():
+            try:
+                while event is None and worker.conn.poll():
+                    message = worker.conn.recv()
+                    if message == STARTED:
+                        attempt.start()  # the job's clock starts when the driver hears of it
+                    else:
+                        event = {"job_id": job_id, **message}
+                        self._idle.append(worker)
+            except (EOFError, OSError, pickle.UnpicklingError):  # died mid-send
+                worker.process.join(5)
+                event = {"job_id": job_id, "outcome": "crash", "error": _death_reason(worker.process.exitcode)}
+                worker.kill()
+            if event is None and not worker.process.is_alive():
                 worker.process.join(5)
                 event = {"job_id": job_id, "outcome": "crash", "error": _death_reason(worker.process.exitcode),
                          "pid": worker.process.pid}
                 worker.kill()
-            elif deadline is not None and now >= deadline:
+            elif event is None and attempt.deadline is not None and time.monotonic() >= attempt.deadline:
                 pid = worker.process.pid
                 worker.kill()
-                event = {"job_id": job_id, "outcome": "timeout", "pid": pid,
-                         "error": f"timed out: still running after {timeout:g} s, worker killed"}
+                event = {"job_id": job_id, "outcome": "timeout", "pid": pid, "error": attempt.overdue()}
             if event is not None:
                 del self._busy[job_id]
                 events.append(event)
@@ -173,6 +204,6 @@ class LocalExecutor:
         for worker in self._idle:
             worker.process.join(5)
             worker.kill()
-        for worker, _, _ in self._busy.values():
-            worker.kill()
+        for attempt in self._busy.values():
+            attempt.worker.kill()
         self._idle, self._busy = [], {}

@@ -33,7 +33,8 @@ def job_rows(jobs, store: JobStore) -> list[dict]:
 
 def batch_summary(jobs, store: JobStore, *, wall_seconds: float | None = None, backend: str = "",
                   workers: int | None = None, ran: list | None = None) -> dict:
-    """The report as a dict: census (the invariant), throughput, per-stage medians, every job.
+    """The report as a dict: census (the invariant), the store's warnings (unreadable status files,
+    damaged outputs, each naming its file), throughput, per-stage medians, every job.
 
     ``ran``: the jobs this run worked on (``run_batch``'s return); the throughput counts those that
     ended done in ``wall_seconds``.  None: every done job counts (a batch run from scratch).
@@ -45,7 +46,8 @@ def batch_summary(jobs, store: JobStore, *, wall_seconds: float | None = None, b
     stages = sorted({k for r in done_rows for k in r if k.startswith("time.")})
     stage_medians = {k[5:]: statistics.median(r[k] for r in done_rows if r.get(k) is not None) for k in stages}
     job_seconds = [r["job_seconds"] for r in done_rows if r["job_seconds"] is not None]
-    summary = {"backend": backend, "workers": workers, "census": census, "wall_seconds": wall_seconds,
+    summary = {"backend": backend, "workers": workers, "census": census, "warnings": list(store.warnings),
+               "wall_seconds": wall_seconds,
                "median_job_seconds": statistics.median(job_seconds) if job_seconds else None,
                "stage_median_seconds": stage_medians,
                "jobs": [{"job_id": j.job_id, "body": j.body, "outfit": j.outfit, **store.status(j.job_id).to_dict()}
@@ -81,10 +83,16 @@ def summary_table(summary: dict) -> str:
     lines = [f"{'jobs':<13}{c['inputs']:>6}",
              f"{'done':<13}{c['done']:>6}",
              f"{'quarantined':<13}{c['quarantined']:>6}"]
+    if c.get("damaged"):
+        lines.append(f"{'damaged':<13}{len(c['damaged']):>6}")
     if c["other"]:
         lines.append(f"{'unfinished':<13}{c['other']:>6}")
+    notes = [f"stray folders: {', '.join(c['stray'])}"] if c["stray"] else []
+    notes += [f"damaged {job_id}: {', '.join(problems)}" for job_id, problems in (c.get("damaged") or {}).items()]
     lines.append(f"outputs + quarantined = inputs: {'yes' if c['ok'] else 'NO'}"
-                 + (f" (stray folders: {', '.join(c['stray'])})" if c["stray"] else ""))
+                 + (f" ({'; '.join(notes)})" if notes else ""))
+    if c.get("kept"):
+        lines.append(f"earlier outputs kept for quarantined jobs (their re-run failed): {', '.join(c['kept'])}")
     if summary.get("wall_seconds") is not None:
         line = f"wall time {summary['wall_seconds']:.1f} s, {summary['finished_this_run']} jobs finished in this run"
         if summary.get("throughput_per_hour"):
@@ -98,4 +106,5 @@ def summary_table(summary: dict) -> str:
     for job in summary["jobs"]:
         if job["state"] == "quarantined":
             lines.append(f"quarantined {job['job_id']}: {job['reason']}")
+    lines += [f"warning: {w}" for w in summary.get("warnings", ())]
     return "\n".join(lines)

@@ -10,7 +10,10 @@ Its protocol (see :class:`~bolt.batch.local.LocalExecutor`, :class:`~bolt.batch.
     close() -> None
 
 ``outcome`` is ``"done"`` or ``"error"`` (from :func:`~bolt.batch.worker.execute`), ``"crash"``
-(the process running it died) or ``"timeout"`` (the backend killed it at the timeout).
+(the process running it died) or ``"timeout"`` (the backend killed it at the timeout).  The
+timeout counts from the moment the job function starts (``execute``'s ``on_start``), not from
+the submission: starting a worker process, importing and queueing are not the job's time (a
+backend may bound them separately, see its ``startup_timeout``).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ def run_batch(jobs: Iterable, store: JobStore, backend, *, timeout: float | None
         jobs: :class:`~bolt.batch.jobs.Job` objects (unique ids).
         store: an opened :class:`~bolt.batch.store.JobStore`.
         backend: an executor (see the module docstring).
-        timeout: seconds one attempt may run before its worker is killed; None = no limit.
+        timeout: seconds one attempt's job function may run before its worker is killed; None = no limit.
         on_finish: called as ``on_finish(job, status, event)`` after each attempt is recorded.
 
     Returns:
@@ -48,7 +51,8 @@ def run_batch(jobs: Iterable, store: JobStore, backend, *, timeout: float | None
             running[job.job_id] = (job, time.time())
             backend.submit({"job_id": job.job_id, "target": job.target, "spec": job.spec,
                             "job_dir": str(store.job_dir(job.job_id)),
-                            "tmp_dir": str(store.tmp_dir(job.job_id, attempt)), "attempt": attempt}, timeout)
+                            "tmp_dir": str(store.tmp_dir(job.job_id, attempt)),
+                            "scratch_dir": str(store.scratch_dir(job.job_id, attempt)), "attempt": attempt}, timeout)
         for event in backend.poll(poll_seconds):
             job, started = running.pop(event["job_id"])
             st = store.finish(job.job_id, event, backend=backend.name, started=started)

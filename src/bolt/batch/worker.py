@@ -2,12 +2,16 @@
 
 :func:`execute` never raises for a job's own failure: it returns an outcome dict, so both
 backends report exceptions the same way.  A crash (the process dies) or a hang (killed at the
-timeout) is seen by the backend instead, and leaves at most a ``.tmp-*`` folder that the store
-sweeps away.
+timeout) is seen by the backend instead, and leaves at most the attempt's ``.tmp-*`` folder,
+which the store sweeps away: the job's final folder is only ever replaced, in one atomic swap,
+by a complete new one.
 """
 
 from __future__ import annotations
 
+import ctypes
+import errno
+import hashlib
 import json
 import os
 import shutil
@@ -36,56 +40,128 @@ def quiet_warp() -> None:
     wp.config.verbose = False
 
 
-def commit_dir(tmp: Path, final: Path) -> None:
-    """Move the finished folder ``tmp`` to ``final`` by rename; an older ``final`` is replaced.
+#: where :func:`commit_dir` parks the folder it replaces when the filesystem cannot swap two
+#: folders in one step; a store opening the root puts it back if the new one never arrived.
+PREVIOUS = "previous"
 
-    ``final`` is never seen half-written: it is either the old folder, absent for an instant
-    (the status file still says "not done" then), or the new one.
+_RENAME_EXCHANGE, _AT_FDCWD = 2, -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two existing paths in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``).
+
+    False where the kernel, the C library or the filesystem cannot (NFS, for one): the caller
+    then falls back to two renames.
     """
-    trash = None
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EPERM):
+        return False
+    raise OSError(err, os.strerror(err), str(a), None, str(b))
+
+
+def commit_dir(tmp: Path, final: Path, aside: Path | None = None) -> None:
+    """Move the finished folder ``tmp`` to ``final``; an older ``final`` is replaced.
+
+    ``final`` is never seen half-written, and never missing once it existed: where the
+    filesystem can, the two folders are swapped in one step (the old one then lies at ``tmp``
+    and is removed); elsewhere the old ``final`` is first renamed to ``aside`` (default: a
+    ``.trash-*`` sibling) and the new one renamed into place, so a process killed between the two
+    renames leaves the old folder at ``aside``, where :meth:`~bolt.batch.store.JobStore.open`
+    puts it back.
+    """
+    if final.exists() and _exchange(tmp, final):
+        shutil.rmtree(tmp, ignore_errors=True)  # the old folder, now at tmp
+        return
+    old = None
     if final.exists():
-        trash = final.with_name(f".trash-{final.name}-{os.getpid()}-{time.monotonic_ns()}")
-        os.rename(final, trash)
-    os.rename(tmp, final)
-    if trash is not None:
-        shutil.rmtree(trash, ignore_errors=True)
+        old = aside or final.with_name(f".trash-{final.name}-{os.getpid()}-{time.monotonic_ns()}")
+        os.rename(final, old)
+    try:
+        os.rename(tmp, final)
+    except BaseException:
+        if old is not None:
+            os.rename(old, final)  # the earlier folder goes back
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
 
 
-def execute(task: dict) -> dict:
+def file_checksums(folder: str | os.PathLike) -> dict[str, str]:
+    """``{relative path (with /): sha256 hex}`` of every file under ``folder`` (links to
+    folders are not followed); the record a finished job's folder is checked against."""
+    folder = Path(folder)
+    out = {}
+    for dirpath, _dirs, files in os.walk(folder):
+        for name in files:
+            path = Path(dirpath) / name
+            out[path.relative_to(folder).as_posix()] = sha256_file(path)
+    return dict(sorted(out.items()))
+
+
+def sha256_file(path: str | os.PathLike) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while chunk := fh.read(1 << 20):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def execute(task: dict, on_start=None) -> dict:
     """Run one attempt of a job and commit its folder.
 
     Args:
-        task: ``{"job_id", "target", "spec", "job_dir", "tmp_dir", "attempt"}`` (job_dir: the final
-            output folder, tmp_dir: this attempt's private folder beside it, both absolute and on a
-            filesystem the worker shares with the driver).
+        task: ``{"job_id", "target", "spec", "job_dir", "tmp_dir", "scratch_dir"?, "attempt"}``
+            (job_dir: the final output folder; scratch_dir: this attempt's private folder beside
+            it, swept away by the store if the attempt dies; tmp_dir: where the job writes, inside
+            scratch_dir, renamed to job_dir on success.  All absolute, on a filesystem the worker
+            shares with the driver).
+        on_start: called (no arguments) once the job function is imported, just before it is
+            called: the attempt's timeout counts from there, not from the worker's start-up.
 
     Returns:
-        ``{"outcome": "done", "result": {...}, "seconds", "cpu_seconds", "host", "pid"}`` or
-        ``{"outcome": "error", "error": "Type: message", "input_error": bool, "traceback", ...}``.
+        ``{"outcome": "done", "result": {...}, "checksums": {file: sha256}, "seconds", "cpu_seconds",
+        "host", "pid"}`` or ``{"outcome": "error", "error": "Type: message", "input_error": bool,
+        "traceback", ...}``.
     """
     from ..model import BoltInputError
     from .jobs import load_job_function
 
     final = Path(task["job_dir"])
     tmp = Path(task["tmp_dir"])
+    scratch = Path(task["scratch_dir"]) if task.get("scratch_dir") else None
     info = {"host": socket.gethostname(), "pid": os.getpid()}
     t0, c0 = time.perf_counter(), time.process_time()
     try:
-        if tmp.exists():
-            shutil.rmtree(tmp)
+        for leftover in (scratch, tmp):
+            if leftover is not None and leftover.exists():
+                shutil.rmtree(leftover)
         tmp.mkdir(parents=True)
         fn = load_job_function(task["target"])
+        if on_start is not None:
+            on_start()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = fn(task["spec"], tmp)
         if result is None:
             result = {}
         if not isinstance(result, dict):
             raise TypeError(f"job function {task['target']} returned {type(result).__name__}, not a dict")
+        if not tmp.is_dir():
+            raise RuntimeError(f"job function {task['target']} removed its output folder {tmp}")
         result = json.loads(json.dumps(result))  # JSON-able, and a plain copy
-        commit_dir(tmp, final)
-        return {"outcome": "done", "result": result, "seconds": time.perf_counter() - t0,
+        checksums = file_checksums(tmp)
+        commit_dir(tmp, final, aside=None if scratch is None else scratch / PREVIOUS)
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+        return {"outcome": "done", "result": result, "checksums": checksums, "seconds": time.perf_counter() - t0,
                 "cpu_seconds": time.process_time() - c0, **info}
     except Exception as err:  # noqa: BLE001  (the job's own failure: reported, retried or quarantined by the driver)
-        shutil.rmtree(tmp, ignore_errors=True)
+        shutil.rmtree(scratch if scratch is not None else tmp, ignore_errors=True)
         return {"outcome": "error", "error": f"{type(err).__name__}: {err}",
                 "input_error": isinstance(err, BoltInputError), "traceback": traceback.format_exc(limit=20),
                 "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0, **info}
