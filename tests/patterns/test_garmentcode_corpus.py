@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bolt.model import UnitsError
 from bolt.patterns import mesh_pattern, read_garmentcode
 from bolt.patterns.garmentcode import signed_area
 from bolt.patterns.pattern import SEAM_LENGTH_REL
@@ -98,21 +97,24 @@ def test_corpus_design_imports_and_keeps_garmentcode_placement(path):
             == sum(st[0]["panel"] == st[1]["panel"] for st in stitches))
 
 
-#: designs whose panels, laid side by side, run more than 6 m: mesh_pattern builds its flat
-#: layout as a Garment (3D = the layout) before placing it, and the garment check refuses a
-#: garment over 6 m across (ruffled skirts of 1.3-1.7 m strips): a meshing limit, not an import one
+#: designs whose panels, laid side by side, ran 5.9-18.6 m (ruffled skirts of 1.3-1.7 m strips):
+#: the flat layout mesh_pattern builds as a Garment was refused as not in metres (over 6 m) until
+#: the panels were packed into a square sheet
 LONG_LAYOUT = {"rand_s01016", "rand_s01029", "rand_s01077", "rand_s01089", "rand_s01093", "rand_s01106"}
 
 
-@pytest.mark.parametrize("path", [
-    pytest.param(p, marks=pytest.mark.xfail(strict=True, raises=UnitsError,
-                                            reason="mesh_pattern's flat layout of these panels is over 6 m long"))
-    if p.parent.name in LONG_LAYOUT else p for p in SPECS], ids=lambda p: p.parent.name)
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.parent.name)
 def test_corpus_design_meshes_with_exact_seam_pairs(path):
     pattern = _flat(path).pattern
-    garment, _ = mesh_pattern(pattern, edge_length=0.05)
+    garment, info = mesh_pattern(pattern, edge_length=0.05)
     assert len(garment.seams) == len(pattern.seams)
     assert all(len(s.side_a) == len(s.side_b) > 0 for s in garment.seams)
+    # the flat layout is a compact sheet, well inside the garment check's 6 m
+    extent = np.ptp(garment.pattern, axis=0)
+    assert np.hypot(*extent) < 4.5 and extent.max() < 2.5 * extent.min()
+    if path.parent.name in LONG_LAYOUT:
+        side_by_side = sum(np.ptp(info.local_pattern(garment, p.name)[:, 0]) for p in pattern.panels)
+        assert side_by_side > 5.5
 
 
 def test_the_corpus_has_right_wrong_stitches_darts_and_mirrored_circle_skirts():

@@ -3,6 +3,8 @@ attachment paths as host vertices, darts."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -19,6 +21,7 @@ from bolt.patterns import (
     mesh_pattern,
     quadratic,
 )
+from bolt.patterns.meshing import layout_offsets
 
 
 def curved_pair():
@@ -153,3 +156,34 @@ def test_a_dart_does_not_sew_its_apex_to_itself():
 def test_bad_edge_length_is_rejected():
     with pytest.raises(PatternError, match="edge length"):
         mesh_pattern(curved_pair(), edge_length=0.0)
+
+
+def _strip(name, w, h):
+    return PatternPanel(name, "skirt", [line("b", (0, 0), (w, 0)), line("r", (w, 0), (w, h)),
+                                        line("t", (w, h), (0, h)), line("l", (0, h), (0, 0))])
+
+
+def test_the_flat_layout_packs_panels_into_a_square_sheet_without_overlaps():
+    # twelve 1.6 m ruffle strips and two bodice pieces: 20 m side by side, over the garment check's
+    # 6 m (it raised "in centimetres?"); packed, a sheet about as long as it is wide
+    panels = tuple(_strip(f"ruffle{i}", 1.6, 0.12) for i in range(12)) + (_strip("front", 0.5, 0.7),
+                                                                          _strip("back", 0.5, 0.7))
+    seams = (PatternSeam(SeamSide("front", "r"), SeamSide("back", "l", reverse=True)),)
+    garment, info = mesh_pattern(Pattern("ruffles", panels, seams), edge_length=0.05)
+    extent = np.ptp(garment.pattern, axis=0)
+    assert np.hypot(*extent) < 3.5 and extent.max() < 2.0 * extent.min()
+    boxes = []
+    for p in panels:
+        uv = garment.pattern[info.panel_vertices[p.name]]
+        # the offset is a pure translation of the panel's own frame
+        assert np.allclose(uv - info.panel_offset[p.name], info.local_pattern(garment, p.name))
+        assert np.allclose(np.ptp(info.local_pattern(garment, p.name), axis=0), np.ptp(p.outline, axis=0))
+        boxes.append((uv.min(0), uv.max(0)))
+    for (i, (lo_a, hi_a)), (j, (lo_b, hi_b)) in itertools.combinations(enumerate(boxes), 2):
+        # at least the layout gap between any two boxes, along u or along v
+        assert (np.maximum(lo_b - hi_a, lo_a - hi_b) >= 0.05 - 1e-9).any(), (panels[i].name, panels[j].name)
+
+
+def test_layout_offsets_of_one_panel_put_it_at_the_origin():
+    assert np.allclose(layout_offsets([((-0.2, 0.1), (0.3, 0.5))])[0], (0.2, -0.1))
+    assert layout_offsets([]) == []

@@ -25,6 +25,49 @@ EDGE_SHRINK = 0.8
 LAYOUT_GAP = 0.05
 
 
+def layout_offsets(boxes, gap: float = LAYOUT_GAP) -> list[np.ndarray]:
+    """Translations [m] that pack panel bounding boxes into a roughly square sheet, no overlaps.
+
+    Shelf packing, tallest first (next-fit decreasing height): each row starts ``gap`` above the
+    tallest box of the previous one.  Rows are tried as wide as 1, 1.25, 1.5 and 2 times the
+    square root of the boxes' total area (gaps included), never narrower than the widest box,
+    and the sheet with the smallest diagonal is kept.  Panels keep their own orientation (the
+    grain is not turned).  Laid side by side instead, a ruffled skirt's 1.5 m strips ran to
+    18 m, three times any garment's extent.
+
+    Args:
+        boxes: per panel its (lo, hi) corners [m] in its own 2D frame.
+        gap: space between neighbouring boxes [m].
+
+    Returns:
+        Per panel, the offset (layout = local + offset), in the order of ``boxes``.
+    """
+    lows = [np.asarray(lo, np.float64) for lo, _ in boxes]
+    sizes = [np.asarray(hi, np.float64) - lo for lo, (_, hi) in zip(lows, boxes)]
+    if not sizes:
+        return []
+    order = sorted(range(len(sizes)), key=lambda i: -sizes[i][1])  # stable: ties keep pattern order
+    side = float(np.sqrt(sum((w + gap) * (h + gap) for w, h in sizes)))
+    widest = max(float(w) for w, _ in sizes)
+    best, best_diag = None, np.inf
+    for factor in (1.0, 1.25, 1.5, 2.0):
+        row_width = max(widest, factor * side)
+        corners: list[np.ndarray] = [np.zeros(2)] * len(sizes)
+        x = y = row_h = sheet_w = 0.0
+        for i in order:
+            w, h = sizes[i]
+            if x > 0.0 and x + w > row_width + 1e-12:
+                x, y, row_h = 0.0, y + row_h + gap, 0.0
+            corners[i] = np.array([x, y])
+            sheet_w = max(sheet_w, x + w)
+            x += w + gap
+            row_h = max(row_h, h)
+        diag = float(np.hypot(sheet_w, y + row_h))
+        if diag < best_diag - 1e-12:
+            best, best_diag = corners, diag
+    return [c - lo for c, lo in zip(best, lows)]
+
+
 @dataclass
 class MeshInfo:
     """What meshing did, for placement, sewing and tests.
@@ -158,8 +201,9 @@ def mesh_pattern(pattern: Pattern, *, edge_length: float = 0.015, body=None, pla
         placement: a :class:`bolt.patterns.PlacementConfig` (defaults if None).
 
     Returns:
-        (garment, info): the garment (pattern coordinates in metres, panels laid out side by side
-        along +u with :data:`LAYOUT_GAP` between them) and a :class:`MeshInfo`.
+        (garment, info): the garment (pattern coordinates in metres, panels packed into a
+        roughly square sheet by :func:`layout_offsets`, :data:`LAYOUT_GAP` apart) and a
+        :class:`MeshInfo`.
     """
     if not (np.isfinite(edge_length) and 0.001 <= edge_length <= 0.5):
         raise PatternError(f"edge length {edge_length!r} m is out of range", element="meshing",
@@ -173,12 +217,10 @@ def mesh_pattern(pattern: Pattern, *, edge_length: float = 0.015, body=None, pla
     area = np.sqrt(3.0) / 4.0 * (edge_length / EDGE_SHRINK) ** 2
     info = MeshInfo(edge_length=edge_length)
     all_uv, all_tris, tri_panel, panels = [], [], [], []
-    offset_u, base = 0.0, 0
-    for pi, panel in enumerate(pattern.panels):
-        verts, tris, edge_ids, path_ids = _triangulate_panel(panel, counts, paths_of[panel.name], area)
-        lo, hi = verts.min(0), verts.max(0)
-        offset = np.array([offset_u - lo[0], -lo[1]])
-        offset_u += hi[0] - lo[0] + LAYOUT_GAP
+    meshed = [_triangulate_panel(panel, counts, paths_of[panel.name], area) for panel in pattern.panels]
+    offsets = layout_offsets([(m[0].min(0), m[0].max(0)) for m in meshed])
+    base = 0
+    for pi, (panel, (verts, tris, edge_ids, path_ids), offset) in enumerate(zip(pattern.panels, meshed, offsets)):
         info.panel_offset[panel.name] = offset
         info.panel_vertices[panel.name] = np.arange(base, base + len(verts))
         for name, ids in edge_ids.items():
