@@ -1,6 +1,7 @@
 """Sewing library garments onto an Anny body (issue: garments, part 5) and `bolt sew`."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,7 +10,9 @@ from click.testing import CliRunner
 from bolt.cli import main
 from bolt.io import read_garment
 from bolt.metrics import mesh_intersections
-from bolt.patterns import build_pattern
+from bolt.model import UnitsError
+from bolt.patterns import Pattern, PatternPanel, PatternSeam, Placement, SeamSide, build_pattern, line, read_pattern
+from bolt.patterns.pattern_file import pattern_to_dict
 from bolt.patterns.sew import sew_pattern
 
 
@@ -64,3 +67,95 @@ def test_sew_command_refuses_an_unknown_pattern(tmp_path):
     res = CliRunner().invoke(main, ["sew", "ballgown", "--out", str(tmp_path / "x.bolt.json")])
     assert res.exit_code == 3
     assert "neither a library garment nor a file" in res.output
+
+
+CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
+
+
+def _rect(name, label, w, h):
+    return PatternPanel(name, label, [line("b", (0, 0), (w, 0)), line("r", (w, 0), (w, h)),
+                                      line("t", (w, h), (0, h)), line("l", (0, h), (0, 0))],
+                        placement=Placement("torso", angle=90.0 if label == "front" else -90.0, v0=1.0))
+
+
+def _tube_dict(scale=1.0) -> dict:
+    """A two-panel tube as a bolt-pattern dictionary, its coordinates multiplied by ``scale``."""
+    pattern = Pattern("tube", (_rect("front", "front", 0.5, 0.4), _rect("back", "back", 0.5, 0.4)),
+                      (PatternSeam(SeamSide("front", "r"), SeamSide("back", "l", reverse=True)),
+                       PatternSeam(SeamSide("back", "r"), SeamSide("front", "l", reverse=True))))
+    d = pattern_to_dict(pattern)
+    for panel in d["panels"]:
+        for e in panel["edges"]:
+            e["start"], e["end"] = [x * scale for x in e["start"]], [x * scale for x in e["end"]]
+    return d
+
+
+@pytest.mark.parametrize(("scale", "parts"), [
+    (100.0, ("panel 'front'", "panel is 50 m × 40 m", "larger than 3 m", "looks like centimetres",
+             "scale it by 0.01", "50 cm wide", "the file stores metres")),
+    (1000.0, ("panel 'front'", "500 m", "looks like millimetres", "scale it by 0.001")),
+    (0.01, ("the whole pattern is tiny", "'front'", "0.5 cm across", "smaller than 2 cm", "scale its coordinates by 100")),
+])
+def test_a_pattern_file_not_in_metres_is_refused_with_the_panel_size_and_the_fix(tmp_path, scale, parts):
+    path = tmp_path / "tube.pattern.json"
+    path.write_text(json.dumps(_tube_dict(scale)))
+    with pytest.raises(UnitsError) as err:
+        read_pattern(path)
+    message = str(err.value)
+    assert str(path) in message
+    for part in parts:
+        assert part in message, (part, message)
+    assert read_pattern(_write(tmp_path / "ok.pattern.json", _tube_dict())).name == "tube"
+
+
+def _write(path, data) -> Path:
+    path.write_text(data if isinstance(data, str) else json.dumps(data))
+    return path
+
+
+def _no_body_builds(monkeypatch):
+    """Make any body build fail loudly: the refusals below must come before one."""
+    import bolt.bodies
+    import bolt.cli_args
+
+    def built(*args, **kwargs):
+        raise AssertionError("a body was built")
+
+    monkeypatch.setattr(bolt.cli_args, "load_body", built)
+    monkeypatch.setattr(bolt.bodies, "make_preset", built)
+
+
+def _broken_inputs(tmp_path) -> dict:
+    spec = json.loads((CORPUS / "rand_s01023" / "rand_s01023_specification.json").read_text())
+    del spec["properties"]["units_in_meter"]
+    return {
+        "garmentcode without units": ([str(_write(tmp_path / "a_specification.json", spec))], "units_in_meter"),
+        "pattern in centimetres": ([str(_write(tmp_path / "cm.pattern.json", _tube_dict(100.0)))],
+                                   "looks like centimetres"),
+        "not JSON": ([str(_write(tmp_path / "x.json", "{nope"))], "not JSON"),
+        "unknown library option": (["skirt", "--option", "flounce=2"], "unknown option 'flounce'"),
+        "unknown body": ([str(_write(tmp_path / "ok.pattern.json", _tube_dict())), "--body", "giant"],
+                         "unknown body preset 'giant'"),
+        "missing body file": (["skirt", "--body", str(tmp_path / "nobody.glb")], "no such body file"),
+    }
+
+
+@pytest.mark.parametrize("case", ["garmentcode without units", "pattern in centimetres", "not JSON",
+                                  "unknown library option", "unknown body", "missing body file"])
+def test_sew_command_refuses_bad_input_before_building_the_body(tmp_path, monkeypatch, case):
+    _no_body_builds(monkeypatch)
+    args, expected = _broken_inputs(tmp_path)[case]
+    res = CliRunner().invoke(main, ["sew", *args, "--out", str(tmp_path / "g.bolt.json")])
+    assert res.exit_code == 3, (res.output, res.exception)
+    assert expected in res.output
+    assert not (tmp_path / "g.bolt.json").exists()
+
+
+@pytest.mark.parametrize("pattern", ["garmentcode", "pattern file", "library"])
+def test_sew_command_builds_the_body_only_after_the_checks_pass(tmp_path, monkeypatch, pattern):
+    # the guard of the test above is live: good input reaches the body build
+    _no_body_builds(monkeypatch)
+    arg = {"garmentcode": str(CORPUS / "rand_s01023" / "rand_s01023_specification.json"),
+           "pattern file": str(_write(tmp_path / "ok.pattern.json", _tube_dict())), "library": "skirt"}[pattern]
+    res = CliRunner().invoke(main, ["sew", arg, "--out", str(tmp_path / "g.bolt.json")])
+    assert isinstance(res.exception, AssertionError) and "a body was built" in str(res.exception)

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import FABRICS, PANEL_LABELS, Body, BoltInputError, FileFormatError, PatternError, UnitsError
+from ..model import FABRICS, PANEL_LABELS, Body, BoltInputError, FileFormatError, PatternError
 from .pattern import (
     CLOSE_TOL,
     SEAM_LENGTH_REL,
@@ -51,14 +51,11 @@ from .pattern import (
     Placement,
     SeamSide,
 )
+from .units import MAX_PANEL_SIZE, MIN_PATTERN_SIZE, check_pattern_size, power_of_ten_fix  # noqa: F401
 
 #: GarmentCode's reference body (assets/bodies/mean_all): height and bust [m].
 GC_BODY_HEIGHT = 1.7199
 GC_BODY_BUST = 0.998407
-#: A panel larger than this [m] (either side of its bounding box) says the units are wrong.
-MAX_PANEL_SIZE = 3.0
-#: A pattern whose largest panel is smaller than this [m] says the units are wrong.
-MIN_PATTERN_SIZE = 0.02
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _UNIT_NAMES = {1.0: "metres", 10.0: "decimetres", 100.0: "centimetres", 1000.0: "millimetres"}
@@ -223,24 +220,16 @@ def _edges(panel_name, spec, verts, scale, file) -> tuple[list[Edge], list[tuple
 
 def _check_size(vertices: dict[str, np.ndarray], units: float, file) -> None:
     """Refuse a pattern whose units make it absurdly large or small (before meshing)."""
-    sizes = {name: float(np.ptp(v, axis=0).max()) for name, v in vertices.items()}
-    name, big = max(sizes.items(), key=lambda kv: kv[1])
-    if MIN_PATTERN_SIZE <= big <= MAX_PANEL_SIZE:
-        return
-    # the power of ten that brings the largest panel nearest a typical 0.5 m
-    factor = min((10.0**k for k in (-3, -2, -1, 1, 2, 3)), key=lambda c: abs(math.log(big * c / 0.5)))
-    new_units = units / factor
-    named = _UNIT_NAMES.get(new_units)
-    likely = f"the coordinates look like {named}: " if named else ""
-    fix = (f"{likely}set properties.units_in_meter to {new_units:g} (the largest panel would then be "
-           f"{big * factor * 100:.3g} cm across), or rescale the vertices")
-    ext = np.ptp(vertices[name], axis=0)
-    if big > MAX_PANEL_SIZE:
-        raise UnitsError(f"panel is {ext[0]:.3g} m × {ext[1]:.3g} m with units_in_meter {units:g}; no garment panel "
-                         f"is larger than {MAX_PANEL_SIZE:g} m", file=file, element=f"panel {name!r}", fix=fix)
-    raise UnitsError(f"the whole pattern is tiny: its largest panel, {name!r}, is {big * 100:.3g} cm across with "
-                     f"units_in_meter {units:g}; no garment's largest panel is smaller than "
-                     f"{MIN_PATTERN_SIZE * 100:g} cm", file=file, element="pattern", fix=fix)
+
+    def fix(big: float) -> str:
+        factor = power_of_ten_fix(big)
+        new_units = units / factor
+        named = _UNIT_NAMES.get(new_units)
+        likely = f"the coordinates look like {named}: " if named else ""
+        return (f"{likely}set properties.units_in_meter to {new_units:g} (the largest panel would then be "
+                f"{big * factor * 100:.3g} cm across), or rescale the vertices")
+
+    check_pattern_size(vertices, file=file, fix=fix, units_note=f" with units_in_meter {units:g}")
 
 
 def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height_scale: float) -> Placement | None:

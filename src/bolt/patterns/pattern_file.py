@@ -14,6 +14,7 @@ import numpy as np
 from ..io.atomic import write_text_atomic
 from ..model import FABRICS, BoltInputError, Fabric, FileFormatError
 from .pattern import Edge, Pattern, PatternPanel, PatternSeam, Placement, SeamSide
+from .units import check_pattern_size, metres_fix
 
 FORMAT = "bolt-pattern"
 VERSION = 1
@@ -93,7 +94,11 @@ def _need(d, key, kind, file, where):
 
 
 def pattern_from_dict(d: dict, *, file: str | None = None) -> Pattern:
-    """Parse and validate a ``bolt-pattern`` dictionary."""
+    """Parse and validate a ``bolt-pattern`` dictionary.
+
+    Besides the format's own checks, a panel over 3 m across or a pattern whose largest panel is
+    under 2 cm is refused as not in metres (:class:`bolt.model.UnitsError`, naming the panel, its
+    size and the factor that fixes it), before anything is meshed."""
     f = file or "<pattern>"
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise FileFormatError(f"not a {FORMAT} file", file=f, fix="give a file written by Bolt (*.pattern.json)")
@@ -147,11 +152,16 @@ def pattern_from_dict(d: dict, *, file: str | None = None) -> Pattern:
                 except (KeyError, TypeError, ValueError) as err:
                     raise FileFormatError(f"bad placement: {err}", file=f, element=where,
                                           fix="see docs/pattern-format.md") from err
-            panels.append(PatternPanel(
+            panels.append((
                 str(_need(p, "name", str, f, where)), str(_need(p, "label", str, f, where)), edges,
                 float(p.get("grain_angle", np.pi / 2)),
                 fabric(p["fabric"], where) if "fabric" in p else None, placement,
             ))
+        # the units before the panels' own checks (a tiny panel would read as "empty") and long
+        # before meshing (a pattern in centimetres has 10 000 times the triangles)
+        check_pattern_size({name: np.concatenate([e.polyline() for e in edges] or [np.zeros((1, 2))])
+                            for name, _, edges, *_ in panels}, file=f, fix=metres_fix)
+        panels = [PatternPanel(*args) for args in panels]
         seams = []
         for i, s in enumerate(d.get("seams", [])):
             where = f"seam {s.get('name', i)!r}" if isinstance(s, dict) else f"seam {i}"

@@ -10,6 +10,7 @@ and the ``bolt sew`` command.
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,16 +27,35 @@ class SewnGarment:
     report: dict = field(default_factory=dict)
 
 
-def load_pattern(spec: str, body: Body, **options):
-    """A Pattern from a library name (with keyword options), a native pattern file or a
-    GarmentCode specification JSON."""
-    from ..model import FileFormatError
+def prepare_pattern(spec: str, **options):
+    """The cheap half of :func:`load_pattern`: everything checked that needs no body.
+
+    A library name and its options are checked; a native pattern file is read and validated
+    (units included); a GarmentCode specification is imported once without a body, which runs
+    all of its checks.  Returns ``make(body) -> Pattern``, which drafts the library garment or
+    imports the GarmentCode spec for that body (a native pattern is body-independent).
+
+    Raises:
+        BoltInputError (typed) for a bad pattern, ``click.UsageError`` for options given to a
+        file.
+    """
+    from ..model import FileFormatError, PatternError
     from . import garment_names, read_garmentcode, read_pattern
-    from .library import build_pattern
+    from .library import GARMENTS, build_pattern
 
     path = Path(spec)
     if spec in garment_names():
-        return build_pattern(spec, body, **options)
+        import inspect
+
+        allowed = [p for p in inspect.signature(GARMENTS[spec].build).parameters if p != "body"]
+        for key, value in options.items():  # build_pattern's own checks, before any body is built
+            if key not in allowed:
+                raise PatternError(f"unknown option {key!r} for {spec!r}", element=f"garment {spec!r}",
+                                   fix=f"use {', '.join(allowed)}")
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise PatternError(f"option {key}={value!r} is not a number", element=f"garment {spec!r}",
+                                   fix="give lengths in metres")
+        return lambda body: build_pattern(spec, body, **options)
     if not path.is_file():
         raise FileFormatError(f"{spec!r} is neither a library garment nor a file", file=spec,
                               fix=f"use one of {', '.join(garment_names())} or a pattern file")
@@ -48,8 +68,16 @@ def load_pattern(spec: str, body: Body, **options):
         raise FileFormatError(f"not JSON ({err.msg} at line {err.lineno})", file=str(path),
                               fix="give a bolt-pattern JSON or a GarmentCode specification") from None
     if isinstance(data, dict) and data.get("format") == "bolt-pattern":
-        return read_pattern(path)
-    return read_garmentcode(path, body=body).pattern
+        pattern = read_pattern(path)
+        return lambda body: pattern
+    read_garmentcode(path)  # every check of the import; the body only scales the placement
+    return lambda body: read_garmentcode(path, body=body).pattern
+
+
+def load_pattern(spec: str, body: Body, **options):
+    """A Pattern from a library name (with keyword options), a native pattern file or a
+    GarmentCode specification JSON."""
+    return prepare_pattern(spec, **options)(body)
 
 
 def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
@@ -122,14 +150,17 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> Non
 
     import numpy as np
 
-    from ..cli_args import load_body
+    from ..cli_args import check_body_spec, load_body
     from ..io import write_garment, write_text_atomic
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
 
     if not out.name.endswith(".json"):
         raise click.UsageError("--out must be a .bolt.json garment file")
+    # the cheap checks first: a broken pattern or an unknown body costs no body build (~11 s)
+    make_pattern = prepare_pattern(pattern_spec, **_parse_options(options))
+    check_body_spec(body_spec)
     body = load_body(body_spec)
-    pattern = load_pattern(pattern_spec, body, **_parse_options(options))
+    pattern = make_pattern(body)
     if layer is not None:
         pattern = dataclasses.replace(pattern, layer=layer)
     t0 = time.perf_counter()
