@@ -137,11 +137,12 @@ def _broken_inputs(tmp_path) -> dict:
         "unknown body": ([str(_write(tmp_path / "ok.pattern.json", _tube_dict())), "--body", "giant"],
                          "unknown body preset 'giant'"),
         "missing body file": (["skirt", "--body", str(tmp_path / "nobody.glb")], "no such body file"),
+        "edge length": (["skirt", "--edge-length", "0"], "edge length 0.0 m is out of range"),
     }
 
 
 @pytest.mark.parametrize("case", ["garmentcode without units", "pattern in centimetres", "not JSON",
-                                  "unknown library option", "unknown body", "missing body file"])
+                                  "unknown library option", "unknown body", "missing body file", "edge length"])
 def test_sew_command_refuses_bad_input_before_building_the_body(tmp_path, monkeypatch, case):
     _no_body_builds(monkeypatch)
     args, expected = _broken_inputs(tmp_path)[case]

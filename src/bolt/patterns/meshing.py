@@ -189,6 +189,14 @@ def _triangulate_panel(panel: PatternPanel, counts, paths, area: float):
     return verts, tris, edge_ids, path_ids
 
 
+def check_edge_length(edge_length: float) -> None:
+    """Refuse a target edge length outside 1 mm – 50 cm (PatternError)."""
+    if not (isinstance(edge_length, (int, float, np.floating)) and np.isfinite(edge_length)
+            and 0.001 <= edge_length <= 0.5):
+        raise PatternError(f"edge length {edge_length!r} m is out of range", element="meshing",
+                           fix="give a target edge length between 0.001 and 0.5 metres (default 0.015)")
+
+
 def mesh_pattern(pattern: Pattern, *, edge_length: float = 0.015, body=None, placement=None):
     """Mesh a pattern into a :class:`bolt.model.Garment`.
 
@@ -205,9 +213,7 @@ def mesh_pattern(pattern: Pattern, *, edge_length: float = 0.015, body=None, pla
         roughly square sheet by :func:`layout_offsets`, :data:`LAYOUT_GAP` apart) and a
         :class:`MeshInfo`.
     """
-    if not (np.isfinite(edge_length) and 0.001 <= edge_length <= 0.5):
-        raise PatternError(f"edge length {edge_length!r} m is out of range", element="meshing",
-                           fix="give a target edge length between 0.001 and 0.5 metres (default 0.015)")
+    check_edge_length(edge_length)
     counts, path_counts = _segment_counts(pattern, edge_length)
     paths_of: dict[str, dict[int, tuple[np.ndarray, int]]] = {p.name: {} for p in pattern.panels}
     for i, s in enumerate(pattern.seams):

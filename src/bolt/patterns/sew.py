@@ -153,11 +153,13 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> Non
     from ..cli_args import check_body_spec, load_body
     from ..io import write_garment, write_text_atomic
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
+    from .meshing import check_edge_length
 
     if not out.name.endswith(".json"):
         raise click.UsageError("--out must be a .bolt.json garment file")
     # the cheap checks first: a broken pattern or an unknown body costs no body build (~11 s)
     make_pattern = prepare_pattern(pattern_spec, **_parse_options(options))
+    check_edge_length(edge_length)
     check_body_spec(body_spec)
     body = load_body(body_spec)
     pattern = make_pattern(body)
