@@ -30,6 +30,37 @@ def safe_name(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "garment"
 
 
+def check_output_folder(out, marker: str = "report.json") -> None:
+    """Refuse an output folder that a command could not safely replace whole: one that holds
+    files an earlier Bolt run did not write (no ``marker``, the report every command writes),
+    or a file where the folder should be.  Run before any work."""
+    from .io.atomic import is_replaceable_folder
+    from .model import BoltInputError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise BoltInputError("the output is a file, not a folder", file=str(out), fix="give a folder for --out")
+    if not is_replaceable_folder(out, marker):
+        raise BoltInputError(f"the output folder holds files that Bolt did not write (no {marker}); the "
+                             "command replaces its whole output folder", file=str(out),
+                             fix="give a new or empty folder, or one an earlier Bolt run wrote")
+
+
+def check_body_spec(spec: str) -> None:
+    """The cheap half of :func:`load_body`: the file exists, or the preset name is known.
+    Run before any body is built, so a typo costs no body build."""
+    from .bodies import preset
+    from .model import FileFormatError
+
+    path = Path(spec)
+    if path.suffix.lower() in (".glb", ".obj", ".gltf", ".usd", ".usda", ".usdc") or path.exists():
+        if not path.is_file():
+            raise FileFormatError("no such body file", file=str(path),
+                                  fix="check the path, or give a preset name (see `bolt body --list`)")
+        return
+    preset(spec)
+
+
 def load_body(spec: str):
     """A body from a preset name or a body file (.glb, .obj)."""
     from .bodies import make_preset

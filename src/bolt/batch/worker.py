@@ -9,8 +9,6 @@ by a complete new one.
 
 from __future__ import annotations
 
-import ctypes
-import errno
 import hashlib
 import json
 import os
@@ -19,6 +17,8 @@ import socket
 import time
 import traceback
 from pathlib import Path
+
+from ..io.atomic import exchange_paths
 
 THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
@@ -44,25 +44,7 @@ def quiet_warp() -> None:
 #: folders in one step; a store opening the root puts it back if the new one never arrived.
 PREVIOUS = "previous"
 
-_RENAME_EXCHANGE, _AT_FDCWD = 2, -100
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Swap two existing paths in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``).
-
-    False where the kernel, the C library or the filesystem cannot (NFS, for one): the caller
-    then falls back to two renames.
-    """
-    try:
-        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
-    except (OSError, AttributeError):
-        return False
-    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
-        return True
-    err = ctypes.get_errno()
-    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EPERM):
-        return False
-    raise OSError(err, os.strerror(err), str(a), None, str(b))
+_exchange = exchange_paths  # what commit_dir calls (tests replace it)
 
 
 def commit_dir(tmp: Path, final: Path, aside: Path | None = None) -> None:

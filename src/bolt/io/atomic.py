@@ -42,3 +42,83 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> None:
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
+
+
+_RENAME_EXCHANGE, _AT_FDCWD = 2, -100
+
+
+def exchange_paths(a: str | os.PathLike, b: str | os.PathLike) -> bool:
+    """Swap two existing paths in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``).
+
+    False where the kernel, the C library or the filesystem cannot (NFS, for one): the caller
+    then falls back to two renames.  Any other failure raises OSError.
+    """
+    import ctypes
+    import errno
+
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EPERM):
+        return False
+    raise OSError(err, os.strerror(err), str(a), None, str(b))
+
+
+_exchange = exchange_paths  # what atomic_folder calls (tests replace it)
+
+
+def is_replaceable_folder(path: str | os.PathLike, marker: str = "report.json") -> bool:
+    """True if ``path`` is absent, an empty folder, or a folder an earlier Bolt run wrote
+    (it holds ``marker``): the folders :func:`atomic_folder` may replace."""
+    path = Path(path)
+    if not path.exists():
+        return True
+    return path.is_dir() and (not any(path.iterdir()) or (path / marker).is_file())
+
+
+@contextlib.contextmanager
+def atomic_folder(path: str | os.PathLike, *, failed: str | os.PathLike | None = None):
+    """Build a folder beside ``path`` and put it in place of ``path`` only on success.
+
+    Yields a new, empty temporary folder in ``path``'s parent.  When the block ends normally
+    the temporary folder replaces ``path`` in one rename (an exchange with the old folder
+    where one exists, so no reader ever sees ``path`` missing or half written), and the old
+    folder is removed.  When the block raises, ``path`` is left exactly as it was and the
+    temporary folder is moved to ``failed`` (replacing an earlier one there) or removed.
+    """
+    import shutil
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    os.chmod(tmp, 0o777 & ~_umask())
+    try:
+        yield tmp
+    except BaseException:
+        if failed is None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            failed = Path(failed)
+            shutil.rmtree(failed, ignore_errors=True)
+            os.replace(tmp, failed)
+        raise
+    if path.exists() and _exchange(tmp, path):
+        shutil.rmtree(tmp, ignore_errors=True)  # now the old folder
+        return
+    if path.exists():  # no exchange on this system: two renames, the old folder kept until the new is in
+        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+        os.replace(path, old / "previous")
+        os.replace(tmp, path)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, path)
+
+
+def _umask() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask

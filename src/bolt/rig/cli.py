@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..cli_args import load_body, load_garment, run_reporting_errors
+from ..cli_args import check_body_spec, load_body, load_garment, run_reporting_errors
 
 
 def _strongest_joints(result, joint_count: int, count: int = 3) -> list[int]:
@@ -64,9 +64,10 @@ def _run(body_spec, garment_paths, out, usd_format, influences, method, search_d
     config = RigConfig(method=method, max_influences=influences, search_distance=search_distance, inpaint=inpaint)
     seconds = {}
     t0 = time.perf_counter()
-    body = load_body(body_spec)
+    check_body_spec(body_spec)  # the cheap checks first: no body is built for a typo
     garments = [load_garment(p) for p in garment_paths]
     Outfit(tuple(garments), name=out.stem)  # unique garment names
+    body = load_body(body_spec)
     if not body.is_rigged:
         from ..model import SkinWeightError
 

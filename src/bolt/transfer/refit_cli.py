@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ..cli_args import run_reporting_errors, safe_name
+from ..cli_args import check_output_folder, run_reporting_errors, safe_name
 
 
 @click.command(name="refit")
@@ -36,6 +36,7 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
     import dataclasses
 
     from ..io import load_asset, write_garment, write_text_atomic
+    from ..io.atomic import atomic_folder
     from ..io.pattern_export import (
         write_pattern_dxf,
         write_pattern_json,
@@ -45,6 +46,7 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
     from ..model import FileFormatError, Garment
     from .refit import RefitConfig, check_same_garment, refit_pattern
 
+    check_output_folder(out, marker="refit-report.json")
     garments = []
     for path in (source_path, transferred_path):
         asset = load_asset(path)
@@ -65,25 +67,25 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
     result = refit_pattern(source, transferred.vertices, config)
     refit = dataclasses.replace(result.garment, file=None)
 
-    out.mkdir(parents=True, exist_ok=True)
     stem = safe_name(source.name)
     files = {
         "garment": f"{stem}.refit.bolt.json", "json": f"{stem}.pattern.json", "svg": f"{stem}.pattern.svg",
         "dxf": f"{stem}.pattern.dxf", "png": f"{stem}.pattern.png",
     }
-    write_garment(out / files["garment"], refit)
-    write_pattern_json(out / files["json"], refit, source.pattern)
-    write_pattern_svg(out / files["svg"], refit, source.pattern)
-    write_pattern_dxf(out / files["dxf"], refit)
-    write_pattern_png(out / files["png"], refit, source.pattern)
-    report = {
-        "garment": source.name, "vertices": source.vertex_count, "triangles": len(source.triangles),
-        "config": {k: v for k, v in dataclasses.asdict(config).items()},
-        "admm_iterations": result.iterations,
-        "objective": {"start": float(result.objective[0]), "end": float(result.objective[-1])},
-        "quality": result.quality, "timings": result.timings, "files": files,
-    }
-    write_text_atomic(out / "refit-report.json", json.dumps(report, indent=1))
+    with atomic_folder(out) as work:  # an earlier OUT stays until this one is whole
+        write_garment(work / files["garment"], refit)
+        write_pattern_json(work / files["json"], refit, source.pattern)
+        write_pattern_svg(work / files["svg"], refit, source.pattern)
+        write_pattern_dxf(work / files["dxf"], refit)
+        write_pattern_png(work / files["png"], refit, source.pattern)
+        report = {
+            "garment": source.name, "vertices": source.vertex_count, "triangles": len(source.triangles),
+            "config": {k: v for k, v in dataclasses.asdict(config).items()},
+            "admm_iterations": result.iterations,
+            "objective": {"start": float(result.objective[0]), "end": float(result.objective[-1])},
+            "quality": result.quality, "timings": result.timings, "files": files,
+        }
+        write_text_atomic(work / "refit-report.json", json.dumps(report, indent=1))
     q = result.quality
     click.echo(f"refit {source.name!r}: {source.vertex_count} vertices, {result.iterations} ADMM iterations, "
                f"{result.timings['total']:.2f} s")
