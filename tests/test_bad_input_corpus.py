@@ -207,3 +207,121 @@ def test_a_failed_write_leaves_the_previous_file_untouched(tmp_path, tube):
         obj.write_text_atomic = original
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["g.obj"]
+
+
+# -- re-runs that fail keep the earlier result ---------------------------------------------------
+#
+# Each case is a `bolt fit` (or `bolt rig`, `bolt drape`) re-run into a folder that holds an
+# earlier character; each must exit with its code and one line, build no body (the cheap checks
+# come first: files exist and parse, presets are named right), and leave the folder as it was.
+
+
+def _good_outfit(t):
+    write_garment(t / "tube.bolt.json", tube_garment())
+    (t / "outfit.yaml").write_text("name: o\nsource: female-average\ngarments:\n  - file: tube.bolt.json\n")
+    return str(t / "outfit.yaml")
+
+
+def rerun_missing_garment_file(t):
+    (t / "outfit.yaml").write_text("name: o\nsource: female-average\ngarments:\n  - file: missing.bolt.json\n")
+    return ["--outfit", str(t / "outfit.yaml"), "--target", "child"], EXIT_INPUT, "no such garment file"
+
+
+def rerun_bad_yaml(t):
+    (t / "outfit.yaml").write_text("name: o\ngarments: [tube.bolt.json\n")
+    return ["--outfit", str(t / "outfit.yaml"), "--target", "child"], EXIT_INPUT, "outfit.yaml"
+
+
+def rerun_unknown_target_preset(t):
+    return ["--outfit", _good_outfit(t), "--target", "obeese-1"], EXIT_INPUT, "unknown body preset 'obeese-1'"
+
+
+def rerun_unknown_source_preset(t):
+    _good_outfit(t)
+    (t / "outfit.yaml").write_text("name: o\nsource: femal-average\ngarments:\n  - file: tube.bolt.json\n")
+    return ["--outfit", str(t / "outfit.yaml"), "--target", "child"], EXIT_INPUT, "unknown body preset"
+
+
+def rerun_missing_target_file(t):
+    return ["--outfit", _good_outfit(t), "--target", str(t / "nobody.glb")], EXIT_INPUT, "no such body file"
+
+
+def rerun_nan_garment(t):
+    _good_outfit(t)
+    d = json.loads((t / "tube.bolt.json").read_text())
+    d["vertices"][3][1] = float("nan")
+    (t / "tube.bolt.json").write_text(json.dumps(d))
+    return ["--outfit", str(t / "outfit.yaml"), "--target", "child"], EXIT_INPUT, "non-finite"
+
+
+def rerun_body_in_millimetres(t):
+    path = _obj(t, TETRA.replace("1.7", "1700").replace("0.5", "500") + TETRA_F, name="mm.obj")
+    return ["--outfit", _good_outfit(t), "--target", path], EXIT_INPUT, "0.001"
+
+
+def rerun_render_height_zero(t):
+    return ["--outfit", _good_outfit(t), "--target", "child", "--render-height", "0"], 2, "render-height"
+
+
+def rerun_negative_cell_size(t):
+    return ["--outfit", _good_outfit(t), "--target", "child", "--cell-size", "-0.02"], 2, "cell-size"
+
+
+RERUNS = [v for k, v in sorted(globals().items()) if k.startswith("rerun_")]
+
+
+@pytest.fixture
+def no_body_built(monkeypatch):
+    """Building a body from the model fails the test: a refusal must come before it."""
+    import bolt.bodies.anny_adapter as adapter
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a body was built before the input was refused")
+
+    monkeypatch.setattr(adapter, "make_body", refuse)
+
+
+def _earlier_character(out):
+    out.mkdir()
+    (out / "report.json").write_text('{"status": "ok"}')
+    (out / "character.glb").write_bytes(b"glTF the earlier character")
+    (out / "character.usda").write_text("#usda 1.0\n")
+    return {p.name: p.read_bytes() for p in out.iterdir()}
+
+
+@pytest.mark.parametrize("case", RERUNS, ids=[c.__name__[6:] for c in RERUNS])
+def test_a_failing_fit_rerun_keeps_the_earlier_character(tmp_path, case, no_body_built):
+    from bolt.pipeline.cli import fit_command
+
+    args, code, text = case(tmp_path)
+    out = tmp_path / "char"
+    before = _earlier_character(out)
+    result = CliRunner().invoke(fit_command, [*args, "--out", str(out)])
+    assert result.exit_code == code, result.output
+    errors = [ln for ln in result.output.splitlines() if "error" in ln.lower()]
+    assert len(errors) == 1 and text in errors[0], result.output
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    if code == EXIT_INPUT:  # the refusal is reported beside the character, in OUT.failed/
+        report = json.loads((tmp_path / "char.failed" / "report.json").read_text())
+        assert report["status"] == "failed" and report["failed_stage"] == "validate"
+
+
+def test_rig_and_drape_read_the_garments_before_building_a_body(tmp_path, no_body_built):
+    missing = str(tmp_path / "missing.bolt.json")
+    for args in (["rig", "--body", "female-average", "--garment", missing, "--out", str(tmp_path / "c.glb")],
+                 ["drape", "--body", "female-average", "--garment", missing, "--out", str(tmp_path / "d")]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == EXIT_INPUT, result.output
+        assert "no such garment file" in result.output and result.output.count("\n") == 1
+    assert not (tmp_path / "c.glb").exists() and not (tmp_path / "d").exists()
+
+
+def test_drape_refuses_an_output_folder_it_did_not_write(tmp_path, no_body_built):
+    write_garment(tmp_path / "tube.bolt.json", tube_garment())
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "notes.txt").write_text("mine")
+    result = CliRunner().invoke(main, ["drape", "--body", "female-average", "--garment",
+                                       str(tmp_path / "tube.bolt.json"), "--out", str(home)])
+    assert result.exit_code == EXIT_INPUT and "did not write" in result.output
+    assert [p.name for p in home.iterdir()] == ["notes.txt"]

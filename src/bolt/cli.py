@@ -7,6 +7,8 @@ Exit codes:
     3  bad input (a file, a preset or a parameter Bolt refuses; the message says how to fix it)
     4  output could not be written
     5  a batch finished, but some of its jobs were quarantined (see its report)
+    6  a character was fitted but fails its quality gates after the retry ladder (it is in
+       OUT.failed/, not in OUT; see docs/quality.md)
 """
 
 from __future__ import annotations
@@ -49,7 +51,8 @@ def main() -> None:
     """Bolt clothes virtual characters at scale.
 
     \b
-    Exit codes: 0 ok, 1 internal error, 2 usage error, 3 bad input, 4 output not written.
+    Exit codes: 0 ok, 1 internal error, 2 usage error, 3 bad input, 4 output not written,
+    5 batch finished with quarantined jobs, 6 quality gates failed.
     """
     _quiet_warp()
 

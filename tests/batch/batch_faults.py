@@ -13,6 +13,7 @@ A job's behaviour is the first word of its body name:
     meet    wait (up to settings["meet_seconds"], default 600 s) until settings["meet"] jobs of this
             kind are running at once, append "met" or "alone" to <job id>.meet, then as ok
     gate    wait until the file settings["marks"]/gate exists (up to an hour), then as ok
+    ugly    as ok, but its result says the character failed its quality gates
 
 ``settings["fail"]`` (``"raise"``, ``"crash"`` or ``"hang"``) makes every job fail that way, whatever
 its name, after it wrote its partial file (a re-run that fails, with the same names).
@@ -73,7 +74,12 @@ def fault_job(spec: dict, out_dir: Path) -> dict:
     t0 = time.perf_counter()
     (out_dir / "partial.txt").unlink()
     (out_dir / "out.txt").write_text(f"{spec['job_id']}\n")
-    return {"metrics": {"attempt": attempt}, "times": {"work": time.perf_counter() - t0}, "files": ["out.txt"]}
+    result = {"metrics": {"attempt": attempt}, "times": {"work": time.perf_counter() - t0}, "files": ["out.txt"]}
+    if mode == "ugly":
+        result["quality"] = {"passed": False, "attempts": 3, "failures": ["tee: self_intersections 4 > 0"]}
+    elif mode == "ok":
+        result["quality"] = {"passed": True, "attempts": 1, "failures": []}
+    return result
 
 
 def _meet(marks: Path, job_id: str, count: int, seconds: float) -> None:

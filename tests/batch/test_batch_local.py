@@ -198,6 +198,25 @@ def test_cli_exit_codes_and_summary(tmp_path):
     assert result.exit_code == 3 and "no such manifest file" in result.output
 
 
+def test_characters_that_fail_their_quality_gates_are_counted_failed_and_exit_6(tmp_path):
+    """A job that ran but made a character failing its gates is done (not retried: the fit's
+    own ladder retried it), listed as failed in the report with the pass rate, and the batch
+    exits 6."""
+    import csv
+    import json
+
+    manifest = fault_manifest(tmp_path, ["ok-a", "ugly-b", "ok-c"])
+    result = CliRunner().invoke(command, [str(manifest), "--no-progress"])
+    assert result.exit_code == 6, result.output
+    assert "quality gates: 2 of 3 done jobs passed (67 %); failed: ugly-b" in result.output
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["quality"] == {"judged": 3, "passed": 2, "failed": ["ugly-b"], "pass_rate": 2 / 3}
+    rows = {r["job_id"]: r for r in csv.DictReader((tmp_path / "out" / "report.csv").open())}
+    assert rows["ugly-b"]["quality"] == "FAIL" and "self_intersections" in rows["ugly-b"]["quality_failures"]
+    assert rows["ok-a"]["quality"] == "pass"
+    assert len(attempts(tmp_path / "marks", "ugly-b")) == 1
+
+
 def test_cli_help_documents_every_exit_code():
     result = CliRunner().invoke(command, ["--help"])
     assert result.exit_code == 0
@@ -205,7 +224,8 @@ def test_cli_help_documents_every_exit_code():
     assert "Exit codes:" in text
     lines = {line.split()[0]: line for line in text.splitlines()[text.splitlines().index("  Exit codes:") + 1:]
              if line.strip()[:1].isdigit()}
-    assert sorted(lines) == ["0", "1", "2", "3", "4", "5"]
+    assert sorted(lines) == ["0", "1", "2", "3", "4", "5", "6"]
+    assert "quality gates" in lines["6"]
     assert "quarantined" in lines["5"] and "bad manifest" in lines["3"]
 
 

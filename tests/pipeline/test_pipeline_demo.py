@@ -14,7 +14,7 @@ def test_quick_demo_writes_a_gallery_whose_links_all_resolve(tmp_path):
     out = tmp_path / "demo"
     res = CliRunner().invoke(demo_command, ["--out", str(out), "--quick"], catch_exceptions=False)
     assert res.exit_code == 0, res.output
-    assert "index.html" in res.output and "1 of 1 characters fitted" in res.output
+    assert "index.html" in res.output and "1 of 1 characters fitted and passed the quality gates" in res.output
     page = (out / "index.html").read_text()
     links = set(re.findall(r"(?:src|href)='([^']+)'", page))
     assert any(link.endswith(".glb") for link in links) and any(link.endswith(".svg") for link in links)
@@ -23,6 +23,8 @@ def test_quick_demo_writes_a_gallery_whose_links_all_resolve(tmp_path):
         assert (out / link).is_file(), link
     report = json.loads((out / "female-slim" / "report.json").read_text())
     assert report["status"] == "ok" and set(report["garments"]) == {"trousers", "t-shirt", "hi-vis-vest"}
+    assert report["quality"]["passed"] and "1 of 1 characters passed the quality gates" in page
+    assert "quality gates passed" in page
     # the table shows every garment
     for g in ("trousers", "t-shirt", "hi-vis-vest"):
         assert f"<td>{g}</td>" in page

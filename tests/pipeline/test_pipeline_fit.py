@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 
 import numpy as np
@@ -84,25 +85,44 @@ def test_fit_writes_a_rigged_character_with_patterns_renders_and_report(small_ou
     assert np.abs(tee.vertices - src.vertices).max() > 0.005
 
 
-def test_bad_input_writes_the_error_and_leaves_no_glb(small_outfit, tmp_path):
-    """A garment 1 m away from its source body fails the transfer: report.json says so, the
-    command exits 3 with one line, and a GLB left from an earlier run is removed."""
+def _earlier_result(out):
+    """A folder as an earlier successful fit leaves it (a report.json and a character)."""
+    out.mkdir()
+    (out / "report.json").write_text('{"status": "ok"}')
+    (out / "character.glb").write_bytes(b"the earlier character")
+    return {p.name: p.read_bytes() for p in out.iterdir()}
+
+
+def test_bad_input_keeps_the_earlier_character_and_reports_beside_it(small_outfit, tmp_path):
+    """A garment 1 m away from its source body fails the transfer: the command exits 3 with one
+    line, OUT.failed/report.json says why, and the character an earlier run left in OUT is
+    untouched."""
     g = read_garment(small_outfit / "t-shirt.bolt.json")
     write_garment(tmp_path / "far.bolt.json", g.with_vertices(g.vertices + np.array([1.0, 0.0, 0.0])))
     write_outfit(tmp_path / "o.yaml", OutfitSpec(name="far", garments=(OutfitEntry("far.bolt.json"),)))
     out = tmp_path / "char"
-    out.mkdir()
-    (out / "character.glb").write_bytes(b"stale")
+    before = _earlier_result(out)
     res = _fit(["--source", "female-average", "--outfit", str(tmp_path / "o.yaml"), "--target", "child",
                 "--out", str(out), *FAST])
     assert res.exit_code == 3
     lines = [ln for ln in res.output.splitlines() if ln.startswith("bolt: error")]
-    assert len(lines) == 1 and "stage transfer failed" in lines[0]
-    report = json.loads((out / "report.json").read_text())
+    assert len(lines) == 1 and "stage transfer failed" in lines[0] and "char.failed/report.json" in lines[0]
+    report = json.loads((tmp_path / "char.failed" / "report.json").read_text())
     assert report["status"] == "failed" and report["failed_stage"] == "transfer"
     assert report["stages"]["transfer"]["error"]["input_error"]
     assert report["stages"]["validate"]["seconds"] >= 0
-    assert not (out / "character.glb").exists() and not (out / "character.usda").exists()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("char")) == ["char", "char.failed"]
+
+
+def test_an_output_folder_bolt_did_not_write_is_refused_before_any_work(small_outfit, tmp_path):
+    out = tmp_path / "home"
+    out.mkdir()
+    (out / "thesis.tex").write_text("years of work")
+    res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
+                "--target", "child", "--out", str(out), *FAST])
+    assert res.exit_code == 3 and "did not write" in res.output
+    assert [p.name for p in out.iterdir()] == ["thesis.tex"] and not (tmp_path / "home.failed").exists()
 
 
 def test_unreadable_outfit_is_reported_before_any_stage(tmp_path):
@@ -111,8 +131,8 @@ def test_unreadable_outfit_is_reported_before_any_stage(tmp_path):
     res = _fit(["--source", "female-average", "--outfit", str(tmp_path / "o.yaml"), "--target", "child",
                 "--out", str(out)])
     assert res.exit_code == 3 and "no such garment file" in res.output
-    report = json.loads((out / "report.json").read_text())
-    assert report["failed_stage"] == "validate" and not (out / "character.glb").exists()
+    report = json.loads((tmp_path / "char.failed" / "report.json").read_text())
+    assert report["failed_stage"] == "validate" and not out.exists()
 
 
 def test_target_of_another_topology_is_refused_by_validate(small_outfit, tmp_path):
@@ -128,7 +148,7 @@ def test_target_of_another_topology_is_refused_by_validate(small_outfit, tmp_pat
     res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
                 "--target", str(tmp_path / "box.obj"), "--out", str(out), *FAST])
     assert res.exit_code == 3
-    report = json.loads((out / "report.json").read_text())
+    report = json.loads((tmp_path / "char.failed" / "report.json").read_text())
     assert report["failed_stage"] == "validate" and "rig" in report["stages"]["validate"]["error"]["message"]
 
 
@@ -170,14 +190,57 @@ def test_internal_failure_of_a_stage_exits_1_with_the_traceback_in_the_report(sm
 
     monkeypatch.setattr(fit._State, "run_proxy", broken)
     out = tmp_path / "char"
-    out.mkdir()
-    (out / "character.usda").write_text("stale")
+    before = _earlier_result(out)
     res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
                 "--target", "female-slim", "--out", str(out), *FAST])
     assert res.exit_code == 1
+    failed = tmp_path / "char.failed"
     assert [ln for ln in res.output.splitlines() if ln.startswith("bolt: error")] == [
-        f"bolt: error: stage proxy failed: solver exploded (details in {out / 'report.json'})"]
-    report = json.loads((out / "report.json").read_text())
+        f"bolt: error: stage proxy failed: solver exploded (details in {failed / 'report.json'})"]
+    report = json.loads((failed / "report.json").read_text())
     err = report["stages"]["proxy"]["error"]
     assert report["failed_stage"] == "proxy" and not err["input_error"] and "RuntimeError" in err["traceback"]
-    assert "transfer" not in report["stages"] and not (out / "character.usda").exists()
+    assert "transfer" not in report["stages"]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_character_that_fails_a_gate_is_retried_then_kept_apart_and_exits_6(small_outfit, tmp_path,
+                                                                                monkeypatch):
+    """Gates no drape can meet (openings exactly in place, no extra stretch at all): the fit
+    tries the first rung of its ladder, skips the one that mends none of those gates, writes
+    the character to OUT.failed with every attempt in its report, exits 6, and leaves the earlier
+    character in OUT; a later good fit replaces both."""
+    from bolt.metrics.gates import QualityGates
+    from bolt.pipeline import fit
+
+    strict = QualityGates(opening_shift=0.0, stretch_excess=0.0)
+    ladder = (fit.RetryStep("contact only", steps_scale=1.5, fixes=fit.CONTACT_GATES),
+              fit.RetryStep("all", steps_scale=1.25))
+    original = fit.FitConfig
+    monkeypatch.setattr(fit, "FitConfig", functools.partial(original, gates=strict, retry=ladder))
+    out = tmp_path / "char"
+    before = _earlier_result(out)
+    args = ["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"), "--target", "female-slim",
+            "--out", str(out), *FAST]
+    res = _fit(args)
+    assert res.exit_code == 6, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("bolt: error")]
+    assert len(lines) == 1 and "quality gates failed after 2 attempts" in lines[0] and "opening_shift" in lines[0]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    failed = tmp_path / "char.failed"
+    report = json.loads((failed / "report.json").read_text())
+    assert report["status"] == "failed" and report["failed_stage"] == "gates"
+    assert [(a["attempt"], a["rung"]) for a in report["attempts"]] == [(1, "as configured"), (None, "contact only"),
+                                                                        (2, "all")]
+    assert report["attempts"][2]["settings"]["max_steps"] == 50  # 40 x 1.25
+    assert report["quality"] == {"passed": False, "attempts": 2, "failures": report["quality"]["failures"]}
+    assert all(not a["passed"] for a in report["attempts"] if a["attempt"])
+    for name, g in report["garments"].items():
+        assert not g["gates"]["passed"] and g["openings"], name
+    assert (failed / "character.glb").stat().st_size > 1000  # the character is there to look at
+    # the same fit, reported but not judged (--no-gates), replaces the earlier result and the failed one
+    monkeypatch.setattr(fit, "FitConfig", original)
+    res = _fit(args + ["--no-gates"])
+    assert res.exit_code == 0, res.output
+    assert json.loads((out / "report.json").read_text())["status"] == "ok" and not failed.exists()
+

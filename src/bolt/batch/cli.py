@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-EXIT_INPUT, EXIT_OUTPUT, EXIT_QUARANTINED = 3, 4, 5
+EXIT_INPUT, EXIT_OUTPUT, EXIT_QUARANTINED, EXIT_QUALITY = 3, 4, 5, 6
 
 
 @click.command("batch")
@@ -41,6 +41,8 @@ def command(manifest, out, ray_address, workers, requeue_quarantined, progress):
       4  output not written (or not readable)
       5  the batch ran to its end, but some jobs are quarantined (or the census check
          outputs + quarantined = inputs failed): see OUT/report.json
+      6  every job done, but some characters failed their quality gates (their output
+         is kept, marked failed: see the quality column of OUT/report.csv)
     """
     from ..model import BoltInputError
 
@@ -129,4 +131,6 @@ def _run_store(m, root, jobs, workers, ray_address, requeue_quarantined, progres
     click.echo(summary_table(summary))
     click.echo(f"wrote {store.root / 'report.csv'} and report.json")
     census = summary["census"]
-    return 0 if census["done"] == census["inputs"] and census["ok"] else EXIT_QUARANTINED
+    if not (census["done"] == census["inputs"] and census["ok"]):
+        return EXIT_QUARANTINED
+    return EXIT_QUALITY if summary["quality"]["failed"] else 0

@@ -23,6 +23,9 @@ def job_rows(jobs, store: JobStore) -> list[dict]:
                "cpu_seconds": last.get("cpu_seconds"),
                "host": last.get("host") or "", "reason": st.reason or ""}
         result = st.result or {}
+        quality = result.get("quality")
+        row["quality"] = "" if st.state != DONE or quality is None else ("pass" if quality.get("passed") else "FAIL")
+        row["quality_failures"] = "; ".join(quality.get("failures", ())) if quality else ""
         for k, v in (result.get("metrics") or {}).items():
             row[f"metric.{k}"] = v
         for k, v in (result.get("times") or {}).items():
@@ -55,6 +58,11 @@ def batch_summary(jobs, store: JobStore, *, wall_seconds: float | None = None, b
     ran_ids = None if ran is None else {j.job_id for j in ran}
     finished = [r for r in done_rows if ran_ids is None or r["job_id"] in ran_ids]
     summary["finished_this_run"] = len(finished)
+    judged = [r for r in done_rows if r["quality"]]
+    summary["quality"] = {"judged": len(judged), "passed": sum(r["quality"] == "pass" for r in judged),
+                          "failed": [r["job_id"] for r in judged if r["quality"] == "FAIL"]}
+    if judged:
+        summary["quality"]["pass_rate"] = summary["quality"]["passed"] / len(judged)
     if wall_seconds and finished:
         summary["throughput_per_hour"] = 3600.0 * len(finished) / wall_seconds
     return summary
@@ -103,6 +111,10 @@ def summary_table(summary: dict) -> str:
     if summary.get("median_job_seconds") is not None:
         stages = ", ".join(f"{k} {v:.2f}" for k, v in summary["stage_median_seconds"].items())
         lines.append(f"median job {summary['median_job_seconds']:.2f} s" + (f" ({stages})" if stages else ""))
+    q = summary.get("quality") or {}
+    if q.get("judged"):
+        lines.append(f"quality gates: {q['passed']} of {q['judged']} done jobs passed ({100 * q['pass_rate']:.0f} %)"
+                     + (f"; failed: {', '.join(q['failed'])}" if q["failed"] else ""))
     for job in summary["jobs"]:
         if job["state"] == "quarantined":
             lines.append(f"quarantined {job['job_id']}: {job['reason']}")

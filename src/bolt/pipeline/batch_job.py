@@ -27,24 +27,42 @@ def fit_job(spec: dict, out_dir: Path) -> dict:
     """Fit the job's outfit onto its body (see :func:`bolt.pipeline.fit.fit_character`).
 
     Bad input is raised as the input error itself, so the batch quarantines the job at once
-    instead of retrying it.  Settings: ``cell_size`` [m], ``max_steps``, ``render_height`` [px].
+    instead of retrying it.  A character that breaks a quality gate after the retry ladder is
+    still written (to look at), and its result says ``quality.passed: false`` with the gates it
+    broke: the batch report counts it as failed, never as good.  Settings: ``cell_size`` [m],
+    ``max_steps``, ``render_height`` [px], ``gates: false`` to report without judging.
     """
+    import dataclasses
+    import json
+    import shutil
+
     from ..batch.jobs import body_from_spec
     from ..batch.worker import quiet_warp
     from ..model import BoltInputError
-    from .fit import FitConfig, FitError, fit_character, with_overrides
+    from .fit import FitConfig, FitError, QualityGateError, failed_folder, fit_character, with_overrides
 
     quiet_warp()
+    out_dir = Path(out_dir)
     settings = spec.get("settings", {})
     config = with_overrides(FitConfig(), cell_size=settings.get("cell_size"), max_steps=settings.get("max_steps"),
                             render_height=settings.get("render_height"))
+    if settings.get("gates") is False:
+        config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
+    failed = failed_folder(out_dir)
     try:
-        result = fit_character(body_from_spec(spec), _items(spec["outfit"]), out_dir, config, name=spec["job_id"])
+        report = fit_character(body_from_spec(spec), _items(spec["outfit"]), out_dir, config,
+                               name=spec["job_id"]).report
+    except QualityGateError:
+        # the failed character becomes the job's output, marked failed in its report
+        for path in failed.iterdir():
+            shutil.move(str(path), out_dir / path.name)
+        shutil.rmtree(failed, ignore_errors=True)
+        report = json.loads((out_dir / "report.json").read_text())
     except FitError as err:
+        shutil.rmtree(failed, ignore_errors=True)  # the batch keeps the error and its traceback
         if isinstance(err.cause, BoltInputError):
             raise err.cause from err
         raise
-    report = result.report
     metrics = {}
     for name, g in report.get("garments", {}).items():
         drape = g.get("drape", {})
@@ -52,5 +70,6 @@ def fit_job(spec: dict, out_dir: Path) -> dict:
         metrics[f"{name}.self_intersections"] = drape.get("self_intersections")
         metrics[f"{name}.seam_gap_max_m"] = drape.get("seam_gap_max_m")
     times = {k: v.get("seconds") for k, v in report.get("stages", {}).items()}
-    files = sorted(str(p.relative_to(out_dir)) for p in Path(out_dir).rglob("*") if p.is_file())
-    return {"metrics": metrics, "times": times, "files": files}
+    files = sorted(str(p.relative_to(out_dir)) for p in out_dir.rglob("*") if p.is_file())
+    quality = report.get("quality", {"passed": True, "attempts": 1, "failures": []})
+    return {"metrics": metrics, "times": times, "files": files, "quality": quality}

@@ -7,16 +7,18 @@ from pathlib import Path
 
 import click
 
-EXIT_INTERNAL, EXIT_INPUT, EXIT_OUTPUT = 1, 3, 4
+EXIT_INTERNAL, EXIT_INPUT, EXIT_OUTPUT, EXIT_QUALITY = 1, 3, 4, 6
 
 
 def _fail(err: BaseException) -> None:
     """One line on stderr and the documented exit code."""
     from ..model import BoltInputError
-    from .fit import FitError
+    from .fit import FitError, QualityGateError
 
     cause = err.cause if isinstance(err, FitError) else err
     click.echo(f"bolt: error: {err}", err=True)
+    if isinstance(err, QualityGateError):
+        sys.exit(EXIT_QUALITY)
     if isinstance(cause, BoltInputError):
         sys.exit(EXIT_INPUT)
     if isinstance(cause, OSError):
@@ -33,10 +35,14 @@ def _fail(err: BaseException) -> None:
 @click.option("--target", "target_spec", required=True, metavar="BODY",
               help="The body to dress (preset or rigged .glb).")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
-@click.option("--cell-size", type=float, default=None, help="Transfer grid cell [m] (default 0.02).")
-@click.option("--max-steps", type=int, default=None, help="Drape step budget per layer (default 300).")
-@click.option("--render-height", type=int, default=640, show_default=True, help="PNG height [px].")
-def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps, render_height):
+@click.option("--cell-size", type=click.FloatRange(min=0.005, max=0.2), default=None,
+              help="Transfer grid cell [m] (default 0.02).")
+@click.option("--max-steps", type=click.IntRange(min=1), default=None,
+              help="Drape step budget per layer (default 300).")
+@click.option("--render-height", type=click.IntRange(min=16, max=8192), default=640, show_default=True,
+              help="PNG height [px].")
+@click.option("--no-gates", is_flag=True, help="Report the quality gates but do not judge (no retry, exit 0).")
+def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps, render_height, no_gates):
     """Fit an OUTFIT from its source body onto --target and write the rigged character.
 
     \b
@@ -44,17 +50,28 @@ def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps
     restore the decorative pieces, rig (§7), export.  Writes to --out: character.glb,
     character.usda, patterns/<garment>.pattern.{json,svg,dxf}, garments/<garment>.bolt.json,
     render-{front,side,back}.png and report.json (per stage its time and warnings, per garment
-    its metrics).  A failed stage is recorded in report.json; no GLB is left behind.
-    Exit codes: 0 ok, 1 internal error, 3 bad input, 4 output not written.
+    its metrics, the quality gates and every attempt).
+
+    \b
+    The character is built beside OUT and replaces it only on success: a failure leaves an
+    earlier result in OUT as it was and writes report.json to OUT.failed/ (with the character
+    too when a quality gate failed: nothing inside the body, no crossing of the body, of the
+    garment itself or of a lower layer, seams <= 1 mm, stretch, openings where the source had
+    them; see docs/quality.md).  A character that fails a gate is retried by the ladder first.
+    Exit codes: 0 ok, 1 internal error, 3 bad input, 4 output not written, 6 quality gates failed.
     """
+    import dataclasses
+
     from tqdm import tqdm
 
-    from .fit import STAGES, FitConfig, FitError, fit_character, with_overrides
+    from .fit import STAGES, FitConfig, FitError, check_output_folder, fit_character, with_overrides
     from .outfit import load_outfit_items
 
     config = with_overrides(FitConfig(), cell_size=cell_size, max_steps=max_steps, render_height=render_height)
-    out.mkdir(parents=True, exist_ok=True)
+    if no_gates:
+        config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
     try:
+        check_output_folder(out)
         target, items = _load_or_report(source_spec, outfit_path, target_spec, out, config, load_outfit_items)
         bar = tqdm(total=len(STAGES), desc="stages", unit="stage", file=sys.stderr, leave=True)
         try:
@@ -73,6 +90,10 @@ def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps
                    f"seam gap {d['seam_gap_max_m'] * 1000:.1f} mm, {d['simulation']['steps']} drape steps")
     times = ", ".join(f"{k} {v['seconds']:.1f} s" for k, v in report["stages"].items())
     click.echo(f"stages: {times}")
+    q = report["quality"]
+    judged = "passed" if config.gates.enabled else "not judged (--no-gates)"
+    click.echo(f"quality gates: {judged}, {q['attempts']} attempt{'s' * (q['attempts'] > 1)}"
+               + (f" ({'; '.join(q['failures'])})" if q["failures"] else ""))
     click.echo(f"wrote {out / 'character.glb'}, {report['files']['usd']}, renders, patterns and report.json "
                f"to {out}/")
 
@@ -82,7 +103,7 @@ def _stage_bar(bar):
 
     def tell(stage: str, detail: str) -> None:
         if stage != state["stage"]:
-            if state["stage"] is not None:
+            if state["stage"] is not None and bar.n < bar.total - 1:  # a retry runs stages again
                 bar.update(1)
             state["stage"] = stage
         bar.set_postfix_str(f"{stage} {detail}".strip()[:60])
@@ -91,13 +112,18 @@ def _stage_bar(bar):
 
 
 def _load_or_report(source_spec, outfit_path, target_spec, out, config, loader):
-    """Load the inputs; a bad one is written into report.json as a failed validate stage."""
-    from ..cli_args import load_body
+    """Load the inputs, cheapest first; a bad one is written into OUT.failed/report.json as a
+    failed validate stage."""
+    from ..cli_args import check_body_spec, load_body
     from .fit import FitError, write_failure
 
     try:
-        target = load_body(target_spec)
+        check_body_spec(target_spec)  # cheap checks first: no body is built for a typo
+        target_is_file = Path(target_spec).is_file()
+        target = load_body(target_spec) if target_is_file else None  # a file is read, not built
         items = loader(outfit_path, source_spec)
+        if target is None:
+            target = load_body(target_spec)
     except Exception as err:  # noqa: BLE001 -- recorded, then re-raised as FitError
         path = write_failure(out, "validate", err, character=str(target_spec), config=config)
         raise FitError("validate", err, path) from err
@@ -111,7 +137,13 @@ def _load_or_report(source_spec, outfit_path, target_spec, out, config, loader):
 @click.option("--targets", default=None, help="Comma-separated target presets (default: the four demo targets).")
 def demo_command(out, quick, targets):
     """Fit the built-in outfit (t-shirt, trousers, hi-vis vest, sewn on female-average) to four
-    target bodies and write a gallery, OUT/index.html."""
+    target bodies and write a gallery, OUT/index.html.
+
+    \b
+    Each character goes to OUT/<target>/ only when it passes the quality gates (after the retry
+    ladder); one that fails goes to OUT/<target>.failed/ and the gallery marks it.
+    Exit codes: 0 every character passed, 1 a stage failed, 3 bad input, 6 quality gates failed.
+    """
     from .demo import run_demo
 
     names = [t.strip() for t in targets.split(",") if t.strip()] if targets else None
@@ -121,7 +153,10 @@ def demo_command(out, quick, targets):
         _fail(err)
     failed = [n for n, ok in summary["status"].items() if ok != "ok"]
     click.echo(f"open {summary['index'].resolve()} in a browser ({len(summary['status']) - len(failed)} of "
-               f"{len(summary['status'])} characters fitted, {summary['seconds']:.0f} s)")
+               f"{len(summary['status'])} characters fitted and passed the quality gates, "
+               f"{summary['seconds']:.0f} s)")
     if failed:
-        click.echo(f"bolt: error: failed characters: {', '.join(failed)} (see their report.json)", err=True)
-        sys.exit(EXIT_INTERNAL)
+        click.echo(f"bolt: error: failed characters: {', '.join(failed)} (see their report.json in "
+                   f"{out}/<name>.failed/)", err=True)
+        gates_only = all(summary["status"][n] == "failed quality gates" for n in failed)
+        sys.exit(EXIT_QUALITY if gates_only else EXIT_INTERNAL)

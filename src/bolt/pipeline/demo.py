@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from .fit import STAGES, FitConfig, FitError, fit_character, with_overrides
+from .fit import STAGES, FitConfig, FitError, QualityGateError, fit_character, with_overrides
 
 #: The four demo targets: obesity class 1 (a man), slim woman, child, elderly woman.
 DEMO_TARGETS = ("obese-1", "female-slim", "child", "elderly")
@@ -35,6 +35,10 @@ def demo_config(quick: bool = False) -> FitConfig:
 
 def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, outfit: Path = DEMO_OUTFIT) -> dict:
     """Fit the demo outfit to each target and write ``out/index.html``.
+
+    Each character is written atomically to ``out/<target>/``; one that fails (a stage, or the
+    quality gates after the retry ladder) leaves an earlier ``out/<target>/`` as it was and goes
+    to ``out/<target>.failed/``, which the gallery shows marked as failed.
 
     Returns ``{"index": path, "status": {target: "ok" | error}, "seconds": total}``."""
     from tqdm import tqdm
@@ -83,16 +87,16 @@ def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, 
             result = fit_character(target, items, out / name, config, name=name, progress=tell)
             status[name] = "ok"
             reports[name] = result.report
-        except FitError as err:
-            status[name] = str(err)
+        except (FitError, QualityGateError) as err:
             import json
 
-            reports[name] = json.loads((out / name / "report.json").read_text())
+            status[name] = "failed quality gates" if isinstance(err, QualityGateError) else str(err)
+            reports[name] = {**json.loads(err.report_path.read_text()), "_folder": err.report_path.parent.name}
         finally:
             for bar in bars.values():
                 bar.close()
         echo(f"{name}: {status[name] if status[name] != 'ok' else 'fitted'} in {time.perf_counter() - t0:.0f} s "
-             f"-> {out / name}/")
+             f"-> {out / reports[name].get('_folder', name)}/")
     seconds = time.perf_counter() - t_start
     index = write_gallery(out, spec.name, items, reports, config=config, seconds=seconds, stages=STAGES,
                           source_renders=source_renders)

@@ -1,9 +1,12 @@
 """One character end to end (``bolt fit``): validate → proxy → transfer → refit → progressive
-drape → restore → rig → export.
+drape → restore → quality gates (retried by a ladder) → rig → export.
 
-This module is the only place that knows the order of the stages (DESIGN.md).  Every stage is
-timed and its warnings collected; a stage that fails writes its error into ``report.json`` and
-raises :class:`FitError`, and no GLB or USD is left behind.
+This module is the only place that knows the order of the stages.  Every stage is timed and
+its warnings collected.  The character is built beside its output folder and swapped in only
+on success: a stage that fails writes its error into ``<out>.failed/report.json`` and raises
+:class:`FitError`; a character that still breaks a quality gate after the retry ladder goes to
+``<out>.failed/`` whole and raises :class:`QualityGateError`.  An earlier result in ``<out>``
+is never touched by a failure (docs/quality.md).
 """
 
 from __future__ import annotations
@@ -18,9 +21,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..cli_args import safe_name  # noqa: F401  (re-exported: the gallery and demo use it)
+from ..cli_args import check_output_folder, safe_name  # noqa: F401  (re-exported: the gallery and demo use it)
 from ..drape import ClothConfig
 from ..drape.draper import DrapeConfig
+from ..metrics.gates import GateFailure, QualityGates, check_gates, opening_shifts
 from ..model import Body, BoltError, BoltInputError, Garment
 from ..rig import RigConfig
 from ..transfer import RefitConfig, TransferConfig
@@ -33,6 +37,59 @@ GARMENT_PALETTE = ((0.20, 0.30, 0.55), (0.78, 0.26, 0.22), (0.93, 0.78, 0.10), (
                    (0.55, 0.35, 0.70), (0.30, 0.65, 0.70))
 TRIM_COLOR = (0.82, 0.84, 0.86)
 RENDER_BODY_COLOR = (0.80, 0.64, 0.54)
+
+
+#: Every gate name, and those a longer drape can mend (contact and seams).
+ALL_GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "stretch_excess",
+             "opening_shift", "settled")
+CONTACT_GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "settled")
+
+
+@dataclass(frozen=True)
+class RetryStep:
+    """One rung of the retry ladder: the settings of a further attempt, relative to the
+    character's own :class:`FitConfig`.
+
+    Attributes:
+        name: what the rung changes, for the report.
+        cell_scale: transfer cell size × this (< 1: a finer displacement field).
+        steps_scale: the drape's step budget (``max_steps`` and ``min_steps``) × this.
+        untangle_rounds: untangling rounds added to the drape's.
+        fixes: the gates this rung can mend; it is skipped when none of the failing gates is
+            among them (more drape steps do not move an opening or grow a pattern).
+    """
+
+    name: str
+    cell_scale: float = 1.0
+    steps_scale: float = 1.0
+    untangle_rounds: int = 0
+    fixes: tuple[str, ...] = ALL_GATES
+
+    def apply(self, config: "FitConfig") -> "FitConfig":
+        """``config`` with this rung's changes."""
+        transfer = dataclasses.replace(config.transfer, cell_size=config.transfer.cell_size * self.cell_scale)
+        drape = config.drape
+        cloth = dataclasses.replace(drape.cloth, max_steps=max(1, round(drape.cloth.max_steps * self.steps_scale)),
+                                    min_steps=max(1, round(drape.cloth.min_steps * self.steps_scale)))
+        untangle = dataclasses.replace(drape.untangle, rounds=drape.untangle.rounds + self.untangle_rounds)
+        return dataclasses.replace(config, transfer=transfer,
+                                   drape=dataclasses.replace(drape, cloth=cloth, untangle=untangle))
+
+    def settings(self, config: "FitConfig") -> dict:
+        c = self.apply(config)
+        return {"cell_size": c.transfer.cell_size, "max_steps": c.drape.cloth.max_steps,
+                "min_steps": c.drape.cloth.min_steps, "untangle_rounds": c.drape.untangle.rounds}
+
+
+#: The default retry ladder (beyond the paper): a character whose cloth crosses something or
+#: whose seams are open is draped again with twice the steps and two more untangling rounds;
+#: one that still fails any gate is fitted again from a finer transfer field.
+DEFAULT_RETRY_LADDER = (
+    RetryStep("longer drape, more untangling", steps_scale=2.0, untangle_rounds=2, fixes=CONTACT_GATES),
+    RetryStep("finer transfer cells, longer drape", cell_scale=0.75, steps_scale=2.0, untangle_rounds=2),
+)
+
+_FIRST_ATTEMPT = RetryStep("as configured")
 
 
 @dataclass(frozen=True)
@@ -48,10 +105,14 @@ class FitConfig:
             moving, and stopping at the first quiet step leaves those crossings in (on the demo's
             child, vest/t-shirt crossings 411 → 78 triangle pairs).
         rig: the skin-weight transfer (§7).
-        render_height: height of each PNG view [px].
+        render_height: height of each PNG view [px], at least 16.
         usd_format: ``"usda"`` (text) or ``"usdc"`` (binary).
         use_proxy: simulate the semantic proxy (§6) and restore the decorative panels; False
             simulates every panel (the baseline of benchmarks/character.py).
+        gates: the quality gates every garment must pass after the drape
+            (:class:`bolt.metrics.gates.QualityGates`, defaults in docs/quality.md).
+        retry: the attempts made after the first while a gate fails, in order; each one's
+            changes are relative to this config.  An empty tuple: no retry.
     """
 
     transfer: TransferConfig = TransferConfig()
@@ -61,6 +122,16 @@ class FitConfig:
     render_height: int = 640
     usd_format: str = "usda"
     use_proxy: bool = True
+    gates: QualityGates = QualityGates()
+    retry: tuple[RetryStep, ...] = DEFAULT_RETRY_LADDER
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.render_height, int) and self.render_height >= 16):
+            raise BoltInputError(f"render height {self.render_height!r} is not a whole number of pixels >= 16",
+                                 element="render_height", fix="give e.g. 640")
+        if self.usd_format not in ("usda", "usdc"):
+            raise BoltInputError(f"USD format {self.usd_format!r} is unknown", element="usd_format",
+                                 fix="give usda or usdc")
 
 
 @dataclass(frozen=True)
@@ -79,6 +150,17 @@ class FitError(BoltError):
         self.stage, self.cause, self.report_path = stage, cause, report_path
         first = str(cause).splitlines()[0] if str(cause) else type(cause).__name__
         super().__init__(f"stage {stage} failed: {first} (details in {report_path})")
+
+
+class QualityGateError(BoltError):
+    """The character was fitted but breaks a quality gate after every attempt of the retry
+    ladder.  It was written to the failed folder (``report_path``'s folder), not shipped."""
+
+    def __init__(self, failures: list[GateFailure], attempts: int, report_path: Path):
+        self.failures, self.attempts, self.report_path = failures, attempts, report_path
+        first = str(failures[0]) + (f" and {len(failures) - 1} more" if len(failures) > 1 else "")
+        super().__init__(f"quality gates failed after {attempts} attempt{'s' * (attempts > 1)}: {first} "
+                         f"(character and report in {report_path.parent})")
 
 
 @dataclass
@@ -125,28 +207,58 @@ def _json_default(value):
     return str(value)
 
 
+def failed_folder(out: str | Path) -> Path:
+    """Where a failed fit into ``out`` writes its report (and, for a gate failure, the
+    character): the sibling folder ``<out>.failed``; ``out`` itself is never touched."""
+    out = Path(out)
+    return out.with_name(out.name + ".failed")
+
+
 def fit_character(target: Body, items: list[OutfitItem], out: str | Path, config: FitConfig = FitConfig(), *,
                   name: str | None = None, progress: Progress | None = None) -> FitResult:
     """Fit an outfit (garments, each on its own source body) to ``target`` and write the character.
 
     Writes to ``out``: ``character.glb``, ``character.usda``, per garment
     ``patterns/<garment>.pattern.{json,svg,dxf}``, ``render-{front,side,back}.png`` and
-    ``report.json`` (per stage seconds and warnings, per garment the metrics).
+    ``report.json`` (per stage seconds and warnings, per garment the metrics, the quality gates
+    and every attempt of the retry ladder).
+
+    The character is built in a temporary folder beside ``out`` and replaces ``out`` only when
+    every stage ran and every garment passed the gates: a failure leaves an earlier result in
+    ``out`` exactly as it was and writes its report (and, for a gate failure, the character) to
+    :func:`failed_folder` ``(out)``.  A success removes an older failed folder.
 
     Args:
         progress: optional callable(stage, detail) told when a stage (or a drape layer) starts.
 
     Raises:
-        FitError: a stage failed; report.json has ``status: failed`` and the error.
+        BoltInputError: ``out`` is not a folder a fit may replace (nothing is written).
+        FitError: a stage failed; ``<out>.failed/report.json`` has ``status: failed`` and the error.
+        QualityGateError: a gate still failed after the last attempt.
     """
+    import shutil
+
+    from ..io.atomic import atomic_folder
+
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    report = _Report(out, name or target.name)
+    check_output_folder(out)
+    failed = failed_folder(out)
+    with atomic_folder(out, failed=failed) as work:
+        result = _fit_into(work, target, items, config, name=name or target.name, progress=progress,
+                           failed=failed)
+    shutil.rmtree(failed, ignore_errors=True)
+    result.out = out
+    return result
+
+
+def _fit_into(work: Path, target: Body, items: list[OutfitItem], config: FitConfig, *, name: str,
+              progress: Progress | None, failed: Path) -> FitResult:
+    report = _Report(work, name)
     report.data["target"] = target.name
     state = _State(target=target, items=list(items), config=config)
     tell = progress or (lambda stage, detail: None)
-    for stage in STAGES:
-        report.stage(stage)  # report.json lists the stages in their order
+
+    def run(stage: str) -> None:
         tell(stage, "")
         t0 = time.perf_counter()
         try:
@@ -159,23 +271,57 @@ def fit_character(target: Body, items: list[OutfitItem], out: str | Path, config
                               "traceback": traceback.format_exc(limit=8)}
             report.data["status"] = "failed"
             report.data["failed_stage"] = stage
-            _remove_character_files(out, config)
             report.data["files"] = {}
-            path = report.write()
+            report.write()
             if isinstance(err, (KeyboardInterrupt, SystemExit)):
                 raise
-            raise FitError(stage, err, path) from err
+            raise FitError(stage, err, failed / "report.json") from err
         entry = report.stage(stage)
         entry["seconds"] = round(entry["seconds"] + time.perf_counter() - t0, 3)
-    report.data["status"] = "ok"
+
+    run("validate")
+    run("proxy")
+    failures = _attempts(state, report, run, config)
+    run("rig")
+    run("export")
     report.data["seconds"] = round(sum(s["seconds"] for s in report.data["stages"].values()), 3)
+    if failures:
+        report.data["status"] = "failed"
+        report.data["failed_stage"] = "gates"
+        report.write()
+        raise QualityGateError(failures, report.data["quality"]["attempts"], failed / "report.json")
+    report.data["status"] = "ok"
     report.write()
-    return FitResult(report=report.data, out=out, garments=state.final, body=target)
+    return FitResult(report=report.data, out=work, garments=state.final, body=target)
 
 
-def _remove_character_files(out: Path, config: FitConfig) -> None:
-    for path in (out / "character.glb", out / f"character.{config.usd_format}"):
-        path.unlink(missing_ok=True)
+def _attempts(state: "_State", report: _Report, run, config: FitConfig) -> list[GateFailure]:
+    """Transfer, refit, drape and restore, then the gates; again by the retry ladder while a
+    gate fails.  Returns the last attempt's failures (empty: passed)."""
+    report.data["gates"] = dataclasses.asdict(config.gates)
+    ladder = report.data["attempts"] = []
+    failures: list[GateFailure] = []
+    cell, made = None, 0
+    for step in (_FIRST_ATTEMPT, *config.retry):
+        if made and not {f.gate for f in failures} & set(step.fixes):
+            ladder.append({"attempt": None, "rung": step.name, "skipped": "it mends none of the failing gates"})
+            continue
+        t0 = time.perf_counter()
+        state.config = step.apply(config)
+        if state.config.transfer.cell_size != cell:  # a new field: transfer and refit again
+            run("transfer")
+            run("refit")
+            cell = state.config.transfer.cell_size
+        run("drape")
+        run("restore")
+        failures = state.gate_failures(report)
+        made += 1
+        ladder.append({"attempt": made, "rung": step.name, "settings": step.settings(config), "passed": not failures,
+                       "failures": [f.as_dict() for f in failures], "seconds": round(time.perf_counter() - t0, 3)})
+        if not failures or not config.gates.enabled:
+            break
+    report.data["quality"] = {"passed": not failures, "attempts": made, "failures": [str(f) for f in failures]}
+    return failures
 
 
 @dataclass
@@ -299,6 +445,24 @@ class _State:
             if inside.get("count", 0):
                 report.warn("restore", f"{item.garment.name}: {inside['count']} restored decorative vertices "
                                        "inside the body")
+
+    # -- quality gates (beyond the paper) -----------------------------------------------------
+
+    def gate_failures(self, report: _Report) -> list[GateFailure]:
+        """Every gate a draped garment breaks; each garment's report gains its ``gates``."""
+        from ..metrics import strain_summary
+
+        gates = self.config.gates
+        failures = []
+        for item, g in zip(self.items, self.final):
+            entry = report.data["garments"][item.garment.name]
+            shifts = opening_shifts(item.garment, item.source, g, self.target)
+            source_stretch = strain_summary(item.garment)["stretch_max_p95"]
+            broken = check_gates(entry["drape"], gates, garment=g.name, shifts=shifts, source_stretch=source_stretch)
+            entry["openings"] = shifts
+            entry["gates"] = {"passed": not broken, "failures": [str(f) for f in broken]}
+            failures += broken
+        return failures
 
     # -- rig (§7) -----------------------------------------------------------------------------
 
@@ -467,12 +631,17 @@ def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_ste
 
 
 def write_failure(out: Path, stage: str, err: BaseException, *, character: str, config: FitConfig) -> Path:
-    """report.json for a fit that failed before the stages ran (e.g. an unreadable input)."""
-    report = _Report(Path(out), character)
+    """report.json for a fit into ``out`` that failed before the stages ran (e.g. an unreadable
+    input), written to :func:`failed_folder` ``(out)``; ``out`` is left as it was."""
+    import shutil
+
+    failed = failed_folder(out)
+    shutil.rmtree(failed, ignore_errors=True)
+    failed.mkdir(parents=True)
+    report = _Report(failed, character)
     report.stage(stage)["error"] = {"type": type(err).__name__, "message": str(err),
                                     "input_error": isinstance(err, BoltInputError),
                                     "traceback": traceback.format_exc(limit=8)}
     report.data["status"] = "failed"
     report.data["failed_stage"] = stage
-    _remove_character_files(Path(out), config)
     return report.write()

@@ -43,6 +43,24 @@ def _stage_line(report: dict) -> str:
     return " · ".join(parts)
 
 
+def _quality_line(report: dict) -> str:
+    """Pass/fail of one character: the gates it broke, or the stage that failed."""
+    q = report.get("quality")
+    if report.get("status") == "ok":
+        n = q["attempts"] if q else 1
+        return f"<p class='ok'>quality gates passed ({n} attempt{'s' * (n > 1)})</p>"
+    if report.get("failed_stage") == "gates" and q:
+        fails = "; ".join(html.escape(f) for f in q["failures"])
+        return f"<p class='err'>FAILED the quality gates after {q['attempts']} attempts: {fails}</p>"
+    return f"<p class='err'>FAILED at stage {html.escape(str(report.get('failed_stage')))}: see report.json</p>"
+
+
+def _pass_rate(reports: dict) -> str:
+    passed = sum(r.get("status") == "ok" for r in reports.values())
+    rate = 100 * passed / max(1, len(reports))
+    return f"{passed} of {len(reports)} characters passed the quality gates ({rate:.0f} %)."
+
+
 def write_gallery(out: Path, outfit_name: str, items, reports: dict, *, config, seconds: float, stages,
                   source_renders: dict[str, str] | None = None) -> Path:
     """Write ``out/index.html`` for the characters in ``reports`` ({target name: report.json});
@@ -55,7 +73,8 @@ def write_gallery(out: Path, outfit_name: str, items, reports: dict, *, config, 
         sections.append(f"<section><h2>source: {html.escape(items[0].source_spec)} <small>the outfit as "
                         f"authored (sewn), fitted below to each target</small></h2><div class='renders'>{imgs}"
                         "</div></section>")
-    for name, report in reports.items():
+    for title, report in reports.items():
+        name = report.get("_folder", title)  # a failed character's files are in <name>.failed/
         files = report.get("files", {})
         renders = "".join(f"<img src='{html.escape(name)}/{html.escape(p)}' alt='{html.escape(v)}'>"
                           for v, p in files.get("renders", {}).items())
@@ -72,10 +91,10 @@ def write_gallery(out: Path, outfit_name: str, items, reports: dict, *, config, 
         links.append(f"<a href='{name}/report.json'>report.json</a>")
         m = report.get("target_measurements", {})
         meas = ", ".join(f"{k} {v:.2f}" for k, v in m.items() if k in ("height", "bust", "waist", "hips", "bmi"))
-        status = "" if report.get("status") == "ok" else "<p class='err'>FAILED: see report.json</p>"
+        status = _quality_line(report)
         sections.append(f"""
 <section>
-<h2>{html.escape(name)} <small>{html.escape(meas)}</small></h2>
+<h2>{html.escape(title)} <small>{html.escape(meas)}</small></h2>
 {status}
 <div class='renders'>{renders}</div>
 <table>
@@ -102,10 +121,11 @@ figure {{ margin: 0; }}
 table {{ border-collapse: collapse; margin: 0.6em 0; }}
 td, th {{ border: 1px solid #ccc; padding: 3px 8px; text-align: right; }}
 td:first-child {{ text-align: left; }}
-.warn {{ color: #b07000; cursor: help; }} .err {{ color: #b00000; }}
+.warn {{ color: #b07000; cursor: help; }} .err {{ color: #b00000; }} .ok {{ color: #2a7a2a; }}
 small {{ color: #666; font-weight: normal; }} .stages {{ color: #555; font-size: 90%; }}
 </style></head><body>
 <h1>Bolt demo: outfit {html.escape(outfit_name)} on {len(reports)} bodies</h1>
+<p>{_pass_rate(reports)}</p>
 <p>Outfit: {garments}. Stages: {' → '.join(stages)}. Transfer cell {config.transfer.cell_size * 100:.1f} cm,
 up to {config.drape.cloth.max_steps} drape steps per layer. Total {seconds:.0f} s.</p>
 {''.join(sections)}

@@ -161,17 +161,22 @@ def load_outfit_items(outfit_path: str | Path, default_source: str | None = None
     per distinct source."""
     import dataclasses
 
-    from ..cli_args import load_body, load_garment
+    from ..cli_args import check_body_spec, load_body, load_garment
     from .fit import OutfitItem
 
     spec = read_outfit(outfit_path)
-    bodies: dict[str, object] = {}
-    items = []
+    # the cheap checks first (every garment file read, every source named right), then the bodies
+    loaded = []
     for entry in spec.garments:
         garment = load_garment(spec.garment_path(entry))
         if entry.layer is not None:
             garment = dataclasses.replace(garment, layer=entry.layer)
         source = spec.source_spec(entry, default_source)
+        check_body_spec(source)
+        loaded.append((garment, source))
+    bodies: dict[str, object] = {}
+    items = []
+    for garment, source in loaded:
         if source not in bodies:
             bodies[source] = load_body(source)
         items.append(OutfitItem(garment=garment, source=bodies[source], source_spec=source))
