@@ -20,6 +20,10 @@ def test_help_lists_the_commands_and_exit_codes():
     assert r.exit_code == 0
     for word in ("body", "info", "demo", "convert", "Exit codes"):
         assert word in r.output
+    codes = r.output[r.output.index("Exit codes"):]
+    for text in ("0 ok", "1 internal error", "2 usage error", "3 bad input", "4 output not written",
+                 "5 batch finished with quarantined jobs", "6 quality gates failed"):
+        assert text in " ".join(codes.split()), text
 
 
 def test_body_list_names_every_preset():
