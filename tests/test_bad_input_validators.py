@@ -9,8 +9,6 @@ the skin influences it wrote.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -191,32 +189,43 @@ def test_one_panel_in_centimetres_is_refused_naming_it(tmp_path):
     assert err.element == "panel 'front'"
 
 
-def test_a_big_garment_in_centimetres_is_refused_before_its_topology_is_built(tmp_path):
-    """170 m tall, 100k triangles: the size check runs before edges or seams are computed."""
-    from bolt.model import FABRICS, Garment, Panel
+def test_a_big_garment_in_centimetres_is_refused_before_its_topology_is_built(tmp_path, monkeypatch):
+    """170 m tall, 100k triangles: the size check runs before edges or seams are computed (no
+    wall-clock bound: building the topology fails the test)."""
     from tests.conftest import grid_panel
 
+    import bolt.model.mesh as mesh
+    from bolt.model import FABRICS, Garment, Panel
+
+    def no_topology(*args, **kwargs):
+        raise AssertionError("the topology was built before the size check")
+
+    monkeypatch.setattr(mesh, "edge_topology", no_topology)
     uv, tris, _ = grid_panel(60.0, 170.0, 225, 225)
     xyz = np.column_stack([uv[:, 0], uv[:, 1], np.zeros(len(uv))])
-    t0 = time.perf_counter()
     with pytest.raises(UnitsError, match="centimetres") as err:
         Garment(name="big", vertices=xyz, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
                 panels=(Panel("p", "body", FABRICS["denim"]),), file="big.bolt.json")
-    assert time.perf_counter() - t0 < 5.0
     assert "180.3 units in 3D" in str(err.value)
 
 
 # -- 4. large OBJ without faces, file-size cap ------------------------------------------------------
 
 
-def test_a_large_obj_of_vertices_only_is_refused_without_parsing_it(tmp_path):
+def test_a_large_obj_of_vertices_only_is_refused_without_parsing_it(tmp_path, monkeypatch):
+    """Refused by the byte scan: the parser (which builds the vertex arrays) never starts, so
+    no wall-clock bound is needed (a 200 MB file took 303 s and 7.1 GB before, 1.8 s now)."""
+    import bolt.io.obj as obj
+
+    def no_parse(*args, **kwargs):
+        raise AssertionError("the OBJ was parsed before it was refused")
+
+    monkeypatch.setattr(obj, "ObjData", no_parse)
     path = tmp_path / "points.obj"
     line = b"v 0.318480843660727 1.382559406640463 0.273826673183316\n"
     path.write_bytes(b"# a point cloud\n" + line * (20 * 2**20 // len(line)))  # 20 MiB
-    t0 = time.perf_counter()
     err = assert_refused(path, EmptyMeshError, "no faces", "no 'f' line", "point cloud")
     assert f"about {20 * 2**20 // len(line)} vertex lines" in str(err)
-    assert time.perf_counter() - t0 < 20.0  # twice (load_asset, bolt info); was minutes for 200 MB
 
 
 @pytest.mark.parametrize("name", ["huge.obj", "huge.bolt.json", "huge.glb"])
