@@ -160,3 +160,37 @@ def test_sew_command_builds_the_body_only_after_the_checks_pass(tmp_path, monkey
            "pattern file": str(_write(tmp_path / "ok.pattern.json", _tube_dict())), "library": "skirt"}[pattern]
     res = CliRunner().invoke(main, ["sew", arg, "--out", str(tmp_path / "g.bolt.json")])
     assert isinstance(res.exception, AssertionError) and "a body was built" in str(res.exception)
+
+
+def test_a_sewn_garment_that_fails_its_gates_is_kept_apart_and_exits_6(tmp_path, monkeypatch):
+    """The sewing's result is judged (here a stand-in result with 18 self-intersections, the
+    count a GarmentCode design once shipped with exit 0): it goes to NAME.failed.bolt.json with
+    report.failed.json, exit 6, and an earlier good garment at --out is left as it was."""
+    from tests.conftest import tube_garment
+
+    import bolt.patterns.sew as sew
+
+    clean = {"penetration": {"count": 0, "max_depth_m": 0.0}, "body_intersections": 0, "self_intersections": 0,
+             "seam_gap_max_m": 0.0002, "sewing": {"untangling": []}}
+    reports = iter([clean, {**clean, "self_intersections": 18}, {**clean, "self_intersections": 18}])
+    monkeypatch.setattr(sew, "sew_pattern", lambda *a, **k: sew.SewnGarment(tube_garment(), next(reports)))
+    spec = str(_write(tmp_path / "ok.pattern.json", _tube_dict()))
+    out = tmp_path / "tube.bolt.json"
+    args = ["sew", spec, "--out", str(out)]
+    assert CliRunner().invoke(main, args).exit_code == 0
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.name != "ok.pattern.json"}
+    assert set(before) == {"tube.bolt.json", "tube.png", "report.json"}
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 6, res.output
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("bolt: error")]
+    assert errors == ["bolt: error: quality gates failed: tube: self_intersections 18 > 0 (written to "
+                      "tube.failed.bolt.json, tube.bolt.json left as it was)"]
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.name in before} == before
+    report = json.loads((tmp_path / "report.failed.json").read_text())
+    assert report["quality"] == {"judged": True, "passed": False, "failures": ["tube: self_intersections 18 > 0"]}
+    assert read_garment(tmp_path / "tube.failed.bolt.json").vertex_count == tube_garment().vertex_count
+    assert (tmp_path / "tube.failed.png").is_file()
+    # reported, not judged
+    res = CliRunner().invoke(main, [*args, "--no-gates"])
+    assert res.exit_code == 0, res.output
+    assert json.loads((tmp_path / "report.json").read_text())["quality"]["judged"] is False

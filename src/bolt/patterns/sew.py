@@ -119,8 +119,17 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE",
               help="A library garment option, e.g. ease=0.12 (repeatable).")
 @click.option("--layer", type=int, help="Override the garment's layer number.")
-def command(pattern, list_, body_spec, out, edge_length, options, layer):
-    """Sew a pattern onto a body: PATTERN is a library name, a pattern file or a GarmentCode JSON."""
+@click.option("--no-gates", is_flag=True, help="Report the quality gates but do not judge (exit 0).")
+def command(pattern, list_, body_spec, out, edge_length, options, layer, no_gates):
+    """Sew a pattern onto a body: PATTERN is a library name, a pattern file or a GarmentCode JSON.
+
+    \b
+    The sewn garment is judged by the quality gates (docs/quality.md): nothing inside or crossed
+    by the body, no self-intersection, seams <= 1 mm.  One that fails is written with .failed in
+    its names (NAME.failed.bolt.json, NAME.failed.png, report.failed.json), so an earlier good
+    garment at --out stays as it was, and the command exits 6.
+    Exit codes: 0 ok, 2 usage error, 3 bad input, 4 output not written, 6 quality gates failed.
+    """
     if list_:
         from . import list_garments
 
@@ -129,7 +138,20 @@ def command(pattern, list_, body_spec, out, edge_length, options, layer):
         return
     if not pattern or out is None:
         raise click.UsageError("give PATTERN and --out (or --list)")
-    run_reporting_errors(_run, pattern, body_spec, out, edge_length, options, layer)
+    failures = run_reporting_errors(_run, pattern, body_spec, out, edge_length, options, layer, not no_gates)
+    if failures:
+        import sys
+
+        first = str(failures[0]) + (f" and {len(failures) - 1} more" if len(failures) > 1 else "")
+        click.echo(f"bolt: error: quality gates failed: {first} (written to {_failed_path(out).name}, "
+                   f"{out.name} left as it was)", err=True)
+        sys.exit(6)
+
+
+def _failed_path(path: Path) -> Path:
+    """``shirt.bolt.json`` → ``shirt.failed.bolt.json``: where a garment that fails its gates goes."""
+    stem, dot, rest = path.name.partition(".")
+    return path.with_name(f"{stem}.failed{dot}{rest}")
 
 
 def _parse_options(options) -> dict:
@@ -145,13 +167,15 @@ def _parse_options(options) -> dict:
     return out
 
 
-def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> None:
+def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge: bool = True) -> list:
+    """Sew and write; returns the quality gates the garment fails (empty: passed or not judged)."""
     import dataclasses
 
     import numpy as np
 
     from ..cli_args import check_body_spec, load_body
     from ..io import write_garment, write_text_atomic
+    from ..metrics.gates import QualityGates, check_gates
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
     from .meshing import check_edge_length
 
@@ -168,18 +192,24 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer) -> Non
     t0 = time.perf_counter()
     sewn = sew_pattern(pattern, body, edge_length=edge_length)
     g = sewn.garment
-    write_garment(out, g)
+    gates = QualityGates() if judge else QualityGates(enabled=False)
+    failures = check_gates(sewn.report, gates, garment=g.name)
+    target = _failed_path(out) if failures else out
+    write_garment(target, g)
     views = [render([(body.vertices, body.faces, BODY_COLOR), (g.vertices, g.triangles, GARMENT_COLOR)], view=v,
                     height=640) for v in ("front", "side", "back")]
-    png = out.with_name(out.name.split(".")[0] + ".png")
+    png = target.with_name(target.name.split(".")[0] + (".failed" if failures else "") + ".png")
     save_png(png, np.concatenate(views, axis=1))
     report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,
-              "seconds": round(time.perf_counter() - t0, 3), **sewn.report}
-    write_text_atomic(out.with_name("report.json"), json.dumps(report, indent=2))
+              "seconds": round(time.perf_counter() - t0, 3), **sewn.report,
+              "quality": {"judged": gates.enabled, "passed": not failures, "failures": [str(f) for f in failures]}}
+    report_path = out.with_name("report.failed.json" if failures else "report.json")
+    write_text_atomic(report_path, json.dumps(report, indent=2))
     pen = report["penetration"]
     rounds = report["sewing"]["untangling"]
     untangled = f" (untangled from {rounds[0]['pairs_before']})" if rounds else ""
     click.echo(f"{g.name}: {g.vertex_count} vertices, inside body {pen['count']}, crossing the body "
                f"{report['body_intersections']}, self-intersections {report['self_intersections']}{untangled}, "
                f"seam gap {report['seam_gap_max_m'] * 1000:.2f} mm; "
-               f"wrote {out}, {png.name}, report.json")
+               f"wrote {target}, {png.name}, {report_path.name}")
+    return failures
