@@ -37,9 +37,7 @@ def load_asset(path: str | Path, *, flip_inverted: bool = False) -> Body | Garme
     if name.endswith((".glb", ".json", ".obj")):
         check_file_size(path, what=f"{path.suffix.lstrip('.').upper()} file")
     if name.endswith(".glb"):
-        if flip_inverted:
-            return _read_body_glb_flipping(path)
-        return read_body_glb(path)
+        return read_body_glb(path, flip_inverted=flip_inverted)
     if name.endswith(".json"):
         return read_garment(path)
     if name.endswith(".obj"):
@@ -49,26 +47,6 @@ def load_asset(path: str | Path, *, flip_inverted: bool = False) -> Body | Garme
         return read_body_obj(path, data=data, flip_inverted=flip_inverted)
     raise FileFormatError(f"unknown file type {path.suffix!r}", file=str(path),
                           fix="give a .glb or .obj body, or a .bolt.json or .obj garment")
-
-
-def _read_body_glb_flipping(path: Path) -> Body:
-    """:func:`read_body_glb` with ``flip_inverted=True`` (the same steps; the GLB reader itself
-    takes no such option yet)."""
-    import numpy as np
-
-    from ..model import MAX_INFLUENCES, limit_influences
-
-    scene = read_glb(path)
-    if not scene.meshes:
-        raise FileFormatError("GLB has no mesh", file=str(path), fix="export the body mesh")
-    m = scene.meshes[0]
-    joints, weights = m.joints, m.weights
-    if joints is not None and joints.shape[1] > MAX_INFLUENCES:
-        joints, weights = limit_influences(joints, weights, MAX_INFLUENCES)
-    if joints is not None:
-        joints = np.where(weights > 0, joints, 0)
-    return Body(vertices=m.vertices, faces=m.faces, skeleton=scene.skeleton if joints is not None else None,
-                skin_joints=joints, skin_weights=weights, name=m.name, file=str(path), flip_inverted=True)
 
 
 __all__ = [
