@@ -8,7 +8,7 @@
     #   read_garmentcode(path, body=body).pattern
     garment, info = mesh_pattern(pattern, edge_length=0.015, body=body)
 
-``garment`` is a :class:`bolt.model.Garment`: panels laid out side by side in pattern space
+``garment`` is a :class:`bolt.model.Garment`: panels packed in rows on one sheet in pattern space
 (metres), 3D positions placed around the body (nothing inside it), one ``Seam`` per pattern seam
 with exactly paired vertices (side a on an outline; side b on an outline or, for pieces sewn
 onto a face, inside the host panel).  ``info`` (:class:`MeshInfo`) maps panels and edges to
