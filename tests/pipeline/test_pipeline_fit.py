@@ -248,3 +248,27 @@ def test_a_character_that_fails_a_gate_is_retried_then_kept_apart_and_exits_6(sm
     assert res.exit_code == 0, res.output
     assert json.loads((out / "report.json").read_text())["status"] == "ok" and not failed.exists()
 
+
+
+def test_a_refit_that_folds_a_valid_pattern_is_bolts_failure_not_bad_input(small_outfit, tmp_path, monkeypatch):
+    """The garment validator refuses the refit's pattern (a fold): the user's input was valid, so
+    the fit exits 1 (internal error, with the cause in the report), not 3."""
+    import bolt.transfer as transfer
+    from bolt.model import FoldedPatternError
+
+    class Folded:
+        iterations, quality = 1, {}
+
+        @property
+        def garment(self):
+            raise FoldedPatternError("2 of 192 triangles turn the other way", element="panel 'front' triangle 85")
+
+    monkeypatch.setattr(transfer, "refit_pattern", lambda *a, **k: Folded())
+    out = tmp_path / "char"
+    res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"), "--target", "female-slim",
+                "--out", str(out), *FAST])
+    assert res.exit_code == 1, res.output
+    assert "stage refit failed: the refit of garment 't-shirt' made an invalid pattern" in res.output
+    report = json.loads((tmp_path / "char.failed" / "report.json").read_text())
+    err = report["stages"]["refit"]["error"]
+    assert err["type"] == "RefitFailedError" and not err["input_error"] and not out.exists()

@@ -163,6 +163,12 @@ class QualityGateError(BoltError):
                          f"(character and report in {report_path.parent})")
 
 
+class RefitFailedError(BoltError):
+    """The refit (§4.2) of a valid garment produced a pattern the garment validator refuses (a
+    folded panel, seams of unequal length): a defect of Bolt's, reported as an internal error
+    (exit 1), not as bad input."""
+
+
 @dataclass
 class FitResult:
     """What :func:`fit_character` wrote: ``report`` is report.json's content, ``files`` its paths."""
@@ -407,7 +413,11 @@ class _State:
         for item, moved in zip(self.items, self.transferred):
             tell("refit", item.garment.name)
             result = refit_pattern(item.garment, moved.vertices, self.config.refit)
-            _ = result.garment  # validates the refit seams now, inside this stage
+            try:
+                _ = result.garment  # validates the refit pattern and seams now, inside this stage
+            except BoltInputError as err:  # valid input, invalid refit: Bolt's failure, not the user's
+                raise RefitFailedError(f"the refit of garment {item.garment.name!r} made an invalid pattern: "
+                                       f"{err}") from err
             self.refits.append(result)
             q = result.quality
             report.data["garments"][item.garment.name]["refit"] = {
