@@ -11,8 +11,11 @@ imported (``read_garmentcode(spec, body=body)``), meshed, placed and sewn by
 Per design it prints: panels, vertices, seconds (``sew_pattern``: meshing, placement, sewing and
 the metrics), cloth vertices inside the body and the deepest, cloth triangles crossed by the
 body's, self-intersecting triangle pairs, the largest seam gap, whether the settling settled,
-the untangling's share of the sewing time, and pass/fail against the gates: 0 inside, 0 body
-crossings, 0 self-intersections, seam gap <= 1 mm, settled.  An import refused with a typed
+how far the garment slid (the largest move of an opening, hem, cuff, neckline or waist, from
+where the design's placement put it, measured along the body segment it sits on: see
+bolt.metrics.gates), the untangling's share of the sewing time, and pass/fail against
+bolt.metrics.gates' gates (the ones ``bolt sew`` applies): 0 inside, 0 body crossings, 0
+self-intersections, seam gap <= 1 mm, settled, and openings within 3 cm of their placement.  An import refused with a typed
 error (:class:`bolt.model.BoltInputError`) is reported as ``refused`` with its message, apart
 from the failures; a typed error raised later (meshing, placement, sewing) is an ``error``.  Then per body: the pass rate, the median and the largest time.
 
@@ -42,8 +45,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT / "tests" / "data" / "garmentcode" / "corpus"
 DEFAULT_BODIES = "female-average,male-average,obese-2"
-#: The gates (inclusive bounds); the seam gap in metres.
-GATES = {"inside": 0, "body_crossings": 0, "self_intersections": 0, "seam_gap_m": 0.001}
+#: Short names of bolt.metrics.gates' gates in the tables.
+GATE_NAMES = {"inside_body": "inside", "body_crossings": "body-x", "self_intersections": "self-x",
+              "seam_gap": "gap", "opening_shift": "placement", "settled": "unsettled"}
 TILE_HEIGHT = 260
 
 # -- the per-design worker (a subprocess) ---------------------------------------------------------
@@ -57,8 +61,10 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
 
     import numpy as np
 
+    from bolt.metrics.gates import QualityGates, check_gates, opening_shifts
     from bolt.model import BoltInputError
     from bolt.patterns import read_garmentcode
+    from bolt.patterns.meshing import mesh_pattern
     from bolt.patterns.sew import sew_pattern
 
     with open(body_pickle, "rb") as fh:
@@ -75,6 +81,13 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
         rec["seconds"] = round(time.perf_counter() - t0, 2)
         rep, g = sewn.report, sewn.garment
         sw = rep["sewing"]
+        # where the design puts it: each opening (hem, cuff, neckline, waist) of the placed
+        # pattern, before sewing, against the same opening sewn (bolt.metrics.gates' landmark model)
+        placed, _ = mesh_pattern(pattern, edge_length=edge, body=body)
+        shifts = opening_shifts(placed, body, g, body)
+        worst = max(shifts, key=lambda s: s["shift_m"]) if shifts else None
+        rep = {**rep, "simulation": {"settled": bool(sw["settling"]["settled"])}}
+        broken = check_gates(rep, QualityGates(require_settled=True), garment=g.name, shifts=shifts)
         rounds = sw["untangling"]
         untangle_s = sum(r["seconds"] for r in rounds)
         rec.update({
@@ -103,6 +116,9 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "import_notes": len(imported.notes),
             "extent_m": [round(float(x), 3) for x in np.ptp(g.vertices, axis=0)],
             "lowest_m": round(float(g.vertices[:, 1].min()), 3),
+            "opening_shift_cm": round(worst["shift_m"] * 100, 1) if worst else 0.0,
+            "opening_shift_at": worst["landmark"] if worst else "",
+            "gates_failed": [GATE_NAMES.get(f.gate, f.gate) for f in broken],
         })
         if render is not None:
             from bolt.render import BODY_COLOR, GARMENT_COLOR, save_png
@@ -146,27 +162,15 @@ def designs(selection: str) -> list[dict]:
 
 
 def gate_failures(rec: dict) -> list[str]:
-    """The gates a sewn design breaks (empty: it passes)."""
+    """The gates a sewn design breaks (empty: it passes): bolt.metrics.gates' own judgement, the
+    one `bolt sew` and `bolt fit` apply, plus the placement of the openings and finiteness."""
     if rec["status"] != "sewn":
         return [rec["status"]]
-    out = []
-    if not rec["finite"]:
-        out.append("non-finite")
-    if rec["inside"] > GATES["inside"]:
-        out.append("inside")
-    if rec["body_crossings"] > GATES["body_crossings"]:
-        out.append("body-x")
-    if rec["self_intersections"] > GATES["self_intersections"]:
-        out.append("self-x")
-    if rec["seam_gap_mm"] > GATES["seam_gap_m"] * 1000:
-        out.append("gap")
-    if not rec["settled"]:
-        out.append("unsettled")
-    return out
+    return (["non-finite"] if not rec["finite"] else []) + list(rec["gates_failed"])
 
 
 COLUMNS = ("design", "type", "panels", "V", "sec", "inside(deep mm)", "body-x", "self-x", "gap mm", "settled",
-           "untangle", "result")
+           "slid cm", "untangle", "result")
 
 
 def row(rec: dict) -> tuple:
@@ -174,11 +178,12 @@ def row(rec: dict) -> tuple:
         share = f"{rec['untangle_share'] * 100:.0f}%" if rec["untangle_rounds"] else "-"
         return (rec["design"], rec["type"], rec["panels"], rec["vertices"], f"{rec['seconds']:.1f}",
                 f"{rec['inside']} ({rec['inside_deepest_mm']:.1f})", rec["body_crossings"],
-                rec["self_intersections"], f"{rec['seam_gap_mm']:.2f}", "yes" if rec["settled"] else "no", share,
+                rec["self_intersections"], f"{rec['seam_gap_mm']:.2f}", "yes" if rec["settled"] else "no",
+                f"{rec['opening_shift_cm']:.1f} {rec['opening_shift_at']}", share,
                 "PASS" if rec["pass"] else "FAIL " + ",".join(rec["failures"]))
     detail = ": ".join(x for x in (rec.get("error") if rec["status"] == "error" else "", rec.get("message")) if x)
     sec = f">{rec['limit_s']:.0f}" if rec["status"] == "timeout" else "-"
-    return (rec["design"], rec["type"], rec.get("panels", "-"), "-", sec, "-", "-", "-", "-", "-", "-",
+    return (rec["design"], rec["type"], rec.get("panels", "-"), "-", sec, "-", "-", "-", "-", "-", "-", "-",
             f"{rec['status'].upper()} {detail[:160]}".strip())
 
 
@@ -334,7 +339,7 @@ def main() -> None:
                 contact_sheet(records, out / "renders" / body_name, out / f"sheet_{body_name}.png")
                 _write_results(out, all_records, summaries, args)
     print(f"\nsummary (edge {args.edge * 100:.1f} cm, limit {args.timeout:.0f} s; gates: 0 inside, 0 body crossings, "
-          "0 self-intersections, seam gap <= 1 mm, settled)")
+          "0 self-intersections, seam gap <= 1 mm, settled, openings within 3 cm of the design's placement)")
     for body_name, s in summaries.items():
         print(f"{body_name}: {s['passed']} of {s['designs']} pass; sewn {s['sewn']}, refused {s['refused']}, "
               f"timed out {s['timeout']}, errors {s['error']}; median {s['median_s']} s, max {s['max_s']} s "
@@ -343,12 +348,17 @@ def main() -> None:
 
 
 def _write_results(out: Path, records: list[dict], summaries: dict, args) -> None:
-    data = {"edge_m": args.edge, "timeout_s": args.timeout, "jobs": args.jobs, "gates": GATES,
+    from dataclasses import asdict
+
+    from bolt.metrics.gates import QualityGates
+
+    data = {"edge_m": args.edge, "timeout_s": args.timeout, "jobs": args.jobs,
+            "gates": asdict(QualityGates(require_settled=True)),
             "cpu_count": os.cpu_count(), "summary": summaries, "designs": records}
     (out / "results.json").write_text(json.dumps(data, indent=1))
     keys = ["body", "design", "type", "status", "pass", "failures", "panels", "vertices", "seconds", "inside",
             "inside_deepest_mm", "body_crossings", "self_intersections", "seam_gap_mm", "gap_before_snap_mm",
-            "settled", "untangle_share", "untangle_pairs_before", "untangle_pairs_after", "closing_steps",
+            "settled", "opening_shift_cm", "opening_shift_at", "untangle_share", "untangle_pairs_before", "untangle_pairs_after", "closing_steps",
             "settling_steps", "max_rss_mb", "wall_s", "message"]
     with (out / "results.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
