@@ -571,13 +571,19 @@ def build_pattern(name: str, body: Body, **options) -> Pattern:
         body: a body with measurements and landmarks (from :mod:`bolt.bodies`).
         **options: the garment's keyword options (ease, length, ...), lengths in metres.
     """
+    check_options(name, options)
+    return GARMENTS[name].build(body, **options)
+
+
+def check_options(name: str, options: dict) -> None:
+    """The checks of :func:`build_pattern` that need no body: ``name`` is a library garment and
+    every option is one of its keyword options, with a finite number."""
     if name not in GARMENTS:
         raise PatternError(f"unknown garment {name!r}", element="library",
                            fix=f"use one of {', '.join(GARMENTS)}")
     import inspect
 
-    build = GARMENTS[name].build
-    allowed = [p for p in inspect.signature(build).parameters if p != "body"]
+    allowed = [p for p in inspect.signature(GARMENTS[name].build).parameters if p != "body"]
     for key, value in options.items():
         if key not in allowed:
             raise PatternError(f"unknown option {key!r} for {name!r}", element=f"garment {name!r}",
@@ -585,4 +591,3 @@ def build_pattern(name: str, body: Body, **options) -> Pattern:
         if not (isinstance(value, (int, float)) and np.isfinite(value)):
             raise PatternError(f"option {key}={value!r} is not a number", element=f"garment {name!r}",
                                fix="give lengths in metres")
-    return build(body, **options)

@@ -10,7 +10,6 @@ and the ``bolt sew`` command.
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,22 +38,13 @@ def prepare_pattern(spec: str, **options):
         BoltInputError (typed) for a bad pattern, ``click.UsageError`` for options given to a
         file.
     """
-    from ..model import FileFormatError, PatternError
+    from ..model import FileFormatError
     from . import garment_names, read_garmentcode, read_pattern
-    from .library import GARMENTS, build_pattern
+    from .library import build_pattern, check_options
 
     path = Path(spec)
     if spec in garment_names():
-        import inspect
-
-        allowed = [p for p in inspect.signature(GARMENTS[spec].build).parameters if p != "body"]
-        for key, value in options.items():  # build_pattern's own checks, before any body is built
-            if key not in allowed:
-                raise PatternError(f"unknown option {key!r} for {spec!r}", element=f"garment {spec!r}",
-                                   fix=f"use {', '.join(allowed)}")
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise PatternError(f"option {key}={value!r} is not a number", element=f"garment {spec!r}",
-                                   fix="give lengths in metres")
+        check_options(spec, options)  # build_pattern's own checks, before any body is built
         return lambda body: build_pattern(spec, body, **options)
     if not path.is_file():
         raise FileFormatError(f"{spec!r} is neither a library garment nor a file", file=spec,
