@@ -11,11 +11,11 @@ imported (``read_garmentcode(spec, body=body)``), meshed, placed and sewn by
 Per design it prints: panels, vertices, seconds (``sew_pattern``: meshing, placement, sewing and
 the metrics), cloth vertices inside the body and the deepest, cloth triangles crossed by the
 body's, self-intersecting triangle pairs, the largest seam gap, whether the settling settled,
-how far the garment slid (the largest move of an opening, hem, cuff, neckline or waist, from
-where the design's placement put it, measured along the body segment it sits on: see
-bolt.metrics.gates), the untangling's share of the sewing time, and pass/fail against
+how far the garment slid (the move of the opening it hangs from, its highest: a waist or a
+neckline, from where the design's placement put it, measured along the body segment it sits on:
+see bolt.metrics.gates; hems are left out, as they may drop while the cloth drapes), the untangling's share of the sewing time, and pass/fail against
 bolt.metrics.gates' gates (the ones ``bolt sew`` applies): 0 inside, 0 body crossings, 0
-self-intersections, seam gap <= 1 mm, settled, and openings within 3 cm of their placement.  An import refused with a typed
+self-intersections, seam gap <= 1 mm, settled, and the top opening within 3 cm of its placement.  An import refused with a typed
 error (:class:`bolt.model.BoltInputError`) is reported as ``refused`` with its message, apart
 from the failures; a typed error raised later (meshing, placement, sewing) is an ``error``.  Then per body: the pass rate, the median and the largest time.
 
@@ -83,8 +83,11 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
         sw = rep["sewing"]
         # where the design puts it: each opening (hem, cuff, neckline, waist) of the placed
         # pattern, before sewing, against the same opening sewn (bolt.metrics.gates' landmark model)
+        # (the opening it hangs from, the highest: a hem may drop as it drapes, a waist or a
+        # neckline that moves means the garment slid)
         placed, _ = mesh_pattern(pattern, edge_length=edge, body=body)
         shifts = opening_shifts(placed, body, g, body)
+        shifts = [max(shifts, key=lambda s: s["height_m"])] if shifts else []
         worst = max(shifts, key=lambda s: s["shift_m"]) if shifts else None
         rep = {**rep, "simulation": {"settled": bool(sw["settling"]["settled"])}}
         broken = check_gates(rep, QualityGates(require_settled=True), garment=g.name, shifts=shifts)
@@ -339,7 +342,7 @@ def main() -> None:
                 contact_sheet(records, out / "renders" / body_name, out / f"sheet_{body_name}.png")
                 _write_results(out, all_records, summaries, args)
     print(f"\nsummary (edge {args.edge * 100:.1f} cm, limit {args.timeout:.0f} s; gates: 0 inside, 0 body crossings, "
-          "0 self-intersections, seam gap <= 1 mm, settled, openings within 3 cm of the design's placement)")
+          "0 self-intersections, seam gap <= 1 mm, settled, top opening within 3 cm of the design's placement)")
     for body_name, s in summaries.items():
         print(f"{body_name}: {s['passed']} of {s['designs']} pass; sewn {s['sewn']}, refused {s['refused']}, "
               f"timed out {s['timeout']}, errors {s['error']}; median {s['median_s']} s, max {s['max_s']} s "

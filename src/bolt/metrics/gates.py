@@ -163,8 +163,8 @@ def _anchor(centre: np.ndarray, landmarks) -> tuple[str, str, float] | None:
 
 
 def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: Body) -> list[dict]:
-    """Per opening of ``source``: its landmark anchor and how far the fitted garment's opening
-    is from where that anchor puts it on ``target`` [m].  ``fitted`` has the source's vertices
+    """Per opening of ``source``: its landmark anchor, its height on the source [m] and how far
+    the fitted garment's opening is from where that anchor puts it on ``target`` [m].  ``fitted`` has the source's vertices
     (same topology).  Empty when either body lacks landmarks."""
     out = []
     for loop in openings(source):
@@ -181,6 +181,7 @@ def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: 
             continue
         along = float((fitted.vertices[loop].mean(axis=0) - lt) @ seg) / length
         out.append({"landmark": name, "towards": up, "fraction": round(f, 4), "vertices": int(len(loop)),
+                    "height_m": round(float(source.vertices[loop, 1].mean()), 4),
                     "shift_m": round(abs(along - f * length), 5)})
     return out
 
