@@ -41,6 +41,13 @@ LANDMARK_SEGMENTS = (
 MIN_SEGMENT = 0.01
 
 
+#: Every gate's name, as :class:`GateFailure` names it ("settled" is ``require_settled``).
+GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "stretch_excess",
+         "opening_shift", "settled")
+#: The gates about contact and seams: those a longer simulation can mend.
+CONTACT_GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "settled")
+
+
 @dataclass(frozen=True)
 class QualityGates:
     """Bounds a fitted garment must keep (all inclusive).
@@ -78,7 +85,7 @@ class QualityGates:
             if getattr(self, name) < 0:
                 raise BoltInputError(f"gate {name} = {getattr(self, name)!r} is negative",
                                      element=f"QualityGates.{name}", fix="give a count >= 0")
-        for name in ("seam_gap", "opening_shift", "stretch_excess"):
+        for name in ("seam_gap", "opening_shift"):
             if not getattr(self, name) >= 0.0:
                 raise BoltInputError(f"gate {name} = {getattr(self, name)!r} is not a length >= 0",
                                      element=f"QualityGates.{name}", fix="give metres, e.g. 0.001")
@@ -164,8 +171,9 @@ def _anchor(centre: np.ndarray, landmarks) -> tuple[str, str, float] | None:
 
 def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: Body) -> list[dict]:
     """Per opening of ``source``: its landmark anchor, its height on the source [m] and how far
-    the fitted garment's opening is from where that anchor puts it on ``target`` [m].  ``fitted`` has the source's vertices
-    (same topology).  Empty when either body lacks landmarks."""
+    the fitted garment's opening is from where that anchor puts it on ``target`` [m].
+    ``fitted`` has the source's vertices (same topology).  Empty when either body lacks
+    landmarks."""
     out = []
     for loop in openings(source):
         anchor = _anchor(source.vertices[loop].mean(axis=0), source_body.landmarks)

@@ -32,7 +32,6 @@ def fit_job(spec: dict, out_dir: Path) -> dict:
     broke: the batch report counts it as failed, never as good.  Settings: ``cell_size`` [m],
     ``max_steps``, ``render_height`` [px], ``gates: false`` to report without judging.
     """
-    import dataclasses
     import json
     import shutil
 
@@ -45,9 +44,7 @@ def fit_job(spec: dict, out_dir: Path) -> dict:
     out_dir = Path(out_dir)
     settings = spec.get("settings", {})
     config = with_overrides(FitConfig(), cell_size=settings.get("cell_size"), max_steps=settings.get("max_steps"),
-                            render_height=settings.get("render_height"))
-    if settings.get("gates") is False:
-        config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
+                            render_height=settings.get("render_height"), judge=settings.get("gates") is not False)
     failed = failed_folder(out_dir)
     try:
         report = fit_character(body_from_spec(spec), _items(spec["outfit"]), out_dir, config,

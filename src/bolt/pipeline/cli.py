@@ -60,16 +60,14 @@ def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps
     them; see docs/quality.md).  A character that fails a gate is retried by the ladder first.
     Exit codes: 0 ok, 1 internal error, 3 bad input, 4 output not written, 6 quality gates failed.
     """
-    import dataclasses
-
     from tqdm import tqdm
 
-    from .fit import STAGES, FitConfig, FitError, check_output_folder, fit_character, with_overrides
+    from ..cli_args import check_output_folder
+    from .fit import STAGES, FitConfig, FitError, fit_character, with_overrides
     from .outfit import load_outfit_items
 
-    config = with_overrides(FitConfig(), cell_size=cell_size, max_steps=max_steps, render_height=render_height)
-    if no_gates:
-        config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
+    config = with_overrides(FitConfig(), cell_size=cell_size, max_steps=max_steps, render_height=render_height,
+                            judge=not no_gates)
     try:
         check_output_folder(out)
         target, items = _load_or_report(source_spec, outfit_path, target_spec, out, config, load_outfit_items)
@@ -125,7 +123,7 @@ def _load_or_report(source_spec, outfit_path, target_spec, out, config, loader):
         if target is None:
             target = load_body(target_spec)
     except Exception as err:  # noqa: BLE001 -- recorded, then re-raised as FitError
-        path = write_failure(out, "validate", err, character=str(target_spec), config=config)
+        path = write_failure(out, "validate", err, character=str(target_spec))
         raise FitError("validate", err, path) from err
     return target, items
 
@@ -144,7 +142,7 @@ def demo_command(out, quick, targets):
     ladder); one that fails goes to OUT/<target>.failed/ and the gallery marks it.
     Exit codes: 0 every character passed, 1 a stage failed, 3 bad input, 6 quality gates failed.
     """
-    from .demo import run_demo
+    from .demo import GATES_FAILED, run_demo
 
     names = [t.strip() for t in targets.split(",") if t.strip()] if targets else None
     try:
@@ -158,5 +156,5 @@ def demo_command(out, quick, targets):
     if failed:
         click.echo(f"bolt: error: failed characters: {', '.join(failed)} (see their report.json in "
                    f"{out}/<name>.failed/)", err=True)
-        gates_only = all(summary["status"][n] == "failed quality gates" for n in failed)
+        gates_only = all(summary["status"][n] == GATES_FAILED for n in failed)
         sys.exit(EXIT_QUALITY if gates_only else EXIT_INTERNAL)

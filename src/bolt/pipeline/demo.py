@@ -20,6 +20,8 @@ DEMO_TARGETS = ("obese-1", "female-slim", "child", "elderly")
 QUICK_TARGETS = ("female-slim",)
 DATA = Path(__file__).resolve().parent.parent / "data"
 DEMO_OUTFIT = DATA / "demo-outfit.yaml"
+#: A character's status in :func:`run_demo`'s summary when it failed only its quality gates.
+GATES_FAILED = "failed quality gates"
 
 
 def demo_config(quick: bool = False) -> FitConfig:
@@ -90,7 +92,7 @@ def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, 
         except (FitError, QualityGateError) as err:
             import json
 
-            status[name] = "failed quality gates" if isinstance(err, QualityGateError) else str(err)
+            status[name] = GATES_FAILED if isinstance(err, QualityGateError) else str(err)
             reports[name] = {**json.loads(err.report_path.read_text()), "_folder": err.report_path.parent.name}
         finally:
             for bar in bars.values():

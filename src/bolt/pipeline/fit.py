@@ -21,10 +21,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..cli_args import check_output_folder, safe_name  # noqa: F401  (re-exported: the gallery and demo use it)
+from ..cli_args import (
+    check_output_folder,
+    safe_name,  # noqa: F401  (re-exported: the gallery and demo use it)
+)
 from ..drape import ClothConfig
 from ..drape.draper import DrapeConfig
-from ..metrics.gates import GateFailure, QualityGates, check_gates, opening_shifts
+from ..metrics.gates import CONTACT_GATES, GATES, GateFailure, QualityGates, check_gates, opening_shifts
 from ..model import Body, BoltError, BoltInputError, Garment
 from ..rig import RigConfig
 from ..transfer import RefitConfig, TransferConfig
@@ -37,12 +40,6 @@ GARMENT_PALETTE = ((0.20, 0.30, 0.55), (0.78, 0.26, 0.22), (0.93, 0.78, 0.10), (
                    (0.55, 0.35, 0.70), (0.30, 0.65, 0.70))
 TRIM_COLOR = (0.82, 0.84, 0.86)
 RENDER_BODY_COLOR = (0.80, 0.64, 0.54)
-
-
-#: Every gate name, and those a longer drape can mend (contact and seams).
-ALL_GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "stretch_excess",
-             "opening_shift", "settled")
-CONTACT_GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "settled")
 
 
 @dataclass(frozen=True)
@@ -63,7 +60,7 @@ class RetryStep:
     cell_scale: float = 1.0
     steps_scale: float = 1.0
     untangle_rounds: int = 0
-    fixes: tuple[str, ...] = ALL_GATES
+    fixes: tuple[str, ...] = GATES
 
     def apply(self, config: "FitConfig") -> "FitConfig":
         """``config`` with this rung's changes."""
@@ -272,9 +269,7 @@ def _fit_into(work: Path, target: Body, items: list[OutfitItem], config: FitConf
         except BaseException as err:  # noqa: BLE001 -- recorded, then re-raised as FitError
             entry = report.stage(stage)
             entry["seconds"] = round(entry["seconds"] + time.perf_counter() - t0, 3)
-            entry["error"] = {"type": type(err).__name__, "message": str(err),
-                              "input_error": isinstance(err, BoltInputError),
-                              "traceback": traceback.format_exc(limit=8)}
+            entry["error"] = _error_entry(err)
             report.data["status"] = "failed"
             report.data["failed_stage"] = stage
             report.data["files"] = {}
@@ -626,8 +621,11 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640, view
 
 
 def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_steps: int | None = None,
-                   render_height: int | None = None) -> FitConfig:
-    """``config`` with the command-line overrides that are given (None keeps the default)."""
+                   render_height: int | None = None, judge: bool = True) -> FitConfig:
+    """``config`` with the command-line overrides that are given (None keeps the default);
+    ``judge=False`` reports the quality gates without judging (no gate fails, no retry)."""
+    if not judge:
+        config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
     if cell_size is not None:
         config = dataclasses.replace(config, transfer=dataclasses.replace(config.transfer, cell_size=cell_size))
     if max_steps is not None:
@@ -640,7 +638,13 @@ def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_ste
     return config
 
 
-def write_failure(out: Path, stage: str, err: BaseException, *, character: str, config: FitConfig) -> Path:
+def _error_entry(err: BaseException) -> dict:
+    """A stage's ``error`` in report.json: type, message, whether it was bad input, traceback."""
+    return {"type": type(err).__name__, "message": str(err), "input_error": isinstance(err, BoltInputError),
+            "traceback": traceback.format_exc(limit=8)}
+
+
+def write_failure(out: Path, stage: str, err: BaseException, *, character: str) -> Path:
     """report.json for a fit into ``out`` that failed before the stages ran (e.g. an unreadable
     input), written to :func:`failed_folder` ``(out)``; ``out`` is left as it was."""
     import shutil
@@ -649,9 +653,7 @@ def write_failure(out: Path, stage: str, err: BaseException, *, character: str, 
     shutil.rmtree(failed, ignore_errors=True)
     failed.mkdir(parents=True)
     report = _Report(failed, character)
-    report.stage(stage)["error"] = {"type": type(err).__name__, "message": str(err),
-                                    "input_error": isinstance(err, BoltInputError),
-                                    "traceback": traceback.format_exc(limit=8)}
+    report.stage(stage)["error"] = _error_entry(err)
     report.data["status"] = "failed"
     report.data["failed_stage"] = stage
     return report.write()
