@@ -175,10 +175,10 @@ def test_a_folder_parked_by_a_commit_killed_half_way_is_put_back(tmp_path):
 
 @pytest.mark.parametrize("swap", [True, False], ids=["exchange", "two-renames"])
 def test_commit_dir_replaces_a_folder_whole(tmp_path, monkeypatch, swap):
-    import bolt.batch.worker as worker
+    import bolt.io.atomic as atomic
 
     if not swap:
-        monkeypatch.setattr(worker, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)
     final, new, aside = tmp_path / "job", tmp_path / "scratch" / "job", tmp_path / "scratch" / "previous"
     final.mkdir()
     (final / "old.txt").write_text("old")
@@ -193,9 +193,9 @@ def test_commit_dir_replaces_a_folder_whole(tmp_path, monkeypatch, swap):
 
 
 def test_a_commit_that_fails_puts_the_earlier_folder_back(tmp_path, monkeypatch):
-    import bolt.batch.worker as worker
+    import bolt.io.atomic as atomic
 
-    monkeypatch.setattr(worker, "_exchange", lambda a, b: False)
+    monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)
     final = tmp_path / "job"
     final.mkdir()
     (final / "old.txt").write_text("old")

@@ -18,7 +18,7 @@ import time
 import traceback
 from pathlib import Path
 
-from ..io.atomic import exchange_paths
+from ..io.atomic import replace_folder as commit_dir
 
 THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
@@ -43,35 +43,6 @@ def quiet_warp() -> None:
 #: where :func:`commit_dir` parks the folder it replaces when the filesystem cannot swap two
 #: folders in one step; a store opening the root puts it back if the new one never arrived.
 PREVIOUS = "previous"
-
-_exchange = exchange_paths  # what commit_dir calls (tests replace it)
-
-
-def commit_dir(tmp: Path, final: Path, aside: Path | None = None) -> None:
-    """Move the finished folder ``tmp`` to ``final``; an older ``final`` is replaced.
-
-    ``final`` is never seen half-written, and never missing once it existed: where the
-    filesystem can, the two folders are swapped in one step (the old one then lies at ``tmp``
-    and is removed); elsewhere the old ``final`` is first renamed to ``aside`` (default: a
-    ``.trash-*`` sibling) and the new one renamed into place, so a process killed between the two
-    renames leaves the old folder at ``aside``, where :meth:`~bolt.batch.store.JobStore.open`
-    puts it back.
-    """
-    if final.exists() and _exchange(tmp, final):
-        shutil.rmtree(tmp, ignore_errors=True)  # the old folder, now at tmp
-        return
-    old = None
-    if final.exists():
-        old = aside or final.with_name(f".trash-{final.name}-{os.getpid()}-{time.monotonic_ns()}")
-        os.rename(final, old)
-    try:
-        os.rename(tmp, final)
-    except BaseException:
-        if old is not None:
-            os.rename(old, final)  # the earlier folder goes back
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def file_checksums(folder: str | os.PathLike) -> dict[str, str]:

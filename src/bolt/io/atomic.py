@@ -66,7 +66,7 @@ def exchange_paths(a: str | os.PathLike, b: str | os.PathLike) -> bool:
     raise OSError(err, os.strerror(err), str(a), None, str(b))
 
 
-_exchange = exchange_paths  # what atomic_folder calls (tests replace it)
+_exchange = exchange_paths  # what replace_folder calls (tests replace it)
 
 
 def is_replaceable_folder(path: str | os.PathLike, marker: str = "report.json") -> bool:
@@ -104,16 +104,39 @@ def atomic_folder(path: str | os.PathLike, *, failed: str | os.PathLike | None =
             shutil.rmtree(failed, ignore_errors=True)
             os.replace(tmp, failed)
         raise
-    if path.exists() and _exchange(tmp, path):
-        shutil.rmtree(tmp, ignore_errors=True)  # now the old folder
+    replace_folder(tmp, path)
+
+
+def replace_folder(new: str | os.PathLike, final: str | os.PathLike, *, aside: str | os.PathLike | None = None) -> None:
+    """Move the finished folder ``new`` to ``final``; an older ``final`` is replaced.
+
+    ``final`` is never seen half-written, and never missing once it existed: where the
+    filesystem can, the two folders are swapped in one step (the old one then lies at ``new``
+    and is removed); elsewhere the old ``final`` is first renamed to ``aside`` (default: a
+    ``.trash-*`` sibling) and the new one renamed into place, so a process killed between the
+    two renames leaves the old folder at ``aside`` (where a caller such as the batch store can
+    put it back), and a failed second rename puts it back at once.
+    """
+    import shutil
+    import time
+
+    new, final = Path(new), Path(final)
+    if final.exists() and _exchange(new, final):
+        shutil.rmtree(new, ignore_errors=True)  # the old folder, now at new
         return
-    if path.exists():  # no exchange on this system: two renames, the old folder kept until the new is in
-        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
-        os.replace(path, old / "previous")
-        os.replace(tmp, path)
+    old = None
+    if final.exists():
+        old = Path(aside) if aside is not None else final.with_name(
+            f".trash-{final.name}-{os.getpid()}-{time.monotonic_ns()}")
+        os.rename(final, old)
+    try:
+        os.rename(new, final)
+    except BaseException:
+        if old is not None:
+            os.rename(old, final)  # the earlier folder goes back
+        raise
+    if old is not None:
         shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, path)
 
 
 def _umask() -> int:
