@@ -37,7 +37,7 @@ def test_two_layers_started_interpenetrating_end_ordered(bar):
     inner = horizontal(tube_garment(radius=0.085, height=0.3, nu=25, nv=13, name="inner", layer=0))
     outer = horizontal(tube_garment(radius=0.095, height=0.26, nu=29, nv=12, name="outer", layer=1), y_axis=0.47)
     assert len(mesh_intersections(inner.vertices, inner.triangles, outer.vertices, outer.triangles)) > 0
-    cfg = DrapeConfig(cloth=ClothConfig(max_steps=150))
+    cfg = DrapeConfig(cloth=ClothConfig(max_steps=150), floor=False)  # a bar in the air: no ground under it
     result = drape(bar, [outer, inner], cfg)
     assert [g.name for g in result.garments] == ["inner", "outer"]
     g_in, g_out = result.garments

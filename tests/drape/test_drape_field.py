@@ -72,3 +72,22 @@ def test_collider_with_nan_is_refused():
     v[3, 1] = np.nan
     with pytest.raises(BoltInputError, match="non-finite coordinate"):
         CollisionField([(v, f)])
+
+
+def test_the_floor_is_a_closed_slab_under_the_soles():
+    """The floor collider: watertight and wound outwards, its top at the body's lowest point;
+    above it the distance is the height less the offset, below it negative, its normal +Y."""
+    from bolt.drape.field import floor_slab
+
+    body = trimesh.creation.capsule(height=1.4, radius=0.15)  # along Z
+    body.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    body.apply_translation([0.2, 0.85, -0.1])  # standing, soles at y = 0.85 - 0.7 - 0.15 = 0.0
+    v, f = floor_slab(body.vertices)
+    slab = trimesh.Trimesh(v, f, process=False)
+    assert slab.is_watertight and slab.volume > 0
+    assert v[:, 1].max() == pytest.approx(body.vertices[:, 1].min()) == pytest.approx(0.0, abs=1e-9)
+    field = CollisionField([(v, f)], FieldConfig(eps_sdf=0.002))
+    x0, z0 = body.vertices[:, 0].mean(), body.vertices[:, 2].mean()
+    d, n = field.query(np.array([[x0, 0.05, z0], [x0 + 1.0, 0.01, z0 - 1.0], [x0, -0.004, z0]]))
+    assert d == pytest.approx([0.048, 0.008, -0.006], abs=1e-5)
+    assert np.allclose(n, [0.0, 1.0, 0.0], atol=1e-4)

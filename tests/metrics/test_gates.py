@@ -65,7 +65,7 @@ def test_on_a_larger_body_the_opening_is_expected_in_proportion_to_the_segment()
 
 
 def _metrics(**changes):
-    base = {"penetration": {"count": 0}, "body_intersections": 0, "self_intersections": 0,
+    base = {"penetration": {"count": 0}, "body_intersections": 0, "self_intersections": 0, "on_floor": 0,
             "lower_layer_intersections": {"t-shirt": 0}, "seam_gap_max_m": 0.0004,
             "strain": {"stretch_max_p95": 1.03}, "simulation": {"settled": True}}
     for key, value in changes.items():
@@ -91,6 +91,7 @@ def test_stretch_is_judged_against_the_source_garments_own():
     ({"penetration": {"count": 3}}, "inside_body"),
     ({"body_intersections": 1}, "body_crossings"),
     ({"self_intersections": 2}, "self_intersections"),
+    ({"on_floor": 5}, "on_floor"),
     ({"lower_layer_intersections": {"t-shirt": 0, "trousers": 11}}, "layer_crossings"),
     ({"seam_gap_max_m": 0.0015}, "seam_gap"),
     ({"strain": {"stretch_max_p95": 1.45}}, "stretch_excess"),
@@ -117,8 +118,8 @@ def test_unsettled_fails_only_when_asked():
     assert [f.gate for f in check_gates(m, QualityGates(require_settled=True), garment="g")] == ["settled"]
 
 
-@pytest.mark.parametrize("kwargs", [{"self_intersections": -1}, {"seam_gap": -0.001}, {"stretch_excess": -0.1},
-                                    {"opening_shift": float("nan")}])
+@pytest.mark.parametrize("kwargs", [{"self_intersections": -1}, {"on_floor": -1}, {"seam_gap": -0.001},
+                                    {"stretch_excess": -0.1}, {"opening_shift": float("nan")}])
 def test_impossible_gates_are_refused(kwargs):
     with pytest.raises(BoltInputError, match="QualityGates"):
         QualityGates(**kwargs)

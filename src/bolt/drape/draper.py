@@ -17,7 +17,7 @@ import numpy as np
 from ..metrics import garment_report
 from ..model import Body, BoltInputError, Garment
 from ..model.mesh import edge_topology, vertex_normals
-from .field import CollisionField, FieldConfig, outward_faces
+from .field import CollisionField, FieldConfig, floor_slab, outward_faces
 from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
 from .untangle import UntangleConfig, untangle, untangle_and_settle
 
@@ -35,6 +35,9 @@ class DrapeConfig:
             19.4 / 20.2 / 11.3 s.  (Anny bodies cross themselves at 660–720 triangle pairs, in
             the armpits and the groin: cloth there can be cut by two body sheets at once.)  The
             lower layers' vertices are always obstacles of the upper layers.
+        floor: the ground the body stands on is a collider too (:func:`bolt.drape.field.floor_slab`),
+            so that cloth longer than the body is tall rests on the floor instead of wrapping
+            under the soles; the report's ``on_floor`` counts the cloth vertices that reach it.
         untangle: what settles a layer again when, draped, it intersects itself, a lower layer or
             (with ``body_obstacles``) the body (:func:`bolt.drape.untangle.untangle_and_settle`;
             ``rounds=0`` turns it off).  On the demo's child the t-shirt otherwise kept 8 cloth
@@ -44,6 +47,7 @@ class DrapeConfig:
     cloth: ClothConfig = ClothConfig()
     field: FieldConfig = FieldConfig()
     body_obstacles: bool = True
+    floor: bool = True
     untangle: UntangleConfig = UntangleConfig()
 
 
@@ -144,6 +148,8 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
     order = layer_order(garments)
     body_field = CollisionField([(body.vertices, body.faces)], config.field, device=device)
     collider = body_field
+    if config.floor:
+        collider = collider.union(CollisionField([floor_slab(body.vertices)], config.field, device=device))
     result = DrapeResult()
     frozen: list[Garment] = []
     frozen_normals: list[np.ndarray] = []

@@ -42,6 +42,25 @@ class FieldConfig:
     accuracy: float = 2.0
 
 
+def floor_slab(body_vertices: np.ndarray, margin: float = 1.5, depth: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
+    """The ground the body stands on, as a closed box (vertices [8,3], outward faces [12,3]): its
+    top face at the body's lowest point (the soles), reaching ``margin`` [m] beyond the body's
+    footprint, ``depth`` [m] thick.  A collider, so that cloth longer than the body is tall rests
+    on the floor instead of falling past the soles and round the feet; closed, so that its
+    winding number reads the slab as solid.  Deep, so that cloth placed below the floor (a
+    design longer than the body) is nearest to the top face and pushed up, not out through the
+    bottom."""
+    v = np.asarray(body_vertices, dtype=np.float64)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    x0, x1, z0, z1 = lo[0] - margin, hi[0] + margin, lo[2] - margin, hi[2] + margin
+    y1, y0 = lo[1], lo[1] - depth
+    corners = np.array([[x, y, z] for y in (y0, y1) for z in (z0, z1) for x in (x0, x1)])
+    # corner index = 4·top + 2·back + right; each face wound outwards
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    faces = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], dtype=np.int64)
+    return corners, faces
+
+
 def outward_faces(vertices: np.ndarray, faces: np.ndarray, face_group: np.ndarray,
                   reference: CollisionField) -> np.ndarray:
     """``faces`` with every group (panel) turned to face away from ``reference`` (the body).

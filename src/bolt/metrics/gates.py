@@ -42,8 +42,8 @@ MIN_SEGMENT = 0.01
 
 
 #: Every gate's name, as :class:`GateFailure` names it ("settled" is ``require_settled``).
-GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "stretch_excess",
-         "opening_shift", "settled")
+GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "on_floor", "seam_gap",
+         "stretch_excess", "opening_shift", "settled")
 #: The gates about contact and seams: those a longer simulation can mend.
 CONTACT_GATES = ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "seam_gap", "settled")
 
@@ -58,6 +58,9 @@ class QualityGates:
         body_crossings: cloth triangles crossed by the body's triangles [-].
         self_intersections: intersecting triangle pairs of the garment with itself [-].
         layer_crossings: intersecting triangle pairs with any lower layer [-].
+        on_floor: cloth vertices resting on the floor (``on_floor`` of the report: within 1 cm
+            of the soles) [-]: a hem must hang above the floor; cloth longer than the body is
+            tall piles there.
         seam_gap: largest distance between two sewn vertices [m].
         stretch_excess: how much the 95th percentile of the larger principal stretch (draped
             garment against its refit pattern) may exceed the same on the source garment
@@ -75,13 +78,14 @@ class QualityGates:
     body_crossings: int = 0
     self_intersections: int = 0
     layer_crossings: int = 0
+    on_floor: int = 0
     seam_gap: float = 0.001
     stretch_excess: float = 0.35
     opening_shift: float = 0.03
     require_settled: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("inside_body", "body_crossings", "self_intersections", "layer_crossings"):
+        for name in ("inside_body", "body_crossings", "self_intersections", "layer_crossings", "on_floor"):
             if getattr(self, name) < 0:
                 raise BoltInputError(f"gate {name} = {getattr(self, name)!r} is negative",
                                      element=f"QualityGates.{name}", fix="give a count >= 0")
@@ -217,6 +221,7 @@ def check_gates(metrics: dict, gates: QualityGates, *, garment: str, shifts: lis
     bound("inside_body", metrics.get("penetration", {}).get("count"), gates.inside_body)
     bound("body_crossings", metrics.get("body_intersections"), gates.body_crossings)
     bound("self_intersections", metrics.get("self_intersections"), gates.self_intersections)
+    bound("on_floor", metrics.get("on_floor"), gates.on_floor)
     lower = metrics.get("lower_layer_intersections") or {}
     if lower:
         worst = max(lower, key=lower.get)

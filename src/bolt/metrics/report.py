@@ -21,11 +21,19 @@ def skin_weight_report(joints: np.ndarray, weights: np.ndarray, joint_count: int
     }
 
 
+FLOOR_BAND = 0.01
+"""Height above the body's lowest point [m] below which a cloth vertex counts as on the floor:
+the floor collider's clearance (about 3 mm) and a fold's thickness."""
+
+
 def garment_report(garment: Garment, body: Body | None = None, lower: list[Garment] = (), *, device=None) -> dict:
     """Penetration into ``body``, cloth triangles crossed by the body's (``body_intersections``:
-    a body ridge between cloth vertices), self- and lower-layer intersections, seams and strain."""
+    a body ridge between cloth vertices), cloth vertices on the floor (``on_floor``: within
+    :data:`FLOOR_BAND` of the body's soles), self- and lower-layer intersections, seams and strain."""
     out: dict = {"vertices": garment.vertex_count, "triangles": len(garment.triangles)}
     if body is not None:
+        floor = float(np.asarray(body.vertices)[:, 1].min())
+        out["on_floor"] = int((np.asarray(garment.vertices)[:, 1] < floor + FLOOR_BAND).sum())
         out["penetration"] = body_penetration(body.vertices, body.faces, garment.vertices, device=device).summary()
         out["body_intersections"] = int(len(mesh_intersections(garment.vertices, garment.triangles, body.vertices,
                                                                body.faces, device=device)))
