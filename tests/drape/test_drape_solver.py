@@ -263,3 +263,37 @@ def test_obstacle_edges_keep_a_ridge_from_cutting_the_cloth():
     assert fell.positions()[:, 1].max() < -0.01
     with pytest.raises(BoltInputError, match="obstacle edge"):
         ClothSolver(g, field, cfg, obstacles=(ridge, up, np.array([[0, 2]])))
+
+
+def _skirt_on_a_pole(y0=0.6):
+    """A panel wrapped 85 % round a vertical pole (a skirt placed round the hips, its back seam
+    open), 1.5 cm off it."""
+    R, L, n_u, n_v = 0.08, 0.2, 32, 9
+    circumference = 2 * np.pi * (R + 0.004)
+    uv, tris, idx = grid_panel(circumference, L, n_u, n_v)
+    theta = uv[:, 0] / circumference * 2 * np.pi * 0.85 + 0.3
+    rad = R + 0.015
+    verts = np.stack([rad * np.cos(theta), y0 + uv[:, 1] - L / 2, rad * np.sin(theta)], axis=1)
+    seam = Seam(np.array([idx(0, j) for j in range(n_v)]), np.array([idx(n_u - 1, j) for j in range(n_v)]))
+    g = Garment(name="skirt", vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                panels=(Panel("p", "skirt", FABRICS["cotton-jersey"]),), seams=(seam,))
+    pole = trimesh.creation.cylinder(radius=R, height=1.2, sections=48)
+    pole.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    pole.apply_translation([0, 0.6, 0])
+    return g, CollisionField([(pole.vertices, pole.faces)])
+
+
+def test_seams_close_without_gravity_so_the_garment_stays_where_it_was_placed():
+    """Friction is off while the seams close (so they can pull the cloth round the body): under
+    gravity the open skirt falls down the pole meanwhile; closing without it, it stays where it
+    was placed and the seam still shuts."""
+    g, field = _skirt_on_a_pole()
+    cfg = SewConfig(cloth=dataclasses.replace(FAST, self_collision=False))
+    held = sew(g, field, dataclasses.replace(cfg, closing_gravity=0.0))
+    default = sew(g, field, cfg)  # a little gravity, so that the cloth hangs (SewConfig)
+    falling = sew(g, field, dataclasses.replace(cfg, closing_gravity=1.0))
+    drop = lambda r: float(g.vertices[:, 1].mean() - r.closing.positions[:, 1].mean())
+    assert held.gap_before_snap_m <= 1e-3 and default.gap_before_snap_m <= 1e-3
+    assert abs(drop(held)) < 0.003
+    assert drop(falling) > 4 * max(abs(drop(held)), 0.003), (drop(held), drop(falling))
+    assert drop(held) < drop(default) < drop(falling)

@@ -45,6 +45,16 @@ class SewConfig:
         stall_steps: steps without the largest gap shrinking by 2 % before the seam springs are
             made four times stiffer [-] (a tight panel holds a seam open against weak springs).
         max_sew_stiffness: the springs' stiffness cap [N/m].
+        closing_gravity: gravity while the seams close, relative to the cloth's [-].  With
+            friction off while sewing, full gravity lets an open garment fall down the body
+            before its seams hold it (a 20 cm skirt on a pole: 14 mm in 10 steps; on the
+            GarmentCode corpus, skirts and pants 5-10 cm below their waist); with none the
+            cloth does not hang and bunches where the seams pull, which the closing (no cloth
+            contact) passes through itself.  Measured on the 40-design corpus at 3 cm on
+            female-average (``benchmarks/corpus.py --sew closing_gravity=...``): 0 → 5 clean
+            designs, 10 clean but for placement; 1 → 5 and 12; 0.3 → 6 and 13.  Off their
+            placement: 21 designs at 0, 25 at 0.3 and at 1, but lower garments slide less at
+            0.3 than at 1 (pants 01025 5.5 against 8.5 cm, skirt 01151 6.6 against 10.4).
         untangle: what settles the garment again when the settled garment intersects itself
             (folds the closing phase passed through the cloth, which contact then holds):
             intersection contour minimization, then settling with contact on every edge.
@@ -58,6 +68,7 @@ class SewConfig:
     sew_self_collision: str = "off"
     stall_steps: int = 4
     max_sew_stiffness: float = 1.0e5
+    closing_gravity: float = 0.3
     untangle: UntangleConfig = UntangleConfig()
 
     def __post_init__(self) -> None:
@@ -79,10 +90,13 @@ class SewResult:
     untangling: list[dict] = field(default_factory=list)
 
     def summary(self) -> dict:
+        untangle_s = sum(r["seconds"] for r in self.untangling)
         return {
             "closing": self.closing.summary(),
             "settling": self.settling.summary(),
             "untangling": self.untangling,
+            "untangle_seconds": round(untangle_s, 3),
+            "untangle_share": round(untangle_s / self.seconds, 3) if self.seconds > 0 else 0.0,
             "gap_before_snap_m": self.gap_before_snap_m,
             "seconds": round(self.seconds, 3),
             "notes": self.notes,
@@ -275,6 +289,7 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
     mode = config.sew_self_collision
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
                                       friction_scale=config.sew_friction_scale,
+                                      gravity=tuple(config.closing_gravity * g for g in cloth.gravity),
                                       self_collision=cloth.self_collision and mode != "off",
                                       self_collision_scope="panel" if mode == "panel" else cloth.self_collision_scope)
     solver = ClothSolver(garment, collider, closing_cfg, sew=True, sew_offsets=offsets,
