@@ -93,9 +93,12 @@ def test_samples_mesh_with_exact_pairs_and_are_placed_clear_of_the_body(name, wr
     pen = body_penetration(female_body.vertices, female_body.faces, garment.vertices)
     assert pen.count == 0
     assert len(mesh_intersections(garment.vertices, garment.triangles, female_body.vertices, female_body.faces)) == 0
-    # stitches were oriented so that their sides' 3D end points face each other
+    # stitches were oriented so that their sides' 3D end points face each other (a seam shorter
+    # than two mesh edges has its ends too close together to tell its orientation by them)
     for seam in garment.seams:
         a, b = garment.vertices[seam.side_a], garment.vertices[seam.side_b]
+        if np.linalg.norm(a[0] - a[-1]) < 2 * 0.025:
+            continue
         straight = np.linalg.norm(a[[0, -1]] - b[[0, -1]], axis=1).sum()
         crossed = np.linalg.norm(a[[0, -1]] - b[[-1, 0]], axis=1).sum()
         assert straight <= crossed + 1e-9
@@ -275,3 +278,29 @@ def test_absurd_units_are_refused_with_the_panel_size_and_the_units_fix(tmp_path
 def test_the_unit_bounds_leave_the_samples_alone():
     for name in SAMPLES:
         read_garmentcode(DATA / f"{name}_specification.json")
+
+
+@pytest.mark.parametrize(("design", "hangs_from", "gc_height"), [
+    ("rand_s01112", "waist", 1.0877),  # a skirt: its top edge is at GarmentCode's waist, y = 108.8 cm
+    ("rand_s01025", "waist", 1.0949),  # pants: their waist 0.7 cm above it
+    ("rand_s01184", "neck", 1.4082),   # a top: its shoulders 0.6 cm below GarmentCode's usual
+])
+@pytest.mark.parametrize("body", ["female_body", "obese_body"])
+def test_a_design_is_placed_at_the_landmark_it_hangs_from(design, hangs_from, gc_height, body, request):
+    """GarmentCode's heights are on its own body; on another body the design keeps its layout
+    (its panels are not graded) and is shifted so that it hangs from the same landmark: the neck
+    for a design reaching above the bust line, else the waist.  Scaling the heights by the bodies'
+    heights (what the import did before) put female-average's skirts 3.2 cm below her waist."""
+    from bolt.patterns.garmentcode import GC_SHOULDER_HEIGHT, GC_WAIST_HEIGHT
+
+    b = request.getfixturevalue(body)
+    imported = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json", body=b)
+    garment, _ = mesh_pattern(imported.pattern, edge_length=0.03, body=b)
+    anchor = {"waist": GC_WAIST_HEIGHT, "neck": GC_SHOULDER_HEIGHT}[hangs_from]
+    expected_top = b.landmarks[hangs_from][1] + (gc_height - anchor)
+    # the wrap round the torso curves the panel's top edge a little up or down at the sides
+    assert garment.vertices[:, 1].max() == pytest.approx(expected_top, abs=0.01)
+    flat = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json").pattern
+    spans = {p.name: np.ptp(np.concatenate([e.polyline() for e in p.edges])[:, 1]) for p in flat.panels}
+    for i, panel in enumerate(garment.panels):  # shifted, not stretched
+        assert np.ptp(garment.vertices[garment.vertex_panel == i, 1]) == pytest.approx(spans[panel.name], abs=0.005)

@@ -18,10 +18,13 @@ centimetres (``properties.units_in_meter: 100``), edges over vertex indices with
   its arcs); a clockwise panel's 2D frame is mirrored (u → −u) and its 3D transform composed
   with the same mirror: the rest shape and the 3D panel are unchanged;
 - placement: ``translation`` (cm) and ``rotation`` (XYZ Euler, degrees) place each flat panel
-  around a Y-up body facing +Z, as in Bolt; the translation is scaled from GarmentCode's body
-  (172 cm; bust 99.8 cm) to the target body's height and girth, then :func:`place` pushes it
-  clear of the skin.  By default (``wrap=True``) unrotated front and back panels are wrapped
-  around the torso instead (centre line where GarmentCode's x = 0 falls, height from the
+  around a Y-up body facing +Z, as in Bolt.  On a target body the design keeps its layout and
+  is shifted up or down so that it hangs from the same landmark as on GarmentCode's body (172
+  cm): its shoulder line at the neck joint for a design reaching above the bust line, else the
+  waist (a skirt's top edge lands on the body's waist); the horizontal translation grows with
+  the bust where the body is larger (99.8 cm); then :func:`place` pushes it clear of the skin.
+  By default (``wrap=True``) unrotated front and back panels are wrapped around the torso
+  instead (centre line where GarmentCode's x = 0 falls, height from the
   translation), which brings their seams much closer together than flat panels;
 - stitches → seams: each stitch runs its sides in the direction that brings the 3D end points
   together (a dart's two edges meet at their shared apex).  GarmentCode has no gathering
@@ -56,6 +59,17 @@ from .units import MAX_PANEL_SIZE, MIN_PATTERN_SIZE, check_pattern_size, power_o
 #: GarmentCode's reference body (assets/bodies/mean_all): height and bust [m].
 GC_BODY_HEIGHT = 1.7199
 GC_BODY_BUST = 0.998407
+#: Heights above the floor on that body [m], from its measurements: the neck (height less
+#: head_l 26.33 cm), the bust line (neck less bust_line 25.69 cm) and the waist (neck less
+#: waist_line 36.89 cm; GarmentCode's skirts start there, at y = 108.8 cm).
+GC_NECK_HEIGHT = GC_BODY_HEIGHT - 0.263262
+GC_BUST_HEIGHT = GC_NECK_HEIGHT - 0.256947
+GC_WAIST_HEIGHT = GC_NECK_HEIGHT - 0.368913
+#: Where GarmentCode's bodices put the neck ends of their shoulder seams [m]: 141.4 cm, the
+#: median over the corpus's tops (28 of 30 within 140-143 cm).  Sewn on Anny bodies, that
+#: point rests at the height of the body's neck joint (female-average and male-average: within
+#: 2 cm), which is the landmark it is placed at.
+GC_SHOULDER_HEIGHT = 1.414
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _UNIT_NAMES = {1.0: "metres", 10.0: "decimetres", 100.0: "centimetres", 1000.0: "millimetres"}
@@ -232,19 +246,42 @@ def _check_size(vertices: dict[str, np.ndarray], units: float, file) -> None:
     check_pattern_size(vertices, file=file, fix=fix, units_note=f" with units_in_meter {units:g}")
 
 
-def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height_scale: float) -> Placement | None:
+def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height) -> Placement | None:
     """A torso wrap for an unrotated panel in front of or behind the body: its centre line is
-    where GarmentCode's x = 0 falls in the panel (u0), its v = 0 at the scaled translation
-    height.  A panel reaching the centre line from one side is half a front or back (a quarter
-    of the girth); one straddling it, a whole front or back."""
+    where GarmentCode's x = 0 falls in the panel (u0), its v = 0 at the translation's height on
+    the body (``height``: GarmentCode's y [m] → the body's).  A panel reaching the centre line
+    from one side is half a front or back (a quarter of the girth); one straddling it, a whole
+    front or back."""
     tx, ty, tz = gc_translation
     if abs(tz) < 1e-3:
         return None
     xs = np.concatenate([e.polyline()[:, 0] for e in edges])
     world_x = (-xs if mirrored else xs) + tx
     straddles = world_x.min() < -0.02 and world_x.max() > 0.02
-    return Placement("torso", angle=90.0 if tz > 0 else -90.0, v0=float(ty * height_scale),
+    return Placement("torso", angle=90.0 if tz > 0 else -90.0, v0=float(height(ty)),
                      u0=float(tx if mirrored else -tx), girth_share=0.5 if straddles else 0.25)
+
+
+def _height_on(body: Body, panels_spec: dict, verts: dict, order, scale: float):
+    """GarmentCode's heights [m] → the body's: one vertical shift, which keeps the design's
+    layout (its panels are not graded, so neither is the space between them) and puts the
+    garment where it hangs from at the same landmark: for a garment reaching above GarmentCode's
+    bust line (tops, dresses, jumpsuits) its shoulder line (:data:`GC_SHOULDER_HEIGHT`) at the
+    body's neck joint, else GarmentCode's waist at the body's waist (skirts, pants).  Without
+    those landmarks (a body file), heights scale with the body's height."""
+    top = -np.inf
+    for pname in order:
+        ps = panels_spec[pname]
+        rot = _rotation(ps.get("rotation", [0, 0, 0]))
+        xy = np.c_[verts[pname], np.zeros(len(verts[pname]))]
+        top = max(top, float((xy @ rot.T)[:, 1].max() + float(ps.get("translation", [0, 0, 0])[1]) * scale))
+    hangs_from, at = ("neck", GC_SHOULDER_HEIGHT) if top > GC_BUST_HEIGHT else ("waist", GC_WAIST_HEIGHT)
+    landmark = body.landmarks.get(hangs_from) if body.landmarks else None
+    if landmark is None:
+        sy = float(body.measurements.get("height", GC_BODY_HEIGHT)) / GC_BODY_HEIGHT
+        return lambda y: y * sy
+    shift = float(landmark[1]) - at
+    return lambda y: y + shift
 
 
 def _quarter_turn(k: int) -> np.ndarray:
@@ -331,8 +368,8 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
 
     Args:
         spec: the JSON object (with ``pattern`` and ``properties``).
-        body: the body the pattern will be placed on; the panels' translations are scaled from
-            GarmentCode's body to it.  None keeps GarmentCode's translations.
+        body: the body the pattern will be placed on; the panels' translations are moved from
+            GarmentCode's body to it (:func:`_height_on`).  None keeps GarmentCode's translations.
         name: the pattern's name.
         file: the file the spec came from, for messages.
         wrap: wrap unrotated front and back panels around the torso (as the library's are)
@@ -387,16 +424,17 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
     order = list(dict.fromkeys(order)) + [p for p in panels_spec if p not in order]
     verts = {pname: _vertices(pname, panels_spec[pname], scale, f) for pname in order}
     _check_size(verts, float(units), f)
-    sy, sxz = 1.0, 1.0
+    sxz, height = 1.0, (lambda y: y)
     if body is not None:
-        sy = float(body.measurements.get("height", GC_BODY_HEIGHT)) / GC_BODY_HEIGHT
         sxz = max(1.0, float(body.measurements.get("bust", GC_BODY_BUST)) / GC_BODY_BUST)
+        height = _height_on(body, panels_spec, verts, order, scale)
     result_panels, mirrored, transforms, vertex_index = [], [], {}, {}
     for pname in order:
         ps = panels_spec[pname]
         edges, vertex_index[pname] = _edges(pname, ps, verts[pname], scale, f)
         rot = _rotation(ps.get("rotation", [0, 0, 0]))
-        t = np.asarray(ps.get("translation", [0, 0, 0]), dtype=np.float64) * scale * np.array([sxz, sy, sxz])
+        t = np.asarray(ps.get("translation", [0, 0, 0]), dtype=np.float64) * scale * np.array([sxz, 1.0, sxz])
+        t[1] = height(t[1])
         flip = np.eye(3)
         # the orientation from the exact area of the outline, curves included: a circle skirt's
         # vertices alone can be collinear or wind against its arcs
@@ -414,7 +452,7 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
             placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
                                                                                dtype=np.float64) * scale,
-                                        mirrored=mirror, height_scale=sy) or placement
+                                        mirrored=mirror, height=height) or placement
         elif wrap and body is not None and _label(pname, ps.get("label")) == "sleeve":
             sleeve = _sleeve_placement(edges, matrix, body)
             if sleeve is not None:
