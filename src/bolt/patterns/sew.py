@@ -9,6 +9,7 @@ and the ``bolt sew`` command.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass, field
@@ -71,23 +72,32 @@ def load_pattern(spec: str, body: Body, **options):
 
 
 def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
-                device=None) -> SewnGarment:
+                floor: bool = True, device=None) -> SewnGarment:
     """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
+
+    A pattern too small for the body is refused before the simulation
+    (:func:`bolt.patterns.wearable.check_wearable`, :class:`~bolt.patterns.wearable.UnwearableError`);
+    the report's ``girths`` holds the comparisons of one that passed.
 
     ``body_obstacles`` also keeps the body's vertices off the cloth's faces while settling (see
     :class:`bolt.drape.draper.DrapeConfig`); on by default, by measurement: over the library on the
     average bodies it cut cloth triangles crossed by body triangles from 284 to 78 at no extra time.
-    The report's ``body_intersections`` counts those crossings."""
+    The report's ``body_intersections`` counts those crossings.  ``floor`` adds the ground the body
+    stands on to the colliders (:func:`bolt.drape.field.floor_slab`), as a drape has it."""
     from ..drape import CollisionField
+    from ..drape.field import floor_slab
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report
     from ..model.mesh import vertex_normals
     from .meshing import mesh_pattern
+    from .wearable import check_wearable
 
     t0 = time.perf_counter()
     placed, _info = mesh_pattern(pattern, edge_length=edge_length, body=body)
     mesh_s = time.perf_counter() - t0
-    field = CollisionField([(body.vertices, body.faces)], device=device)
+    girths = check_wearable(placed, body)  # a pattern too small for the body costs no simulation
+    field = CollisionField([(body.vertices, body.faces)] + ([floor_slab(body.vertices)] if floor else []),
+                           device=device)
     obstacles = None
     if body_obstacles:
         obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
@@ -95,6 +105,7 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     report = garment_report(result.garment, body, device=device)
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
+    report["girths"] = [dataclasses.asdict(c) for c in girths]
     return SewnGarment(result.garment, report)
 
 
@@ -168,6 +179,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     from ..metrics.gates import QualityGates, check_gates
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
     from .meshing import check_edge_length
+    from .wearable import UnwearableError
 
     if not out.name.endswith(".json"):
         raise click.UsageError("--out must be a .bolt.json garment file")
@@ -180,7 +192,10 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     if layer is not None:
         pattern = dataclasses.replace(pattern, layer=layer)
     t0 = time.perf_counter()
-    sewn = sew_pattern(pattern, body, edge_length=edge_length)
+    try:
+        sewn = sew_pattern(pattern, body, edge_length=edge_length)
+    except UnwearableError as err:
+        raise err.with_file(pattern_spec) if Path(pattern_spec).is_file() else err from None
     g = sewn.garment
     gates = QualityGates() if judge else QualityGates(enabled=False)
     failures = check_gates(sewn.report, gates, garment=g.name)

@@ -1,0 +1,186 @@
+"""Can this body wear this pattern?  The check before simulation.
+
+A pattern drafted for another body can be too small for this one: a bodice whose girth is well
+under the body's chest.  Sewing it anyway costs a whole simulation and ends in seams held open,
+cloth inside the body or a garment stretched past what the fabric takes.  :func:`check_wearable`
+measures, before any simulation, how much cloth goes round the body at its bust, waist and hips
+and refuses the pattern with :class:`UnwearableError` where that is less than the body's girth
+there divided by the stretch a worn garment may take (:data:`WEARABLE_STRETCH`).
+
+How much cloth goes round: the placed garment is cut by the horizontal plane at the landmark's
+height, and each cut segment is measured in the pattern (rest lengths, not the placed 3D ones),
+over the panels that wrap the torso (sleeves and decorative pieces left out).  Only a band of
+cloth that closes round the body is judged (:func:`cloth_girth`): where the cut ends (an
+armhole, an open front, a backless design, a skirt that does not reach that high), the garment
+does not have to go round there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Body, Garment, PatternError
+
+#: The most a garment's girth may stretch round the body [-] before the pattern is refused.  By
+#: measurement (cotton jersey, 3 cm edges, female-average), the corpus's circle skirt rand_s01059
+#: made narrower: needing 1.16 it sewed clean; 1.31: 6 cloth triangles crossed by the body (p95
+#: stretch 1.24); 1.41: 30; 1.51: 66 and a seam held 1.2 mm open.  Two corpus dresses whose
+#: bands need 1.21 round the hips sewed with no contact fault.
+WEARABLE_STRETCH = 1.25
+#: The landmarks where the girths are compared.
+GIRTH_LANDMARKS = ("bust", "waist", "hips")
+_LEFT_OUT = frozenset({"sleeve", "cuff", "pocket", "strap", "trim"})
+
+
+class UnwearableError(PatternError):
+    """A pattern too small for the body: less cloth goes round it at a landmark than its girth
+    there allows, beyond what the fabric may stretch."""
+
+
+@dataclass(frozen=True)
+class GirthCheck:
+    """One landmark's comparison.
+
+    Attributes:
+        landmark: ``"bust"``, ``"waist"`` or ``"hips"``.
+        height_m: the plane's height [m].
+        body_m: the body's girth there [m].
+        cloth_m: the garment's rest length round the body there [m] (0 where it does not go
+            round: ``closed`` False).
+        closed: whether the cut goes all round the body axis.
+        panels: the panels the cut crosses.
+    """
+
+    landmark: str
+    height_m: float
+    body_m: float
+    cloth_m: float
+    closed: bool
+    panels: tuple[str, ...]
+
+    @property
+    def stretch_needed(self) -> float:
+        """Body girth over cloth girth [-] (0 when the cut is open)."""
+        return self.body_m / self.cloth_m if self.closed and self.cloth_m > 0 else 0.0
+
+
+def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool, tuple[str, ...]]:
+    """Rest length of the tightest band of cloth the plane y = ``height`` cuts round
+    ``centre_xz``, over the panels that wrap the torso; whether there is such a band; its panels.
+
+    The cut's segments (one per crossed triangle) are joined where they meet: on a shared mesh
+    edge, or on the two sides of a seam (sewn vertices count as one).  A band is a chain of them
+    that closes on itself round the centre.  A cut that ends (an armhole, an open front, a seam
+    whose two sides the placement put at different heights) makes no band and is not judged."""
+    keep = np.array([p.label not in _LEFT_OUT for p in garment.panels])[garment.triangle_panel]
+    tris = np.asarray(garment.triangles)[keep]
+    x, uv = np.asarray(garment.vertices, dtype=np.float64), np.asarray(garment.pattern, dtype=np.float64)
+    group = np.asarray(garment.seam_group_of, dtype=np.int64)
+    ty = (x[:, 1] - height)[tris]
+    above = ty > 0
+    crossing = above.any(axis=1) & ~above.all(axis=1)
+    tris, ty, above = tris[crossing], ty[crossing], above[crossing]
+    if not len(tris):
+        return 0.0, False, ()
+    n = len(tris)
+    ends = np.zeros((n, 2), dtype=np.int64)  # per segment, its two cut edges' keys
+    p3 = np.zeros((n, 2, 3))
+    puv = np.zeros((n, 2, 2))
+    slot = np.zeros(n, dtype=np.int64)
+    for k in range(3):  # the plane cuts exactly two edges of each crossed triangle
+        a, b = tris[:, k], tris[:, (k + 1) % 3]
+        cut = above[:, k] != above[:, (k + 1) % 3]
+        t = (ty[:, k] / np.where(cut, ty[:, k] - ty[:, (k + 1) % 3], 1.0))[:, None]
+        rows, j = np.flatnonzero(cut), slot[cut]
+        ga, gb = group[a[cut]], group[b[cut]]
+        ends[rows, j] = np.minimum(ga, gb) * len(group) + np.maximum(ga, gb)
+        p3[rows, j] = (x[a] + t * (x[b] - x[a]))[cut]
+        puv[rows, j] = (uv[a] + t * (uv[b] - uv[a]))[cut]
+        slot[cut] += 1
+    length = np.linalg.norm(puv[:, 0] - puv[:, 1], axis=1)
+    keys, node = np.unique(ends, return_inverse=True)
+    node = node.reshape(n, 2)
+    degree = np.bincount(node.ravel(), minlength=len(keys))
+    import scipy.sparse as sp
+    from scipy.sparse import csgraph
+
+    graph = sp.coo_matrix((np.ones(n), (node[:, 0], node[:, 1])), shape=(len(keys), len(keys)))
+    _, label = csgraph.connected_components(graph, directed=False)
+    best, best_panels = np.inf, ()
+    panel_of = garment.triangle_panel[np.flatnonzero(keep)[crossing]]
+    for comp in np.unique(label[node[:, 0]]):
+        seg = np.flatnonzero(label[node[:, 0]] == comp)
+        if not (degree[np.unique(node[seg])] == 2).all():
+            continue  # the chain ends: no band
+        if abs(_winding(seg, node, p3, centre_xz)) < 0.5:
+            continue  # a band beside the centre (round a leg, a sleeve), not round it
+        if length[seg].sum() < best:
+            best = float(length[seg].sum())
+            best_panels = tuple(sorted({garment.panels[i].name for i in np.unique(panel_of[seg])}))
+    if not np.isfinite(best):
+        return 0.0, False, ()
+    return best, True, best_panels
+
+
+def _winding(seg: np.ndarray, node: np.ndarray, p3: np.ndarray, centre_xz) -> float:
+    """Turns a closed chain of cut segments makes round ``centre_xz`` in the horizontal plane,
+    walked segment to segment through their shared nodes (a seam's two sides, apart while the
+    seams are open, are joined by the straight step between them)."""
+    by_node: dict[int, list[int]] = {}
+    for k in seg:
+        for n in node[k]:
+            by_node.setdefault(int(n), []).append(int(k))
+    points, k, at = [], int(seg[0]), int(node[seg[0], 0])
+    for _ in range(len(seg)):
+        enter = 0 if node[k, 0] == at else 1
+        points += [p3[k, enter], p3[k, 1 - enter]]
+        at = int(node[k, 1 - enter])
+        k = next(j for j in by_node[at] if j != k)
+    xz = np.asarray(points)[:, [0, 2]] - np.asarray(centre_xz)
+    angle = np.arctan2(xz[:, 1], xz[:, 0])
+    step = np.diff(np.concatenate([angle, angle[:1]]))
+    return float(((step + np.pi) % (2 * np.pi) - np.pi).sum() / (2 * np.pi))
+
+
+def girth_checks(garment: Garment, body: Body) -> list[GirthCheck]:
+    """The garment's cloth girth against the body's at each of :data:`GIRTH_LANDMARKS` the body
+    has (``garment`` placed round ``body``, seams open)."""
+    from ..bodies.measurements import girth
+
+    out = []
+    for name in GIRTH_LANDMARKS:
+        if not body.landmarks or name not in body.landmarks:
+            continue
+        point = np.asarray(body.landmarks[name], dtype=np.float64)
+        centre = point[[0, 2]]
+        body_m = girth(np.asarray(body.vertices), np.asarray(body.faces), float(point[1]), centre)
+        if body_m <= 0.0:
+            continue
+        cloth_m, closed, panels = cloth_girth(garment, float(point[1]), centre)
+        out.append(GirthCheck(name, round(float(point[1]), 4), round(body_m, 4), round(cloth_m, 4), closed, panels))
+    return out
+
+
+def check_wearable(garment: Garment, body: Body, *, stretch: float = WEARABLE_STRETCH,
+                   file: str | None = None) -> list[GirthCheck]:
+    """Refuse ``garment`` (placed round ``body``) where it is too small for the body.
+
+    Returns the checks (for the report) when it can be worn.
+
+    Raises:
+        UnwearableError: naming the landmark, the panels, both girths and the shortfall.
+    """
+    checks = girth_checks(garment, body)
+    for c in checks:
+        if c.closed and c.stretch_needed > stretch:
+            short = c.body_m / stretch - c.cloth_m
+            raise UnwearableError(
+                f"{c.cloth_m * 100:.1f} cm of cloth goes round the {c.landmark} (y = {c.height_m:.2f} m), where "
+                f"the body measures {c.body_m * 100:.1f} cm: it would stretch {(c.stretch_needed - 1) * 100:.0f} %, "
+                f"{short * 100:.1f} cm short of the {(stretch - 1) * 100:.0f} % a worn garment may take",
+                file=file, element=f"panels {', '.join(repr(p) for p in c.panels)}",
+                fix="grade the pattern to this body (or draft it for a body this size, then `bolt fit` it "
+                    "onto this one), or choose a body it fits")
+    return checks
