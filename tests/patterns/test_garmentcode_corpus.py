@@ -129,3 +129,15 @@ def test_the_corpus_has_right_wrong_stitches_darts_and_mirrored_circle_skirts():
     assert abs(v[:, 0] @ np.roll(v[:, 1], -1) - v[:, 1] @ np.roll(v[:, 0], -1)) < 1e-6
     result = read_garmentcode(CORPUS / "rand_s01001" / "rand_s01001_specification.json")
     assert "skirt_back" in result.mirrored and "skirt_front" not in result.mirrored
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.parent.name)
+def test_corpus_design_is_placed_round_the_body_as_a_valid_garment(path, female_body):
+    """Placed round the average female body at 3 cm (what the corpus benchmark sews): a valid
+    garment (the placement once squashed a triangle of rand_s01093 to 7e-13 m², which the
+    garment refused as degenerate: the benchmark's one crash), clear of the body."""
+    from bolt.metrics import body_penetration
+
+    pattern = read_garmentcode(path, body=female_body).pattern
+    garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)  # raises on a degenerate one
+    assert body_penetration(female_body.vertices, female_body.faces, garment.vertices).count == 0

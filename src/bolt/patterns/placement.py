@@ -486,7 +486,25 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     for _ in range(3):
         positions = _clear_intersections(positions, garment, body, mesh, cfg, device)
         positions = _push_out(positions, everything, mesh, cfg, device)
+    for _ in range(3):
+        collapsed = _collapsed_vertices(positions, garment)
+        if not collapsed.any():
+            break
+        positions = _push_out(_smooth_around(positions, collapsed, adj, deg), everything, mesh, cfg, device)
     return garment.with_vertices(positions)
+
+
+def _collapsed_vertices(positions, garment: Garment, ratio: float = 0.01) -> np.ndarray:
+    """Vertices of triangles the placement squashed below ``ratio`` of their pattern area (three
+    neighbours pushed onto one skin point: rand_s01093's hood on the average female body, a
+    triangle of 7e-13 m²), which the garment would refuse as degenerate."""
+    from ..model.mesh import triangle_areas
+
+    tri = np.asarray(garment.triangles)
+    small = triangle_areas(positions, tri) < ratio * triangle_areas(garment.pattern, tri)
+    mask = np.zeros(garment.vertex_count, dtype=bool)
+    mask[tri[small].reshape(-1)] = True
+    return mask
 
 
 def crease_vertices(positions: np.ndarray, garment: Garment, max_fold_deg: float) -> np.ndarray:
