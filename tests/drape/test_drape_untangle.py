@@ -178,3 +178,28 @@ def test_bad_input_is_refused():
     x[3, 1] = np.nan
     with pytest.raises(BoltInputError, match="finite"):
         untangle(g, x)
+
+
+def test_rounds_that_gain_nothing_stop_the_untangling():
+    """The untangling's time bound: a sheet on the floor, cut right across by a fixed wall far
+    larger than it, keeps its pairs through a round too short to carry a half of it off the
+    wall; the next round would start where this one did, so the rounds stop after it (one round
+    and the last untangling without settling) instead of running all of them."""
+    from bolt.drape import ClothConfig, ClothSolver
+    from bolt.drape.field import floor_slab
+    from bolt.drape.untangle import untangle_and_settle
+
+    v, uv, tris = _panel(0.2, 11, lambda x, z: 0 * x + 0.004)
+    fab = FABRICS["cotton-jersey"]
+    g = Garment(name="sheet", vertices=v + [0.003, 0.0, 0.0], pattern=uv, triangles=tris,
+                triangle_panel=np.zeros(len(tris), int), panels=(Panel("p", "body", fab),))
+    wall = (np.array([[0.0, -0.5, -0.5], [0.0, 0.5, -0.5], [0.0, 0.5, 0.5], [0.0, -0.5, 0.5]]),
+            np.array([[0, 1, 2], [0, 2, 3]]))
+    floor = CollisionField([floor_slab(np.array([[0.0, 0.0, 0.0], [0.1, 1.0, 0.1]]))])
+    cloth = ClothConfig(max_steps=20)
+    settled = ClothSolver(g, floor, cloth).run()
+    config = UntangleConfig(max_iterations=10, rounds=3)
+    _, rounds, x = untangle_and_settle(g, settled, floor, cloth, config, fixed=[wall])
+    assert len(rounds) == 2 and rounds[-1]["settled"] is False, rounds
+    assert rounds[0]["pairs_after_settling"] >= rounds[0]["pairs_before"] > 0
+    assert len(mesh_intersections(x, g.triangles, *wall)) > 0  # honestly left, not hidden

@@ -50,6 +50,12 @@ class UntangleConfig:
         separation: once no pair is left, the last moves go on (while they make no new pair)
             until the sheets they parted are this far apart [m], so that the settling starts
             from a gap its contact sees.
+
+    The rounds stop early when a round and its settling leave at least as many pairs as the
+    round started with: what is left is a knot the moves do not undo, and more rounds only cost
+    time (on the GarmentCode corpus at 3 cm failing designs spent 70-85 % of their sewing time
+    untangling; the sewing report gives the share, ``untangle_share``).  The pair count is no
+    measure of progress within a round: a pocket moving out keeps its pairs until it is out.
     """
 
     step: float = 0.0005
@@ -280,7 +286,7 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
                               device=device).run()
         after = pairs(settled.positions)
         rounds.append({**result.summary(), "settling_steps": settled.steps, "pairs_after_settling": after})
-        if after == 0:
+        if after == 0 or after >= result.pairs_before:  # done, or a round that gains nothing
             break
     positions = settled.positions
     if rounds and rounds[-1]["pairs_after_settling"]:
