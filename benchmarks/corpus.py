@@ -1,7 +1,7 @@
 """GarmentCode corpus benchmark: every design of tests/data/garmentcode/corpus sewn onto bodies.
 
     .venv/bin/python benchmarks/corpus.py [--bodies female-average,male-average,obese-2]
-        [--designs 01016,skirt] [--edge 0.015] [--timeout 600] [--jobs 1] [--out DIR]
+        [--designs 01016,skirt] [--edge 0.015] [--timeout 600] [--jobs 1] [--sew KEY=VALUE,...] [--out DIR]
 
 Each body is built once (in this process) and handed to the designs by a pickle; each design is
 imported (``read_garmentcode(spec, body=body)``), meshed, placed and sewn by
@@ -10,14 +10,23 @@ imported (``read_garmentcode(spec, body=body)``), meshed, placed and sewn by
 
 Per design it prints: panels, vertices, seconds (``sew_pattern``: meshing, placement, sewing and
 the metrics), cloth vertices inside the body and the deepest, cloth triangles crossed by the
-body's, self-intersecting triangle pairs, the largest seam gap, whether the settling settled,
-how far the garment slid (the move of the opening it hangs from, its highest: a waist or a
-neckline, from where the design's placement put it, measured along the body segment it sits on:
-see bolt.metrics.gates; hems are left out, as they may drop while the cloth drapes), the untangling's share of the sewing time, and pass/fail against
-bolt.metrics.gates' gates (the ones ``bolt sew`` applies): 0 inside, 0 body crossings, 0
-self-intersections, seam gap <= 1 mm, settled, and the top opening within 3 cm of its placement.  An import refused with a typed
-error (:class:`bolt.model.BoltInputError`) is reported as ``refused`` with its message, apart
-from the failures; a typed error raised later (meshing, placement, sewing) is an ``error``.  Then per body: the pass rate, the median and the largest time.
+body's, self-intersecting triangle pairs, cloth vertices on the floor, the largest seam gap,
+whether the settling settled, how far the garment slid (the move of the opening it hangs from,
+its highest: a waist or a neckline, from where the design's placement put it: the import puts a
+top's shoulder line at the body's neck joint and a skirt's or pants' waist at the body's waist;
+measured along the body segment it sits on, see bolt.metrics.gates; hems are left out, as they
+may drop while the cloth drapes), the untangling's share of the sewing time, and pass/fail
+against bolt.metrics.gates' gates (the ones ``bolt sew`` applies): 0 inside, 0 body crossings,
+0 self-intersections, nothing on the floor, seam gap <= 1 mm, settled, and the top opening
+within 3 cm of its placement.  A design refused with a typed error, by the import
+(:class:`bolt.model.BoltInputError`) or as too small for the body
+(:class:`bolt.patterns.wearable.UnwearableError`, before any simulation), is reported as
+``refused`` with its message, apart from the failures; a typed error raised later (meshing,
+placement, sewing) is an ``error``.  Then per body: the pass rate, the median and the largest
+time.
+
+``--sew key=value,...`` overrides bolt.drape.sewing.SewConfig for every design (e.g.
+``closing_gravity=1.0``), to compare two settings on the same designs.
 
 ``--out DIR`` writes ``results.json``, ``results.csv``, ``renders/BODY/DESIGN.png`` (a front
 view) and ``sheet_BODY.png`` per body: one small front render per design, failures framed in
@@ -47,14 +56,34 @@ CORPUS = ROOT / "tests" / "data" / "garmentcode" / "corpus"
 DEFAULT_BODIES = "female-average,male-average,obese-2"
 #: Short names of bolt.metrics.gates' gates in the tables.
 GATE_NAMES = {"inside_body": "inside", "body_crossings": "body-x", "self_intersections": "self-x",
-              "seam_gap": "gap", "opening_shift": "placement", "settled": "unsettled"}
+              "on_floor": "floor", "seam_gap": "gap", "opening_shift": "placement", "settled": "unsettled"}
 TILE_HEIGHT = 260
 
 # -- the per-design worker (a subprocess) ---------------------------------------------------------
 
 
-def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None) -> None:
-    """Import, sew and measure one design on the pickled body; write the record to ``result``."""
+def sew_config(overrides: str):
+    """bolt.drape.sewing.SewConfig with ``key=value`` overrides (comma-separated; numbers, true /
+    false or words), e.g. ``closing_gravity=1.0``: two settings compared on the same designs."""
+    import dataclasses
+
+    from bolt.drape.sewing import SewConfig
+
+    values = {}
+    for item in filter(None, overrides.split(",")):
+        key, _, text = item.partition("=")
+        words = {"true": True, "false": False}
+        try:
+            values[key.strip()] = words[text.lower()] if text.lower() in words else float(text)
+        except ValueError:
+            values[key.strip()] = text
+    return dataclasses.replace(SewConfig(), **values)
+
+
+
+def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None, sew: str = "") -> None:
+    """Import, sew and measure one design on the pickled body; write the record to ``result``.
+    ``sew``: SewConfig overrides, ``key=value,...`` (see :func:`sew_config`)."""
     t_start = time.perf_counter()
     import resource
     import traceback
@@ -77,7 +106,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
         rec["seams"] = len(pattern.seams)
         rec["stage"] = "sew"
         t0 = time.perf_counter()
-        sewn = sew_pattern(pattern, body, edge_length=edge)
+        sewn = sew_pattern(pattern, body, edge_length=edge, config=sew_config(sew))
         rec["seconds"] = round(time.perf_counter() - t0, 2)
         rep, g = sewn.report, sewn.garment
         sw = rep["sewing"]
@@ -100,6 +129,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "inside_deepest_mm": round(rep["penetration"]["max_depth_m"] * 1000, 2),
             "body_crossings": rep["body_intersections"],
             "self_intersections": rep["self_intersections"],
+            "on_floor": rep["on_floor"],
             "seam_gap_mm": round(rep["seam_gap_max_m"] * 1000, 3),
             "gap_before_snap_mm": round(sw["gap_before_snap_m"] * 1000, 3),
             "settled": bool(sw["settling"]["settled"]),
@@ -131,7 +161,10 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
                          view="front", height=TILE_HEIGHT)
             save_png(render, image)
     except BoltInputError as err:
-        if rec["stage"] == "import":  # the reader refused the design: not a sewing failure
+        from bolt.patterns.wearable import UnwearableError
+
+        # the reader refused the design, or the body cannot wear it: not a sewing failure
+        if rec["stage"] == "import" or isinstance(err, UnwearableError):
             rec.update({"status": "refused", "error": type(err).__name__, "message": str(err)})
         else:  # a typed error from meshing, placement or sewing: Bolt failed on a valid pattern
             rec.update({"status": "error", "error": type(err).__name__, "message": str(err)[:500],
@@ -172,7 +205,8 @@ def gate_failures(rec: dict) -> list[str]:
     return (["non-finite"] if not rec["finite"] else []) + list(rec["gates_failed"])
 
 
-COLUMNS = ("design", "type", "panels", "V", "sec", "inside(deep mm)", "body-x", "self-x", "gap mm", "settled",
+COLUMNS = ("design", "type", "panels", "V", "sec", "inside(deep mm)", "body-x", "self-x", "floor", "gap mm",
+           "settled",
            "slid cm", "untangle", "result")
 
 
@@ -181,12 +215,13 @@ def row(rec: dict) -> tuple:
         share = f"{rec['untangle_share'] * 100:.0f}%" if rec["untangle_rounds"] else "-"
         return (rec["design"], rec["type"], rec["panels"], rec["vertices"], f"{rec['seconds']:.1f}",
                 f"{rec['inside']} ({rec['inside_deepest_mm']:.1f})", rec["body_crossings"],
-                rec["self_intersections"], f"{rec['seam_gap_mm']:.2f}", "yes" if rec["settled"] else "no",
+                rec["self_intersections"], rec["on_floor"], f"{rec['seam_gap_mm']:.2f}",
+                "yes" if rec["settled"] else "no",
                 f"{rec['opening_shift_cm']:.1f} {rec['opening_shift_at']}", share,
                 "PASS" if rec["pass"] else "FAIL " + ",".join(rec["failures"]))
     detail = ": ".join(x for x in (rec.get("error") if rec["status"] == "error" else "", rec.get("message")) if x)
     sec = f">{rec['limit_s']:.0f}" if rec["status"] == "timeout" else "-"
-    return (rec["design"], rec["type"], rec.get("panels", "-"), "-", sec, "-", "-", "-", "-", "-", "-", "-",
+    return (rec["design"], rec["type"], rec.get("panels", "-"), "-", sec, "-", "-", "-", "-", "-", "-", "-", "-",
             f"{rec['status'].upper()} {detail[:160]}".strip())
 
 
@@ -213,7 +248,7 @@ def run_body(body_name: str, chosen: list[dict], args, out: Path | None, scratch
             d = pending.pop(0)
             result = scratch / f"{body_name}-{d['design']}.json"
             cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(d["spec"]), "--body-pickle",
-                   str(body_pickle), "--edge", str(args.edge), "--result", str(result)]
+                   str(body_pickle), "--edge", str(args.edge), "--result", str(result), "--sew", args.sew]
             if renders:
                 cmd += ["--render", str(renders / f"{d['design']}.png")]
             log = open(scratch / f"{body_name}-{d['design']}.log", "wb")  # noqa: SIM115
@@ -309,6 +344,7 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per design")
     ap.add_argument("--jobs", type=int, default=1, help="designs sewn at once")
     ap.add_argument("--out", type=Path, help="folder for results.json/csv, renders and contact sheets")
+    ap.add_argument("--sew", default="", help="SewConfig overrides, key=value,... (e.g. closing_gravity=1.0)")
     # the worker's own arguments (internal)
     ap.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--body-pickle", type=Path, help=argparse.SUPPRESS)
@@ -316,7 +352,7 @@ def main() -> None:
     ap.add_argument("--render", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        work(args.worker, args.body_pickle, args.edge, args.result, args.render)
+        work(args.worker, args.body_pickle, args.edge, args.result, args.render, args.sew)
         return
     if args.jobs < 1 or args.timeout <= 0:
         ap.error("--jobs must be >= 1 and --timeout > 0")
@@ -342,7 +378,8 @@ def main() -> None:
                 contact_sheet(records, out / "renders" / body_name, out / f"sheet_{body_name}.png")
                 _write_results(out, all_records, summaries, args)
     print(f"\nsummary (edge {args.edge * 100:.1f} cm, limit {args.timeout:.0f} s; gates: 0 inside, 0 body crossings, "
-          "0 self-intersections, seam gap <= 1 mm, settled, top opening within 3 cm of the design's placement)")
+          "0 self-intersections, nothing on the floor, seam gap <= 1 mm, settled, top opening within 3 cm of the "
+          "design's placement)")
     for body_name, s in summaries.items():
         print(f"{body_name}: {s['passed']} of {s['designs']} pass; sewn {s['sewn']}, refused {s['refused']}, "
               f"timed out {s['timeout']}, errors {s['error']}; median {s['median_s']} s, max {s['max_s']} s "
@@ -355,14 +392,15 @@ def _write_results(out: Path, records: list[dict], summaries: dict, args) -> Non
 
     from bolt.metrics.gates import QualityGates
 
-    data = {"edge_m": args.edge, "timeout_s": args.timeout, "jobs": args.jobs,
+    data = {"edge_m": args.edge, "timeout_s": args.timeout, "jobs": args.jobs, "sew": args.sew,
             "gates": asdict(QualityGates(require_settled=True)),
             "cpu_count": os.cpu_count(), "summary": summaries, "designs": records}
     (out / "results.json").write_text(json.dumps(data, indent=1))
     keys = ["body", "design", "type", "status", "pass", "failures", "panels", "vertices", "seconds", "inside",
-            "inside_deepest_mm", "body_crossings", "self_intersections", "seam_gap_mm", "gap_before_snap_mm",
-            "settled", "opening_shift_cm", "opening_shift_at", "untangle_share", "untangle_pairs_before", "untangle_pairs_after", "closing_steps",
-            "settling_steps", "max_rss_mb", "wall_s", "message"]
+            "inside_deepest_mm", "body_crossings", "self_intersections", "on_floor", "seam_gap_mm",
+            "gap_before_snap_mm", "settled", "opening_shift_cm", "opening_shift_at", "untangle_share",
+            "untangle_pairs_before", "untangle_pairs_after", "closing_steps", "settling_steps", "max_rss_mb", "wall_s",
+            "message"]
     with (out / "results.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
