@@ -1,0 +1,36 @@
+"""Corpus designs that sew clean at 3 cm on the average female body stay clean: every gate
+``bolt sew`` applies (nothing inside or crossed by the body, no self-intersection, nothing on the
+floor, seams shut, settled) and the garment where the design puts it (its top opening within
+3 cm of its landmark placement), the corpus benchmark's own judgement (benchmarks/corpus.py).
+
+These are the six of the 40 that pass today, one of each kind that does: a circle skirt, a
+sleeveless dress over a circle skirt, a short-sleeved dress, a fitted sleeveless top, a V-neck
+crop top and a top with a waistband.  The hood, the turtle necks, the pants, the jumpsuits and
+the long sleeves do not pass yet (see the benchmark)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from bolt.metrics.gates import QualityGates, check_gates, opening_shifts
+from bolt.patterns import mesh_pattern, read_garmentcode
+from bolt.patterns.sew import sew_pattern
+
+CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
+CLEAN = ["rand_s01112", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01184", "rand_s01007"]
+
+
+@pytest.mark.parametrize("design", CLEAN)
+def test_a_clean_corpus_design_sews_clean_where_the_design_puts_it(design, female_body):
+    pattern = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=female_body).pattern
+    sewn = sew_pattern(pattern, female_body, edge_length=0.03)
+    report, garment = sewn.report, sewn.garment
+    placed, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
+    top = max(opening_shifts(placed, female_body, garment, female_body), key=lambda s: s["height_m"])
+    metrics = {**report, "simulation": {"settled": report["sewing"]["settling"]["settled"]}}
+    failures = check_gates(metrics, QualityGates(require_settled=True), garment=design, shifts=[top])
+    assert failures == [], [str(f) for f in failures]
+    assert report["sewing"]["gap_before_snap_m"] <= 1e-3  # shut by the simulation, not the snap
+    assert all(not c["closed"] or c["cloth_m"] * 1.25 >= c["body_m"] for c in report["girths"])
