@@ -88,19 +88,8 @@ def test_strip_sags_less_along_the_stiff_warp():
 def test_tube_with_one_seam_closes_around_a_cylinder():
     """One panel wrapped round a horizontal bar with its seam open is sewn shut (gap ≤ 1 mm) and
     rests on the bar with no vertex inside."""
-    R, L, n_u, n_v = 0.07, 0.2, 30, 9
-    circumference = 2 * np.pi * (R + 0.006)
-    uv, tris, idx = grid_panel(circumference, L, n_u, n_v)
-    theta = uv[:, 0] / circumference * 2 * np.pi * 0.85 + 0.3  # an 85 % wrap: the seam is open
-    rad = R + 0.02
-    verts = np.stack([uv[:, 1] - L / 2, 0.5 + rad * np.cos(theta), rad * np.sin(theta)], axis=1)
-    seam = Seam(np.array([idx(0, j) for j in range(n_v)]), np.array([idx(n_u - 1, j) for j in range(n_v)]))
-    g = Garment(name="sleeve", vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
-                panels=(Panel("p", "sleeve", FABRICS["cotton-jersey"]),), seams=(seam,))
-    bar = trimesh.creation.cylinder(radius=R, height=0.6, sections=48)
-    bar.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
-    bar.apply_translation([0, 0.5, 0])
-    field = CollisionField([(bar.vertices, bar.faces)])
+    g, field = _open_tube_round_a_cylinder(along="x", radius=0.07, length=0.2, n_u=30, ease=0.006, off=0.02,
+                                           centre=0.5, label="sleeve")
     out = sew(g, field, SewConfig(cloth=FAST))
     assert out.gap_before_snap_m <= 1e-3, out.summary()
     x = out.garment.vertices
@@ -265,22 +254,32 @@ def test_obstacle_edges_keep_a_ridge_from_cutting_the_cloth():
         ClothSolver(g, field, cfg, obstacles=(ridge, up, np.array([[0, 2]])))
 
 
-def _skirt_on_a_pole(y0=0.6):
-    """A panel wrapped 85 % round a vertical pole (a skirt placed round the hips, its back seam
-    open), 1.5 cm off it."""
-    R, L, n_u, n_v = 0.08, 0.2, 32, 9
-    circumference = 2 * np.pi * (R + 0.004)
-    uv, tris, idx = grid_panel(circumference, L, n_u, n_v)
-    theta = uv[:, 0] / circumference * 2 * np.pi * 0.85 + 0.3
-    rad = R + 0.015
-    verts = np.stack([rad * np.cos(theta), y0 + uv[:, 1] - L / 2, rad * np.sin(theta)], axis=1)
+def _open_tube_round_a_cylinder(*, along, radius, length, n_u, ease, off, centre, label, n_v=9):
+    """A panel ``ease`` wider than the cylinder's girth wrapped 85 % round it, ``off`` from its
+    surface, its one seam open; the cylinder (axis X at height ``centre``: a bar, or axis Y: a
+    pole) as the collider."""
+    circumference = 2 * np.pi * (radius + ease)
+    uv, tris, idx = grid_panel(circumference, length, n_u, n_v)
+    theta = uv[:, 0] / circumference * 2 * np.pi * 0.85 + 0.3  # an 85 % wrap: the seam is open
+    rad = radius + off
+    if along == "x":
+        verts = np.stack([uv[:, 1] - length / 2, centre + rad * np.cos(theta), rad * np.sin(theta)], axis=1)
+    else:
+        verts = np.stack([rad * np.cos(theta), centre + uv[:, 1] - length / 2, rad * np.sin(theta)], axis=1)
     seam = Seam(np.array([idx(0, j) for j in range(n_v)]), np.array([idx(n_u - 1, j) for j in range(n_v)]))
-    g = Garment(name="skirt", vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
-                panels=(Panel("p", "skirt", FABRICS["cotton-jersey"]),), seams=(seam,))
-    pole = trimesh.creation.cylinder(radius=R, height=1.2, sections=48)
-    pole.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
-    pole.apply_translation([0, 0.6, 0])
-    return g, CollisionField([(pole.vertices, pole.faces)])
+    g = Garment(name=label, vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                panels=(Panel("p", label, FABRICS["cotton-jersey"]),), seams=(seam,))
+    cylinder = trimesh.creation.cylinder(radius=radius, height=0.6 if along == "x" else 1.2, sections=48)
+    turn = [0, 1, 0] if along == "x" else [1, 0, 0]  # trimesh's cylinder runs along Z
+    cylinder.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, turn))
+    cylinder.apply_translation([0, 0.5 if along == "x" else 0.6, 0])
+    return g, CollisionField([(cylinder.vertices, cylinder.faces)])
+
+
+def _skirt_on_a_pole():
+    """A skirt placed round the hips of a vertical pole, its back seam open, 1.5 cm off it."""
+    return _open_tube_round_a_cylinder(along="y", radius=0.08, length=0.2, n_u=32, ease=0.004, off=0.015,
+                                       centre=0.6, label="skirt")
 
 
 def test_seams_close_without_gravity_so_the_garment_stays_where_it_was_placed():
