@@ -17,6 +17,7 @@ import pytest
 from bolt.metrics.gates import QualityGates, check_gates, opening_shifts
 from bolt.patterns import mesh_pattern, read_garmentcode
 from bolt.patterns.sew import sew_pattern
+from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
 CLEAN = ["rand_s01112", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01184", "rand_s01007"]
@@ -33,4 +34,4 @@ def test_a_clean_corpus_design_sews_clean_where_the_design_puts_it(design, femal
     failures = check_gates(metrics, QualityGates(require_settled=True), garment=design, shifts=[top])
     assert failures == [], [str(f) for f in failures]
     assert report["sewing"]["gap_before_snap_m"] <= 1e-3  # shut by the simulation, not the snap
-    assert all(not c["closed"] or c["cloth_m"] * 1.25 >= c["body_m"] for c in report["girths"])
+    assert all(not c["closed"] or c["cloth_m"] * WEARABLE_STRETCH >= c["body_m"] for c in report["girths"])

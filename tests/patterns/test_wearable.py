@@ -79,3 +79,15 @@ def test_a_design_made_too_small_is_refused_before_simulation(tmp_path, female_b
     assert result.exit_code == 3, result.output
     assert str(spec) in result.output and "cm short" in result.output
     assert not out.exists() and not list(tmp_path.glob("*.failed*"))
+
+
+def test_a_seam_crossed_once_on_each_side_joins_the_band_where_its_sides_are_cut_at_different_edges(female_body):
+    """The pants at the hips: the plane cuts the two sides of some of their seams at different
+    edges (sampled to the same fractions, the sides are placed at slightly different heights),
+    which sewn-vertex keys alone left as loose ends, no band; joined, the four pant panels go
+    round the hips with 110 cm of cloth (the body: 102 cm)."""
+    pattern = read_garmentcode(CORPUS / "rand_s01025" / "rand_s01025_specification.json", body=female_body).pattern
+    garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
+    hips = {c.landmark: c for c in girth_checks(garment, female_body)}["hips"]
+    assert hips.closed and hips.cloth_m == pytest.approx(1.10, abs=0.02)
+    assert {"pant_f_l", "pant_f_r", "pant_b_l", "pant_b_r"} <= set(hips.panels)

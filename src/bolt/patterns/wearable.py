@@ -24,11 +24,12 @@ import numpy as np
 from ..model import Body, Garment, PatternError
 
 #: The most a garment's girth may stretch round the body [-] before the pattern is refused.  By
-#: measurement (cotton jersey, 3 cm edges, female-average), the corpus's circle skirt rand_s01059
-#: made narrower: needing 1.16 it sewed clean; 1.31: 6 cloth triangles crossed by the body (p95
-#: stretch 1.24); 1.41: 30; 1.51: 66 and a seam held 1.2 mm open.  Two corpus dresses whose
-#: bands need 1.21 round the hips sewed with no contact fault.
-WEARABLE_STRETCH = 1.25
+#: measurement (cotton jersey, 3 cm edges, benchmarks/corpus.py): the corpus's circle skirt
+#: rand_s01059 made narrower sewed clean on female-average needing 1.16, and crossed the body
+#: needing 1.31 (6 triangles), 1.41 (30) and 1.51 (66, a seam held 1.2 mm open); corpus designs
+#: needing 1.21 (female-average: rand_s01049, rand_s01161) and 1.24-1.25 (obese-2: rand_s01007,
+#: rand_s01165, up to 16 vertices 1 cm inside the body) all failed the contact gates.
+WEARABLE_STRETCH = 1.2
 #: The landmarks where the girths are compared.
 GIRTH_LANDMARKS = ("bust", "waist", "hips")
 _LEFT_OUT = frozenset({"sleeve", "cuff", "pocket", "strap", "trim"})
@@ -71,7 +72,8 @@ def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool
     ``centre_xz``, over the panels that wrap the torso; whether there is such a band; its panels.
 
     The cut's segments (one per crossed triangle) are joined where they meet: on a shared mesh
-    edge, or on the two sides of a seam (sewn vertices count as one).  A band is a chain of them
+    edge, or on the two sides of a seam (sewn vertices count as one; a seam whose sides the
+    plane crosses once each is one meeting point).  A band is a chain of them
     that closes on itself round the centre.  A cut that ends (an armhole, an open front, a seam
     whose two sides the placement put at different heights) makes no band and is not judged."""
     keep = np.array([p.label not in _LEFT_OUT for p in garment.panels])[garment.triangle_panel]
@@ -86,6 +88,7 @@ def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool
         return 0.0, False, ()
     n = len(tris)
     ends = np.zeros((n, 2), dtype=np.int64)  # per segment, its two cut edges' keys
+    raw = np.zeros((n, 2, 2), dtype=np.int64)  # and those edges' vertices
     p3 = np.zeros((n, 2, 3))
     puv = np.zeros((n, 2, 2))
     slot = np.zeros(n, dtype=np.int64)
@@ -96,9 +99,11 @@ def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool
         rows, j = np.flatnonzero(cut), slot[cut]
         ga, gb = group[a[cut]], group[b[cut]]
         ends[rows, j] = np.minimum(ga, gb) * len(group) + np.maximum(ga, gb)
+        raw[rows, j] = np.stack([a[cut], b[cut]], axis=1)
         p3[rows, j] = (x[a] + t * (x[b] - x[a]))[cut]
         puv[rows, j] = (uv[a] + t * (uv[b] - uv[a]))[cut]
         slot[cut] += 1
+    _join_seam_crossings(garment, ends, raw)
     length = np.linalg.norm(puv[:, 0] - puv[:, 1], axis=1)
     keys, node = np.unique(ends, return_inverse=True)
     node = node.reshape(n, 2)
@@ -122,6 +127,29 @@ def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool
     if not np.isfinite(best):
         return 0.0, False, ()
     return best, True, best_panels
+
+
+def _join_seam_crossings(garment: Garment, ends: np.ndarray, raw: np.ndarray) -> None:
+    """Give the cut's two crossings of a seam one key (in ``ends``, in place) where the plane
+    crosses each side of the seam once: they meet when it is sewn, even where the plane cuts the
+    sides at different edges (a curved dart leg, sides the placement put a little apart in
+    height), which sewn-vertex keys alone would leave as two loose ends."""
+    side_of = {}
+    for s, seam in enumerate(garment.seams):
+        for side, idx in ((0, seam.side_a), (1, seam.side_b)):
+            for u, v in zip(idx[:-1], idx[1:]):
+                side_of[(min(int(u), int(v)), max(int(u), int(v)))] = (s, side)
+    hits: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for r, j in np.ndindex(*ends.shape):
+        u, v = int(raw[r, j, 0]), int(raw[r, j, 1])
+        where = side_of.get((min(u, v), max(u, v)))
+        if where is not None:
+            hits.setdefault(where, []).append((r, j))
+    for s in {s for s, _ in hits}:
+        a, b = hits.get((s, 0), []), hits.get((s, 1), [])
+        if len(a) == 1 and len(b) == 1:
+            for r, j in a + b:
+                ends[r, j] = -(s + 1)
 
 
 def _winding(seg: np.ndarray, node: np.ndarray, p3: np.ndarray, centre_xz) -> float:
