@@ -17,30 +17,33 @@ from ..model.mesh import signed_volume
 BODY_DENSITY = 985.0
 
 
-def cross_section(vertices: np.ndarray, faces: np.ndarray, height: float) -> np.ndarray:
-    """Segments where the plane y = height cuts the mesh, shape [n, 2, 2] in (x, z) [m]."""
+def plane_cut(vertices: np.ndarray, faces: np.ndarray, height: float):
+    """Where the plane y = height cuts a mesh: the faces it crosses [n], per face its two cut
+    edges as vertex pairs [n, 2, 2] (in the face's edge order) and the fraction along each edge,
+    from its first vertex, where the plane meets it [n, 2]."""
     y = vertices[:, 1] - height
     tri_y = y[faces]
     above = tri_y > 0
-    crossing = above.any(axis=1) & ~above.all(axis=1)
-    segments = []
-    tri = faces[crossing]
-    ty = tri_y[crossing]
-    ab = above[crossing]
-    for k in range(3):
-        a, b = tri[:, k], tri[:, (k + 1) % 3]
-        ya, yb = ty[:, k], ty[:, (k + 1) % 3]
+    crossed = np.flatnonzero(above.any(axis=1) & ~above.all(axis=1))
+    tri, ty, ab = faces[crossed], tri_y[crossed], above[crossed]
+    edges = np.zeros((len(tri), 2, 2), dtype=np.int64)
+    t = np.zeros((len(tri), 2))
+    slot = np.zeros(len(tri), dtype=np.int64)
+    for k in range(3):  # each crossed face has exactly two cut edges
         cut = ab[:, k] != ab[:, (k + 1) % 3]
-        t = np.where(cut, ya / np.where(cut, ya - yb, 1.0), 0.0)
-        p = vertices[a] + t[:, None] * (vertices[b] - vertices[a])
-        segments.append((cut, p[:, [0, 2]]))
-    # each crossing triangle has exactly two cut edges
-    cuts = np.stack([s[0] for s in segments], axis=1)
-    pts = np.stack([s[1] for s in segments], axis=1)
-    first = np.argmax(cuts, axis=1)
-    last = 2 - np.argmax(cuts[:, ::-1], axis=1)
-    rows = np.arange(len(tri))
-    return np.stack([pts[rows, first], pts[rows, last]], axis=1)
+        rows, j = np.flatnonzero(cut), slot[cut]
+        ya, yb = ty[cut, k], ty[cut, (k + 1) % 3]
+        edges[rows, j] = np.stack([tri[cut, k], tri[cut, (k + 1) % 3]], axis=1)
+        t[rows, j] = ya / (ya - yb)
+        slot[cut] += 1
+    return crossed, edges, t
+
+
+def cross_section(vertices: np.ndarray, faces: np.ndarray, height: float) -> np.ndarray:
+    """Segments where the plane y = height cuts the mesh, shape [n, 2, 2] in (x, z) [m]."""
+    _, edges, t = plane_cut(vertices, faces, height)
+    a, b = vertices[edges[..., 0]], vertices[edges[..., 1]]
+    return (a + t[..., None] * (b - a))[..., [0, 2]]
 
 
 def _contains(segments: np.ndarray, point: np.ndarray) -> np.ndarray:

@@ -77,45 +77,30 @@ def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool
     plane crosses once each is one meeting point).  A band is a chain of them
     that closes on itself round the centre.  A cut that ends (an armhole, an open front, a seam
     whose two sides the placement put at different heights) makes no band and is not judged."""
-    keep = np.array([p.label not in _LEFT_OUT for p in garment.panels])[garment.triangle_panel]
-    tris = np.asarray(garment.triangles)[keep]
+    import scipy.sparse as sp
+    from scipy.sparse import csgraph
+
+    from ..bodies.measurements import plane_cut
+
+    keep = np.flatnonzero(np.array([p.label not in _LEFT_OUT for p in garment.panels])[garment.triangle_panel])
     x, uv = np.asarray(garment.vertices, dtype=np.float64), np.asarray(garment.pattern, dtype=np.float64)
-    group = np.asarray(garment.seam_group_of, dtype=np.int64)
-    ty = (x[:, 1] - height)[tris]
-    above = ty > 0
-    crossing = above.any(axis=1) & ~above.all(axis=1)
-    tris, ty, above = tris[crossing], ty[crossing], above[crossing]
-    if not len(tris):
+    crossed, edges, t = plane_cut(x, np.asarray(garment.triangles)[keep], height)
+    n = len(crossed)
+    if not n:
         return 0.0, False, ()
-    n = len(tris)
-    ends = np.zeros((n, 2), dtype=np.int64)  # per segment, its two cut edges' keys
-    raw = np.zeros((n, 2, 2), dtype=np.int64)  # and those edges' vertices
-    p3 = np.zeros((n, 2, 3))
-    puv = np.zeros((n, 2, 2))
-    slot = np.zeros(n, dtype=np.int64)
-    for k in range(3):  # the plane cuts exactly two edges of each crossed triangle
-        a, b = tris[:, k], tris[:, (k + 1) % 3]
-        cut = above[:, k] != above[:, (k + 1) % 3]
-        t = (ty[:, k] / np.where(cut, ty[:, k] - ty[:, (k + 1) % 3], 1.0))[:, None]
-        rows, j = np.flatnonzero(cut), slot[cut]
-        ga, gb = group[a[cut]], group[b[cut]]
-        ends[rows, j] = np.minimum(ga, gb) * len(group) + np.maximum(ga, gb)
-        raw[rows, j] = np.stack([a[cut], b[cut]], axis=1)
-        p3[rows, j] = (x[a] + t * (x[b] - x[a]))[cut]
-        puv[rows, j] = (uv[a] + t * (uv[b] - uv[a]))[cut]
-        slot[cut] += 1
-    _join_seam_crossings(garment, ends, raw)
+    group = np.asarray(garment.seam_group_of, dtype=np.int64)[edges]  # sewn vertices count as one
+    ends = np.minimum(group[..., 0], group[..., 1]) * garment.vertex_count + np.maximum(group[..., 0], group[..., 1])
+    p3 = x[edges[..., 0]] + t[..., None] * (x[edges[..., 1]] - x[edges[..., 0]])
+    puv = uv[edges[..., 0]] + t[..., None] * (uv[edges[..., 1]] - uv[edges[..., 0]])
+    _join_seam_crossings(garment, ends, edges)
     length = np.linalg.norm(puv[:, 0] - puv[:, 1], axis=1)
     keys, node = np.unique(ends, return_inverse=True)
     node = node.reshape(n, 2)
     degree = np.bincount(node.ravel(), minlength=len(keys))
-    import scipy.sparse as sp
-    from scipy.sparse import csgraph
-
     graph = sp.coo_matrix((np.ones(n), (node[:, 0], node[:, 1])), shape=(len(keys), len(keys)))
     _, label = csgraph.connected_components(graph, directed=False)
     best, best_panels = np.inf, ()
-    panel_of = garment.triangle_panel[np.flatnonzero(keep)[crossing]]
+    panel_of = garment.triangle_panel[keep[crossed]]
     for comp in np.unique(label[node[:, 0]]):
         seg = np.flatnonzero(label[node[:, 0]] == comp)
         if not (degree[np.unique(node[seg])] == 2).all():
@@ -130,7 +115,7 @@ def cloth_girth(garment: Garment, height: float, centre_xz) -> tuple[float, bool
     return best, True, best_panels
 
 
-def _join_seam_crossings(garment: Garment, ends: np.ndarray, raw: np.ndarray) -> None:
+def _join_seam_crossings(garment: Garment, ends: np.ndarray, edges: np.ndarray) -> None:
     """Give the cut's two crossings of a seam one key (in ``ends``, in place) where the plane
     crosses each side of the seam once: they meet when it is sewn, even where the plane cuts the
     sides at different edges (a curved dart leg, sides the placement put a little apart in
@@ -142,7 +127,7 @@ def _join_seam_crossings(garment: Garment, ends: np.ndarray, raw: np.ndarray) ->
                 side_of[(min(int(u), int(v)), max(int(u), int(v)))] = (s, side)
     hits: dict[tuple[int, int], list[tuple[int, int]]] = {}
     for r, j in np.ndindex(*ends.shape):
-        u, v = int(raw[r, j, 0]), int(raw[r, j, 1])
+        u, v = int(edges[r, j, 0]), int(edges[r, j, 1])
         where = side_of.get((min(u, v), max(u, v)))
         if where is not None:
             hits.setdefault(where, []).append((r, j))
@@ -192,14 +177,14 @@ def girth_checks(garment: Garment, body: Body) -> list[GirthCheck]:
     return out
 
 
-def check_wearable(garment: Garment, body: Body, *, stretch: float = WEARABLE_STRETCH,
-                   file: str | None = None) -> list[GirthCheck]:
+def check_wearable(garment: Garment, body: Body, *, stretch: float = WEARABLE_STRETCH) -> list[GirthCheck]:
     """Refuse ``garment`` (placed round ``body``) where it is too small for the body.
 
     Returns the checks (for the report) when it can be worn.
 
     Raises:
-        UnwearableError: naming the landmark, the panels, both girths and the shortfall.
+        UnwearableError: naming the landmark, the panels, both girths and the shortfall (the
+            caller adds the file: ``err.with_file``).
     """
     checks = girth_checks(garment, body)
     for c in checks:
@@ -209,7 +194,7 @@ def check_wearable(garment: Garment, body: Body, *, stretch: float = WEARABLE_ST
                 f"{c.cloth_m * 100:.1f} cm of cloth goes round the {c.landmark} (y = {c.height_m:.2f} m), where "
                 f"the body measures {c.body_m * 100:.1f} cm: it would stretch {(c.stretch_needed - 1) * 100:.0f} %, "
                 f"{short * 100:.1f} cm short of the {(stretch - 1) * 100:.0f} % a worn garment may take",
-                file=file, element=f"panels {', '.join(repr(p) for p in c.panels)}",
+                element=f"panels {', '.join(repr(p) for p in c.panels)}",
                 fix="grade the pattern to this body (or draft it for a body this size, then `bolt fit` it "
                     "onto this one), or choose a body it fits")
     return checks
