@@ -90,10 +90,9 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
 
     import numpy as np
 
-    from bolt.metrics.gates import QualityGates, check_gates, opening_shifts
+    from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift
     from bolt.model import BoltInputError
     from bolt.patterns import read_garmentcode
-    from bolt.patterns.meshing import mesh_pattern
     from bolt.patterns.sew import sew_pattern
 
     with open(body_pickle, "rb") as fh:
@@ -110,18 +109,12 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
         rec["seconds"] = round(time.perf_counter() - t0, 2)
         rep, g = sewn.report, sewn.garment
         sw = rep["sewing"]
-        # where the design puts it: each opening (hem, cuff, neckline, waist) of the placed
-        # pattern, before sewing, against the same opening sewn (bolt.metrics.gates' landmark model)
-        # (the opening it hangs from, the highest: a hem may drop as it drapes, a waist or a
-        # neckline that moves means the garment slid)
-        placed, _ = mesh_pattern(pattern, edge_length=edge, body=body)
-        shifts = opening_shifts(placed, body, g, body)
-        shifts = [max(shifts, key=lambda s: s["height_m"])] if shifts else []
-        worst = max(shifts, key=lambda s: s["shift_m"]) if shifts else None
+        # where the design puts it: the opening it hangs from, placed against sewn
+        shifts = hanging_opening_shift(sewn.placed, g, body)
+        worst = shifts[0] if shifts else None
         rep = {**rep, "simulation": {"settled": bool(sw["settling"]["settled"])}}
         broken = check_gates(rep, QualityGates(require_settled=True), garment=g.name, shifts=shifts)
         rounds = sw["untangling"]
-        untangle_s = sum(r["seconds"] for r in rounds)
         rec.update({
             "status": "sewn",
             "vertices": rep["vertices"],
@@ -140,8 +133,8 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "untangle_rounds": len(rounds),
             "untangle_pairs_before": rounds[0]["pairs_before"] if rounds else 0,
             "untangle_pairs_after": rounds[-1]["pairs_after"] if rounds else 0,
-            "untangle_seconds": round(untangle_s, 2),
-            "untangle_share": round(untangle_s / sw["seconds"], 3) if rounds and sw["seconds"] > 0 else 0.0,
+            "untangle_seconds": round(sw["untangle_seconds"], 2),
+            "untangle_share": sw["untangle_share"],
             "strain_warp_mean": round(rep["strain"]["warp_mean"], 3),
             "strain_weft_mean": round(rep["strain"]["weft_mean"], 3),
             "finite": bool(np.isfinite(g.vertices).all()),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from tests.conftest import tube_garment
 
-from bolt.metrics.gates import QualityGates, check_gates, opening_shifts, openings
+from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift, opening_shifts, openings
 from bolt.model import Body, BoltInputError
 
 
@@ -50,6 +50,21 @@ def test_a_hem_that_rides_up_shifts_by_how_far_it_moved_along_the_leg():
     up = tube.with_vertices(tube.vertices + [0.0, 0.05, 0.0])
     shifts = opening_shifts(tube, body, up, body)
     assert [s["shift_m"] for s in shifts] == pytest.approx([0.05, 0.05], abs=1e-9)
+
+
+def test_a_garment_is_judged_by_the_opening_it_hangs_from_not_its_hem():
+    """A skirt whose hem dropped 4 cm as it draped but whose waist stayed has not slid; one whose
+    waist dropped 2 cm has, by 2 cm.  Without landmarks nothing is judged."""
+    tube = tube_garment(y0=0.12, height=0.3)
+    body = _leg_body()
+    hem = tube.vertices[:, 1] < 0.2
+    draped = tube.with_vertices(tube.vertices - np.where(hem[:, None], [0.0, 0.04, 0.0], 0.0))
+    (top,) = hanging_opening_shift(tube, draped, body)
+    assert top["height_m"] == pytest.approx(0.42) and top["shift_m"] < 1e-9
+    slid = tube.with_vertices(tube.vertices - [0.0, 0.02, 0.0])
+    assert hanging_opening_shift(tube, slid, body)[0]["shift_m"] == pytest.approx(0.02, abs=1e-9)
+    bare = dataclasses.replace(body, landmarks={})
+    assert hanging_opening_shift(tube, slid, bare) == []
 
 
 def test_on_a_larger_body_the_opening_is_expected_in_proportion_to_the_segment():

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from bolt.metrics.gates import QualityGates, check_gates, opening_shifts
-from bolt.patterns import mesh_pattern, read_garmentcode
+from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift
+from bolt.patterns import read_garmentcode
 from bolt.patterns.sew import sew_pattern
 from bolt.patterns.wearable import WEARABLE_STRETCH
 
@@ -28,10 +28,10 @@ def test_a_clean_corpus_design_sews_clean_where_the_design_puts_it(design, femal
     pattern = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=female_body).pattern
     sewn = sew_pattern(pattern, female_body, edge_length=0.03)
     report, garment = sewn.report, sewn.garment
-    placed, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
-    top = max(opening_shifts(placed, female_body, garment, female_body), key=lambda s: s["height_m"])
+    top = hanging_opening_shift(sewn.placed, garment, female_body)
+    assert len(top) == 1  # the female body has landmarks: the placement is judged
     metrics = {**report, "simulation": {"settled": report["sewing"]["settling"]["settled"]}}
-    failures = check_gates(metrics, QualityGates(require_settled=True), garment=design, shifts=[top])
+    failures = check_gates(metrics, QualityGates(require_settled=True), garment=design, shifts=top)
     assert failures == [], [str(f) for f in failures]
     assert report["sewing"]["gap_before_snap_m"] <= 1e-3  # shut by the simulation, not the snap
     assert all(not c["closed"] or c["cloth_m"] * WEARABLE_STRETCH >= c["body_m"] for c in report["girths"])

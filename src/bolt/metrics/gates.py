@@ -198,6 +198,15 @@ def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: 
     return out
 
 
+def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[dict]:
+    """:func:`opening_shifts` of the one opening a garment hangs from, its highest (a waist, a
+    neckline), from where the placement put it before sewing to where it is sewn on the same
+    body: a move there means the garment slid (a hem may drop as the cloth drapes, and is left
+    out).  Empty when the body has no landmarks."""
+    shifts = opening_shifts(placed, body, sewn, body)
+    return [max(shifts, key=lambda s: s["height_m"])] if shifts else []
+
+
 def check_gates(metrics: dict, gates: QualityGates, *, garment: str, shifts: list[dict] = (),
                 source_stretch: float | None = None) -> list[GateFailure]:
     """The gates one garment's drape metrics break (see :class:`QualityGates`).

@@ -23,8 +23,11 @@ from ..model import Body, Garment
 
 @dataclass
 class SewnGarment:
+    """A sewn garment, its report, and the garment as placed before sewing (same topology)."""
+
     garment: Garment
     report: dict = field(default_factory=dict)
+    placed: Garment | None = None
 
 
 def prepare_pattern(spec: str, **options):
@@ -106,7 +109,7 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
     report["girths"] = [dataclasses.asdict(c) for c in girths]
-    return SewnGarment(result.garment, report)
+    return SewnGarment(result.garment, report, placed)
 
 
 @click.command()
