@@ -184,6 +184,8 @@ def test_a_failed_write_leaves_the_previous_file_untouched(tmp_path, tube):
     path = tmp_path / "g.obj"
     write_garment_obj(path, tube)
     before = path.read_bytes()
+    side = path.with_suffix(".bolt-sidecar.json")
+    side_before = side.read_bytes()
 
     class Boom(Exception):
         pass
@@ -205,8 +207,8 @@ def test_a_failed_write_leaves_the_previous_file_untouched(tmp_path, tube):
             write_garment_obj(path, tube)
     finally:
         obj.write_text_atomic = original
-    assert path.read_bytes() == before
-    assert [p.name for p in tmp_path.iterdir()] == ["g.obj"]
+    assert path.read_bytes() == before and side.read_bytes() == side_before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.bolt-sidecar.json", "g.obj"]
 
 
 # -- re-runs that fail keep the earlier result ---------------------------------------------------

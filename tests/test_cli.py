@@ -92,12 +92,40 @@ def test_info_on_a_missing_file_is_an_input_error(tmp_path):
     assert r.exit_code == EXIT_INPUT and "no such file" in r.output
 
 
-def test_convert_garment_between_formats(tmp_path, tube):
-    src = tmp_path / "t.bolt.json"
-    write_garment(src, tube)
-    r = run("convert", str(src), "--out", str(tmp_path / "t.obj"))
+def test_convert_garment_to_obj_and_back_loses_nothing(tmp_path):
+    """native -> OBJ (+ sidecar) -> native: the same garment file, seams, labels, fabrics, layer
+    and name included (faces come back grouped by panel, so they are compared per panel)."""
+    from importlib.resources import files
+
+    from bolt.io import read_garment
+    from bolt.io.garment_file import garment_to_dict
+
+    src = files("bolt.data") / "demo-hi-vis-vest.bolt.json"
+    r = run("convert", str(src), "--out", str(tmp_path / "v.obj"))
     assert r.exit_code == 0, r.output
-    r = run("info", str(tmp_path / "t.obj"))
-    assert r.exit_code == 0
+    assert "bolt-sidecar.json" in r.output
+    r = run("convert", str(tmp_path / "v.obj"), "--out", str(tmp_path / "v.bolt.json"))
+    assert r.exit_code == 0, r.output
+    a, b = garment_to_dict(read_garment(src)), garment_to_dict(read_garment(tmp_path / "v.bolt.json"))
+    for key in ("name", "layer", "fabrics", "panels", "seams", "vertices", "pattern"):
+        assert a[key] == b[key], key
+    per_panel = [sorted(map(tuple, np.array(d["triangles"])[np.array(d["triangle_panel"]) == i].tolist()))
+                 for d in (a, b) for i in range(len(a["panels"]))]
+    n = len(a["panels"])
+    assert per_panel[:n] == per_panel[n:]
+    r = run("info", str(tmp_path / "v.obj"))
+    assert r.exit_code == 0 and f"{len(a['seams'])} seams" in r.output
+
+
+def test_convert_refuses_to_drop_a_rig_unless_told(tmp_path):
+    glb = tmp_path / "b.glb"
+    assert run("body", "female-slim", "--out", str(glb)).exit_code == 0
+    out = tmp_path / "b.obj"
+    r = run("convert", str(glb), "--out", str(out))
+    assert r.exit_code == EXIT_INPUT and "skeleton" in r.output and "--mesh-only" in r.output
+    assert not out.exists()
+    r = run("convert", str(glb), "--out", str(out), "--mesh-only")
+    assert r.exit_code == 0, r.output
+    assert out.is_file()
 
 

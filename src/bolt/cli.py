@@ -197,8 +197,17 @@ def info(file, as_json, png):
 @click.argument("file", type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Output: .bolt.json or .obj for a garment; .obj (or .glb for a rigged body) for a body.")
-def convert(file, out):
-    """Validate FILE and write it in another format (nothing is written if FILE is bad)."""
+@click.option("--mesh-only", is_flag=True,
+              help="Write the mesh alone: a rigged body's OBJ without its rig, a garment's OBJ without the "
+                   "sidecar that keeps its seams, labels, fabrics and layer.")
+def convert(file, out, mesh_only):
+    """Validate FILE and write it in another format (nothing is written if FILE is bad).
+
+    \b
+    Nothing is dropped silently: a garment's OBJ gets a sidecar (NAME.bolt-sidecar.json) with its
+    seams, panel labels, fabrics and layer, which reading the OBJ back restores; a rigged body is
+    refused as OBJ (it holds no skeleton or skin) unless --mesh-only says to drop them.
+    """
     from .io import (
         load_asset,
         write_body_glb,
@@ -206,7 +215,7 @@ def convert(file, out):
         write_garment,
         write_garment_obj,
     )
-    from .model import Body
+    from .model import Body, BoltInputError
 
     asset = load_asset(file)
     suffix = out.name.lower()
@@ -214,6 +223,11 @@ def convert(file, out):
         if suffix.endswith(".glb"):
             write_body_glb(out, asset)
         elif suffix.endswith(".obj"):
+            if asset.skeleton is not None and not mesh_only:
+                raise BoltInputError(
+                    f"an OBJ holds no rig: the body's skeleton ({asset.skeleton.joint_count} joints) and skin "
+                    "weights would be lost", file=str(file), element=f"--out {out}",
+                    fix="write .glb to keep the rig, or pass --mesh-only to write the mesh without it")
             write_body_obj(out, asset)
         else:
             raise click.UsageError("a body converts to .glb or .obj")
@@ -221,7 +235,11 @@ def convert(file, out):
         if suffix.endswith(".json"):
             write_garment(out, asset)
         elif suffix.endswith(".obj"):
-            write_garment_obj(out, asset)
+            write_garment_obj(out, asset, sidecar=not mesh_only)
+            if not mesh_only:
+                from .io.obj import sidecar_path
+
+                click.echo(f"wrote {sidecar_path(out)} (seams, labels, fabrics, layer)")
         else:
             raise click.UsageError("a garment converts to .bolt.json or .obj")
     click.echo(f"wrote {out}")

@@ -77,6 +77,65 @@ def test_garment_obj_round_trip_keeps_pattern_and_panels(tmp_path, tube):
     assert set(map(tuple, np.sort(back.triangles, 1))) == set(map(tuple, np.sort(tube.triangles, 1)))
 
 
+def _demo_vest():
+    from importlib.resources import files
+
+    return read_garment(files("bolt.data") / "demo-hi-vis-vest.bolt.json")
+
+
+def test_garment_obj_with_sidecar_gives_the_same_garment_back(tmp_path):
+    """Name, layer, labels, fabrics, grain and every seam survive OBJ; triangles come back grouped
+    by panel (the OBJ's order), so they are compared as a set per panel."""
+    from bolt.io.obj import sidecar_path
+
+    vest = _demo_vest()
+    assert vest.layer > 0 and len(vest.seams) > 0 and len({p.label for p in vest.panels}) > 1
+    path = tmp_path / "vest.obj"
+    write_garment_obj(path, vest)
+    assert sidecar_path(path).is_file()
+    back = read_garment_obj(path)
+    assert back.name == vest.name and back.layer == vest.layer
+    assert back.panels == vest.panels
+    assert np.array_equal(back.vertices, vest.vertices) and np.array_equal(back.pattern, vest.pattern)
+    for i in range(len(vest.panels)):
+        a = {tuple(t) for t in vest.triangles[vest.triangle_panel == i]}
+        assert a == {tuple(t) for t in back.triangles[back.triangle_panel == i]}
+    assert len(back.seams) == len(vest.seams)
+    for s, t in zip(vest.seams, back.seams):
+        assert np.array_equal(s.side_a, t.side_a) and np.array_equal(s.side_b, t.side_b)
+        assert s.gathering == t.gathering and s.name == t.name
+    assert "usemtl" in path.read_text()  # the panel labels as materials, for DCC tools
+
+
+def test_moved_vertices_keep_the_sidecar_but_changed_faces_are_refused(tmp_path):
+    vest = _demo_vest()
+    path = tmp_path / "vest.obj"
+    write_garment_obj(path, vest)
+    lines = path.read_text().splitlines()
+    v = next(i for i, line in enumerate(lines) if line.startswith("v "))
+    lines[v] = "v 0.5 1.5 0.25"  # a vertex moved in a DCC tool: still the same garment
+    path.write_text("\n".join(lines) + "\n")
+    assert len(read_garment_obj(path).seams) == len(vest.seams)
+    f = [i for i, line in enumerate(lines) if line.startswith("f ")]
+    lines[f[0]], lines[f[-1]] = lines[f[-1]], lines[f[0]]  # faces moved between panels
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FileFormatError, match="not those its sidecar was written for"):
+        read_garment_obj(path)
+
+
+def test_a_file_that_is_not_a_sidecar_is_refused_by_name(tmp_path):
+    from bolt.io.obj import sidecar_path
+
+    path = tmp_path / "vest.obj"
+    write_garment_obj(path, _demo_vest())
+    sidecar_path(path).write_text('{"format": "something-else"}')
+    with pytest.raises(FileFormatError, match="not a bolt-garment-obj-sidecar"):
+        read_garment_obj(path)
+    sidecar_path(path).write_text("{truncated")
+    with pytest.raises(FileFormatError, match="not valid JSON"):
+        read_garment_obj(path)
+
+
 def test_body_obj_round_trip_is_exact(tmp_path, female_body):
     path = tmp_path / "b.obj"
     write_body_obj(path, female_body)

@@ -8,6 +8,7 @@ message instead (see MEASURED.md on trimesh's ``process=True``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from array import array
 from pathlib import Path
@@ -264,13 +265,44 @@ def read_body_obj(path: str | Path, *, name: str | None = None, flip_inverted: b
     )
 
 
-def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int = 0, fabric: str = "cotton-jersey",
-                     data: ObjData | None = None) -> Garment:
+#: The file beside a garment OBJ that holds what OBJ cannot: seams, labels, fabrics, layer, name.
+SIDECAR_FORMAT = "bolt-garment-obj-sidecar"
+SIDECAR_VERSION = 1
+
+
+def sidecar_path(path: str | Path) -> Path:
+    """``shirt.obj`` → ``shirt.bolt-sidecar.json``: where :func:`write_garment_obj` keeps what the
+    OBJ cannot hold, and where :func:`read_garment_obj` looks for it."""
+    return Path(path).with_suffix(".bolt-sidecar.json")
+
+
+def _topology_digest(triangles: np.ndarray, triangle_panel: np.ndarray, panel_names: list[str]) -> str:
+    """SHA-256 of the faces, their panels and the panel names: what the sidecar's seams (vertex
+    indices) and panels refer to.  Positions and UVs are left out, so that moving the cloth or
+    its pattern in a DCC tool keeps the pairing; welding, reordering or re-triangulating breaks it."""
+    import hashlib
+
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(triangles, dtype="<i8").tobytes())
+    h.update(np.ascontiguousarray(triangle_panel, dtype="<i8").tobytes())
+    h.update("\n".join(panel_names).encode("utf-8"))
+    return h.hexdigest()
+
+
+def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int | None = None,
+                     fabric: str | None = None, data: ObjData | None = None) -> Garment:
     """A garment from an OBJ whose ``vt`` are the pattern coordinates [m], one per vertex.
 
-    Groups become panels (label ``body``, given fabric); seams are not stored in OBJ, so the
-    garment has none: use the native garment format to keep them. ``data``: the file's parsed
-    content, when the caller has already read it.
+    With its sidecar beside it (:func:`sidecar_path`, written by :func:`write_garment_obj`) the
+    garment is whole again: name, layer, panel labels, fabrics, grain and seams, checked against
+    the OBJ's faces.  Without one, groups become panels (label ``body``, fabric ``fabric`` or
+    cotton-jersey) and the garment has no seams, as the OBJ holds none.  ``name``, ``layer`` and
+    ``fabric``, when given, override the sidecar's.  ``data``: the file's parsed content, when the
+    caller has already read it.
+
+    Raises:
+        PatternError: no ``vt``, a welded vertex (several ``vt``) or an unused vertex.
+        FileFormatError: a sidecar that is not one, or that no longer matches the OBJ's faces.
     """
     file = str(path)
     d = read_obj_data(path, require_faces=True) if data is None else data
@@ -301,14 +333,63 @@ def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int = 
         raise PatternError("vertex is not used by any face", file=file, element=f"vertex {i}",
                            fix="remove unused vertices before export")
     names = list(dict.fromkeys(d.face_group))
-    fab = FABRICS[fabric]
-    panels = tuple(Panel(name=n, label="body", fabric=fab) for n in names)
     lookup = {n: i for i, n in enumerate(names)}
+    triangle_panel = np.array([lookup[g] for g in d.face_group], dtype=np.int64)
+    side = sidecar_path(path)
+    if side.is_file():
+        garment = _with_sidecar(side, file, v, pattern, faces, triangle_panel, names)
+        changes = {"name": name, "layer": layer}
+        if fabric is not None:
+            fab = FABRICS[fabric]
+            changes["panels"] = tuple(dataclasses.replace(p, fabric=fab) for p in garment.panels)
+        return dataclasses.replace(garment, **{k: x for k, x in changes.items() if x is not None})
+    fab = FABRICS[fabric or "cotton-jersey"]
+    panels = tuple(Panel(name=n, label="body", fabric=fab) for n in names)
     return Garment(
         name=name or Path(path).stem, vertices=v, pattern=pattern, triangles=faces,
-        triangle_panel=np.array([lookup[g] for g in d.face_group], dtype=np.int64),
-        panels=panels, layer=layer, file=file,
+        triangle_panel=triangle_panel, panels=panels, layer=0 if layer is None else layer, file=file,
     )
+
+
+def _with_sidecar(side: Path, file: str, v, pattern, faces, triangle_panel, names) -> Garment:
+    """The garment of an OBJ whose sidecar holds the rest (see :func:`read_garment_obj`)."""
+    import json
+
+    from .garment_file import FORMAT, VERSION, garment_from_dict
+
+    where = str(side)
+    check_file_size(side, what="sidecar file")
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise FileFormatError(f"the OBJ's sidecar is not valid JSON: {err}", file=where,
+                              fix=f"write {Path(file).name} again with bolt convert, or remove the sidecar to "
+                                  "read the OBJ without its seams") from err
+    if not isinstance(meta, dict) or meta.get("format") != SIDECAR_FORMAT:
+        raise FileFormatError(f"not a {SIDECAR_FORMAT} file", file=where,
+                              fix="remove or rename it: Bolt reads this name as the OBJ's sidecar")
+    if meta.get("version") != SIDECAR_VERSION:
+        raise FileFormatError(f"sidecar version {meta.get('version')!r} is not supported (this Bolt reads "
+                              f"{SIDECAR_VERSION})", file=where, fix="upgrade Bolt or write the OBJ again")
+    digest = _topology_digest(faces, triangle_panel, names)
+    if meta.get("topology_sha256") != digest:
+        counts = f"{len(v)} vertices, {len(faces)} triangles, {len(names)} groups"
+        was = f"{meta.get('vertex_count')} vertices, {meta.get('triangle_count')} triangles"
+        raise FileFormatError(
+            f"the OBJ's faces or groups are not those its sidecar was written for (OBJ: {counts}; "
+            f"sidecar: {was}): its seams would join the wrong vertices", file=file,
+            element=f"sidecar {side.name}",
+            fix="keep vertex order, faces and groups when editing the OBJ (move vertices only), or remove the "
+                "sidecar to read the OBJ without its seams, or export a welded DCC mesh for the DCC importer")
+    d = {key: meta[key] for key in ("name", "layer", "fabrics", "panels", "seams") if key in meta}
+    d.update(format=FORMAT, version=VERSION, units="m", vertices=v.tolist(), pattern=pattern.tolist(),
+             triangles=faces.tolist(), triangle_panel=triangle_panel.tolist())
+    panels = d.get("panels")
+    if not isinstance(panels, list) or [p.get("name") if isinstance(p, dict) else None for p in panels] != names:
+        raise FileFormatError("the sidecar's panels are not the OBJ's groups", file=where, element="panels",
+                              fix="write the OBJ and its sidecar again with bolt convert")
+    garment = garment_from_dict(d, file=where)
+    return dataclasses.replace(garment, file=file)
 
 
 def _fmt(x: float) -> str:
@@ -316,12 +397,14 @@ def _fmt(x: float) -> str:
 
 
 def write_obj(path: str | Path, vertices: np.ndarray, faces: np.ndarray, *, pattern: np.ndarray | None = None,
-              groups: list[tuple[str, np.ndarray]] | None = None, header: str = "") -> None:
+              groups: list[tuple[str, np.ndarray]] | None = None, materials: dict[str, str] | None = None,
+              header: str = "") -> None:
     """Write an OBJ atomically; floats as ``repr`` so that reading back is exact.
 
     Args:
         pattern: optional per-vertex 2D coordinates written as ``vt`` with the vertex's index.
         groups: optional (name, face indices) written as ``g`` blocks; all faces otherwise.
+        materials: optional group name → ``usemtl`` name written after the group's ``g``.
     """
     lines = [f"# {line}" for line in header.splitlines()]
     lines += [f"v {_fmt(a)} {_fmt(b)} {_fmt(c)}" for a, b, c in vertices]
@@ -330,6 +413,8 @@ def write_obj(path: str | Path, vertices: np.ndarray, faces: np.ndarray, *, patt
     groups = groups or [("mesh", np.arange(len(faces)))]
     for name, idx in groups:
         lines.append(f"g {name}")
+        if materials and name in materials:
+            lines.append(f"usemtl {materials[name]}")
         for a, b, c in faces[idx] + 1:
             lines.append(f"f {a}/{a} {b}/{b} {c}/{c}" if pattern is not None else f"f {a} {b} {c}")
     write_text_atomic(path, "\n".join(lines) + "\n")
@@ -339,7 +424,34 @@ def write_body_obj(path: str | Path, body: Body) -> None:
     write_obj(path, body.vertices, body.faces, header=f"Bolt body {body.name}: metres, +Y up")
 
 
-def write_garment_obj(path: str | Path, garment: Garment) -> None:
+def write_garment_obj(path: str | Path, garment: Garment, *, sidecar: bool = True) -> None:
+    """Write ``garment`` as an OBJ (``vt`` = pattern [m], one per vertex; ``g`` panel and
+    ``usemtl`` label per panel) and, with ``sidecar``, what OBJ cannot hold beside it
+    (:func:`sidecar_path`: name, layer, labels, fabrics, grain, seams), so that
+    :func:`read_garment_obj` gives the same garment back.  Both are written atomically."""
+    import json
+
+    from .garment_file import garment_to_dict
+
+    side = sidecar_path(path)
     groups = [(p.name, np.flatnonzero(garment.triangle_panel == i)) for i, p in enumerate(garment.panels)]
-    write_obj(path, garment.vertices, garment.triangles, pattern=garment.pattern, groups=groups,
-              header=f"Bolt garment {garment.name}: metres, +Y up; vt = pattern coordinates in metres")
+    names = [p.name for p in garment.panels]
+    if len(set(names)) != len(names):
+        from ..model import BoltInputError
+
+        raise BoltInputError("two panels share a name; OBJ groups would merge them", element=f"garment "
+                             f"{garment.name!r}", fix="give every panel its own name")
+    labels = {p.name: p.label for p in garment.panels}
+    note = f"; seams, labels, fabrics and layer in {side.name}" if sidecar else "; no seams (OBJ holds none)"
+    write_obj(path, garment.vertices, garment.triangles, pattern=garment.pattern, groups=groups, materials=labels,
+              header=f"Bolt garment {garment.name}: metres, +Y up; vt = pattern coordinates in metres{note}")
+    if not sidecar:
+        return
+    # the OBJ's own order: faces grouped by panel, as read back
+    order = np.concatenate([idx for _, idx in groups])
+    d = garment_to_dict(garment)
+    meta = {"format": SIDECAR_FORMAT, "version": SIDECAR_VERSION, "obj": Path(path).name,
+            "vertex_count": garment.vertex_count, "triangle_count": len(garment.triangles),
+            "topology_sha256": _topology_digest(garment.triangles[order], garment.triangle_panel[order], names),
+            **{k: d[k] for k in ("name", "layer", "fabrics", "panels", "seams")}}
+    write_text_atomic(side, json.dumps(meta, indent=1, allow_nan=False))
