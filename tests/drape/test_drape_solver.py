@@ -296,3 +296,28 @@ def test_seams_close_without_gravity_so_the_garment_stays_where_it_was_placed():
     assert abs(drop(held)) < 0.003
     assert drop(falling) > 4 * max(abs(drop(held)), 0.003), (drop(held), drop(falling))
     assert drop(held) < drop(default) < drop(falling)
+
+
+def test_closing_keeps_a_thin_limb_from_cutting_between_the_cloth_vertices():
+    """A coarse sleeve (7 vertices round) closing on a 2 cm bar: the collision field keeps the
+    cloth's vertices out of the bar, but the seam springs pull its faces across it (the bar cuts
+    cloth triangles between vertices, as an arm or a finger does a 3 cm garment); with the bar's
+    vertices as obstacles while the seams close, none is cut and the seam still shuts."""
+    from bolt.drape.sewing import _close, attachment_offsets
+    from bolt.metrics import mesh_intersections
+    from bolt.model.mesh import vertex_normals
+
+    g, field = _open_tube_round_a_cylinder(along="x", radius=0.02, length=0.3, n_u=7, ease=0.01, off=0.01,
+                                           centre=0.5, label="sleeve")
+    bar = trimesh.creation.cylinder(radius=0.02, height=0.6, sections=48)
+    bar.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    bar.apply_translation([0, 0.5, 0])
+    bar = bar.subdivide().subdivide().subdivide()  # vertices along the bar, not only at its ends
+    obstacles = (bar.vertices, vertex_normals(bar.vertices, bar.faces), np.array(bar.edges_unique))
+    cut = {}
+    for guarded in (False, True):
+        cfg = SewConfig(cloth=dataclasses.replace(FAST, self_collision=False), closing_obstacles=guarded)
+        closing, x, _, gap, released = _close(g, field, cfg, attachment_offsets(g), obstacles, None)
+        assert gap < cfg.gap_tolerance and released is None
+        cut[guarded] = len(mesh_intersections(x, g.triangles, bar.vertices, bar.faces))
+    assert cut[False] > 0 and cut[True] == 0, cut

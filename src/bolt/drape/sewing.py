@@ -37,11 +37,11 @@ class SewConfig:
         sew_friction_scale: friction while sewing, relative to the fabric's [-]: without it the
             seams pull the cloth round the body instead of gripping it (a capstan).
         sew_self_collision: cloth–cloth contact while the seams close: ``"off"`` (default),
-            ``"panel"`` (each panel's folds against that panel only) or ``"all"`` (the body's
-            vertices as obstacles too).  Off by default, by measurement: on the library
-            garments either scope stalls seams 0.2–1.5 cm open after 200 steps (panel corners
-            held by their own contacts; a sleeve cap must slide past the armhole's cloth) and
-            leaves more intersections, not fewer.  The settling phase has all contacts on.
+            ``"panel"`` (each panel's folds against that panel only) or ``"all"`` (every pair,
+            and the body's vertices kept off the cloth throughout, never let go).  Off by default,
+            by measurement: on the library garments either scope stalls seams 0.2–1.5 cm open
+            after 200 steps (panel corners held by their own contacts; a sleeve cap must slide
+            past the armhole's cloth) and leaves more intersections, not fewer.  The settling phase has all contacts on.
         stall_steps: steps without the largest gap shrinking by 2 % before the seam springs are
             made four times stiffer [-] (a tight panel holds a seam open against weak springs).
         max_sew_stiffness: the springs' stiffness cap [N/m].
@@ -55,7 +55,19 @@ class SewConfig:
             designs, 10 clean but for placement; 1 → 5 and 12; 0.3 → 6 and 13.  Off their
             placement: 21 designs at 0, 25 at 0.3 and at 1, but lower garments slide less at
             0.3 than at 1 (pants 01025 5.5 against 8.5 cm, skirt 01151 6.6 against 10.4).
-        untangle: what settles the garment again when the settled garment intersects itself
+        closing_obstacles: keep the body's vertices (``obstacles``) off the cloth's faces while
+            the seams close, not only while the garment settles.  The collision field keeps the
+            cloth's vertices out of the body, but the seam springs pull the faces between them
+            across thin parts (arms, fingers, the bust apex at 3 cm edges), and the body then
+            holds the cloth on the wrong side.  Where the body's vertices hold a seam open (the
+            springs at their stiffest, the gap not shrinking for 2 × ``stall_steps``), the rest
+            of the step budget closes it without them.  Measured on the 40-design corpus at 3 cm
+            (``benchmarks/corpus.py --sew closing_obstacles=...``): on female-average 6 designs
+            clean on every gate without, 15 with, the median sewing time 11.9 → 7.8 s.  Closing
+            with them throughout, cloth triangles crossed by the body after closing fell in 30
+            of 40 designs and rose in 5 (01057: 615 → 0; 01049: 171 → 0), self-intersections
+            after closing fell in 25 and rose in 8.
+ when the settled garment intersects itself
             (folds the closing phase passed through the cloth, which contact then holds):
             intersection contour minimization, then settling with contact on every edge.
     """
@@ -69,6 +81,7 @@ class SewConfig:
     stall_steps: int = 4
     max_sew_stiffness: float = 1.0e5
     closing_gravity: float = 0.3
+    closing_obstacles: bool = True
     untangle: UntangleConfig = UntangleConfig()
 
     def __post_init__(self) -> None:
@@ -234,15 +247,18 @@ def sew(
         from ..proxy import make_proxy
 
         proxy = make_proxy(garment, frame="local", device=device)
-        closing, x, _, gap = _close(proxy.garment, collider, config, attachment_offsets(proxy.garment), obstacles,
-                                    device)
+        closing, x, _, gap, released = _close(proxy.garment, collider, config, attachment_offsets(proxy.garment),
+                                              obstacles, device)
         x = proxy.restore(x, device=device)
         offsets = attachment_offsets(garment.with_vertices(x))
         gap = max(gap, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0)))
         notes.append(f"{', '.join(proxy.removed_panels)} carried by their host panels while the seams closed")
     else:
         offsets = attachment_offsets(garment) if offsets is None else np.array(offsets, dtype=np.float64)
-        closing, x, offsets, gap = _close(garment, collider, config, offsets, obstacles, device)
+        closing, x, offsets, gap, released = _close(garment, collider, config, offsets, obstacles, device)
+    if released is not None:
+        notes.append(f"the body's vertices held a seam {released[1] * 1000:.0f} mm open after {released[0]} "
+                     "closing steps; closed without them")
     if gap >= config.gap_tolerance:
         notes.append(f"seams still {gap * 1000:.1f} mm open after {closing.steps} sewing steps; snapped shut")
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
@@ -284,19 +300,52 @@ def _carried_pieces(garment: Garment) -> bool:
 
 def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
     """Phase 1: the seam springs pull the seams shut.  Returns the run, the positions, the
-    offsets at those positions (attachments follow their host) and the largest remaining gap [m]."""
+    offsets at those positions (attachments follow their host), the largest remaining gap [m]
+    and, when the body's vertices were let go, (steps until then, gap then [m]) (else None).
+
+    With ``config.closing_obstacles`` the body's vertices are kept off the cloth's faces while
+    the seams close; when they hold a seam open (the springs at their stiffest and the gap not
+    shrinking), the rest of the step budget closes it without them."""
+    mode = config.sew_self_collision
+    guarded = obstacles is not None and (mode == "all" or config.closing_obstacles)
+    closing, x, now, gap = _closing_run(garment, garment.vertices, collider, config, offsets,
+                                        obstacles if guarded else None, device, config.sew_steps,
+                                        give_up=guarded and mode != "all")
+    left = config.sew_steps - closing.steps
+    if not guarded or mode == "all" or gap < config.gap_tolerance or left <= 0:
+        return closing, x, now, gap, None
+    released = (closing.steps, gap)
+    more, x, now, gap = _closing_run(garment, x, collider, config, offsets, None, device, left, give_up=False,
+                                     follow_from=garment.vertices)
+    closing.positions = more.positions
+    closing.steps += more.steps
+    closing.settled = more.settled
+    closing.seconds += more.seconds
+    for name in ("moving_fraction", "max_move", "self_contacts"):
+        getattr(closing, name).extend(getattr(more, name))
+    closing.contact_growths += more.contact_growths
+    return closing, x, now, gap, released
+
+
+def _closing_run(garment, start, collider, config: SewConfig, offsets, obstacles, device, steps: int, *,
+                 give_up: bool, follow_from=None):
+    """One closing simulation from ``start`` for at most ``steps`` steps; with ``give_up`` it
+    stops when the springs are at their stiffest and the gap has not shrunk for
+    2 × ``stall_steps`` steps."""
     cloth = config.cloth
     mode = config.sew_self_collision
-    closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=config.sew_steps, min_steps=1,
+    closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=steps, min_steps=1,
                                       friction_scale=config.sew_friction_scale,
                                       gravity=tuple(config.closing_gravity * g for g in cloth.gravity),
                                       self_collision=cloth.self_collision and mode != "off",
                                       self_collision_scope="panel" if mode == "panel" else cloth.self_collision_scope)
-    solver = ClothSolver(garment, collider, closing_cfg, sew=True, sew_offsets=offsets,
-                         obstacles=obstacles if mode == "all" else None, device=device)
+    solver = ClothSolver(garment.with_vertices(start), collider, closing_cfg, sew=True, sew_offsets=offsets,
+                         obstacles=obstacles, device=device)
     tol = config.gap_tolerance
     state = {"best": np.inf, "since": 0}
-    follow = HostFrameOffsets(garment, garment.vertices, offsets)
+    # attachments follow their host from where the garment was placed
+    reference = garment.vertices if follow_from is None else follow_from
+    follow = HostFrameOffsets(garment, reference, offsets)
 
     def closed(s: ClothSolver) -> bool:
         x = s.positions()
@@ -312,7 +361,8 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
         if state["since"] >= config.stall_steps and s._p.sew_k < config.max_sew_stiffness:
             s._p.sew_k = min(4.0 * s._p.sew_k, config.max_sew_stiffness)
             state["best"], state["since"] = gap, 0
-        return gap < tol
+        stuck = give_up and s._p.sew_k >= config.max_sew_stiffness and state["since"] >= 2 * config.stall_steps
+        return gap < tol or stuck
 
     closing = solver.run(until=closed)
     x = closing.positions
