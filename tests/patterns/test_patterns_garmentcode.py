@@ -304,3 +304,33 @@ def test_a_design_is_placed_at_the_landmark_it_hangs_from(design, hangs_from, gc
     spans = {p.name: np.ptp(np.concatenate([e.polyline() for e in p.edges])[:, 1]) for p in flat.panels}
     for i, panel in enumerate(garment.panels):  # shifted, not stretched
         assert np.ptp(garment.vertices[garment.vertex_panel == i, 1]) == pytest.approx(spans[panel.name], abs=0.005)
+
+
+def test_pieces_are_labelled_by_what_they_are_not_by_the_body_part_they_cover():
+    """GarmentCode's ``label`` is the body part a piece covers (its segmentation): the hood, the
+    waistband and the bodice of rand_s01093 are all "body" there, its skirt panels "leg"."""
+    imported = read_garmentcode(DATA / "corpus" / "rand_s01093" / "rand_s01093_specification.json")
+    labels = {p.name: p.label for p in imported.pattern.panels}
+    assert labels["right_hood"] == labels["left_hood"] == "hood"
+    assert labels["wb_front"] == labels["wb_back"] == "waistband"
+    assert labels["skirt_front_1"] == labels["skirt_back"] == "skirt"
+    assert (labels["right_ftorso"], labels["left_btorso"]) == ("front", "back")
+    turtle = read_garmentcode(DATA / "corpus" / "rand_s01176" / "rand_s01176_specification.json")
+    assert {p.label for p in turtle.pattern.panels if "collar" in p.name} == {"collar"}
+
+
+def test_a_folding_collar_is_not_where_the_garment_hangs_from(female_body):
+    """A turtle neck's free edge drops as the collar folds over: that is no slide.  The garment
+    is judged by its highest other opening, which moves when the whole top does."""
+    from bolt.metrics.gates import hanging_opening_shift
+
+    design = "rand_s01176"
+    pattern = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json", body=female_body).pattern
+    placed, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
+    collar = np.array([p.label == "collar" for p in placed.panels])[placed.vertex_panel]
+    assert collar.any()
+    folded = placed.with_vertices(placed.vertices - np.where(collar[:, None], [0.0, 0.10, 0.0], 0.0))
+    (top,) = hanging_opening_shift(placed, folded, female_body)
+    assert top["shift_m"] < 1e-6 and top["height_m"] < placed.vertices[collar, 1].min()
+    slid = placed.with_vertices(placed.vertices - [0.0, 0.05, 0.0])
+    assert hanging_opening_shift(placed, slid, female_body)[0]["shift_m"] > 0.03

@@ -173,13 +173,14 @@ def _anchor(centre: np.ndarray, landmarks) -> tuple[str, str, float] | None:
     return None if best is None else best[1:]
 
 
-def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: Body) -> list[dict]:
-    """Per opening of ``source``: its landmark anchor, its height on the source [m] and how far
-    the fitted garment's opening is from where that anchor puts it on ``target`` [m].
-    ``fitted`` has the source's vertices (same topology).  Empty when either body lacks
-    landmarks."""
+def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: Body, *,
+                   loops: list[np.ndarray] | None = None) -> list[dict]:
+    """Per opening of ``source`` (or per loop of ``loops``): its landmark anchor, its height on the
+    source [m] and how far the fitted garment's opening is from where that anchor puts it on
+    ``target`` [m].  ``fitted`` has the source's vertices (same topology).  Empty when either
+    body lacks landmarks."""
     out = []
-    for loop in openings(source):
+    for loop in openings(source) if loops is None else loops:
         anchor = _anchor(source.vertices[loop].mean(axis=0), source_body.landmarks)
         if anchor is None:
             continue
@@ -198,12 +199,20 @@ def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: 
     return out
 
 
+#: Panels whose free edge is not where a garment hangs from: a collar stands up or folds over
+#: (a turtle neck's top edge drops 10-15 cm as it folds, the garment staying put).
+FOLDING_LABELS = frozenset({"collar"})
+
+
 def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[dict]:
     """:func:`opening_shifts` of the one opening a garment hangs from, its highest (a waist, a
     neckline), from where the placement put it before sewing to where it is sewn on the same
     body: a move there means the garment slid (a hem may drop as the cloth drapes, and is left
-    out).  Empty when the body has no landmarks."""
-    shifts = opening_shifts(placed, body, sewn, body)
+    out; so is a collar's free edge, :data:`FOLDING_LABELS`).  Empty when the body has no
+    landmarks."""
+    folding = np.array([p.label in FOLDING_LABELS for p in placed.panels])[placed.vertex_panel]
+    loops = [loop for loop in openings(placed) if not folding[loop].all()]
+    shifts = opening_shifts(placed, body, sewn, body, loops=loops)
     return [max(shifts, key=lambda s: s["height_m"])] if shifts else []
 
 

@@ -92,14 +92,19 @@ class GarmentCodeImport:
 
 
 def _label(name: str, label) -> str:
-    if isinstance(label, str) and label in PANEL_LABELS:
-        return label
+    """A panel's semantic label: from its name first (GarmentCode names its pieces by what they
+    are: ``left_collar_back``, ``wb_front``, ``right_hood``, ``sl_left_cuff_f``), else from its
+    ``label`` where that is one of Bolt's, else ``body``.  GarmentCode's own ``label`` is the
+    body part a piece covers, for its segmentation ("body", "leg", "arm"): a collar, a hood and
+    a waistband are all "body" there, skirt panels "leg"."""
     n = name.lower()
     for key, value in (("sleeve", "sleeve"), ("cuff", "cuff"), ("collar", "collar"), ("hood", "hood"),
                        ("wb", "waistband"), ("waist", "waistband"), ("skirt", "skirt"), ("pant", "leg"),
                        ("ftorso", "front"), ("front", "front"), ("btorso", "back"), ("back", "back")):
         if key in n:
             return value
+    if isinstance(label, str) and label in PANEL_LABELS:
+        return label
     return "body"
 
 
