@@ -5,17 +5,17 @@ Every writer takes a garment (its ``pattern`` is the pattern written, metres) an
 stored beside it (JSON).  Panels are laid out side by side (their pattern coordinates may
 overlap: a tube's front and back share theirs); one offset per panel moves both outlines.
 
-DXF follows AAMA/ASTM D6673 conventions in DXF R12: one BLOCK per pattern piece inserted in
-model space, millimetres; layer 1 the piece boundary (closed polyline) and its ``Piece Name:``
-text, 4 notches (slits at the ends of every seam), 7 the grain line, 8 internal lines (a seam
-side that runs inside a panel), 11 internal cut-outs (holes), 15 annotation text.
+DXF follows AAMA/ASTM D6673 conventions in DXF R2000 (see :func:`pattern_dxf`): one BLOCK per
+pattern piece inserted in model space, millimetres; layer 1 the piece boundary (closed polyline)
+and its ``Piece Name:`` text, 2 turn points, 3 curve points, 4 notches (slits at the ends of
+every seam), 7 the grain line, 8 internal lines (a seam side that runs inside a panel), 11
+internal cut-outs (holes), 15 annotation text (size, sample size, category, material, quantity).
 """
 
 from __future__ import annotations
 
 import io
 import json
-import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -83,15 +83,49 @@ def panel_offsets(garment: Garment, patterns: list[np.ndarray], *, gap: float = 
 
 
 def grain_line(garment: Garment, pattern: np.ndarray, panel: int) -> np.ndarray:
-    """Grain line of a panel [m], shape [2, 2]: through its centroid along the warp, 60 % of
-    the panel's extent in that direction."""
-    pts = pattern[garment.vertex_panel == panel]
+    """Grain line of a panel [m], shape [2, 2]: along the warp through a point inside the piece
+    (its centroid, or the triangle centre with the most room along the warp when the
+    centroid falls outside a concave piece), 60 % of the panel's extent in that direction, shortened where needed so
+    that it stays inside the piece (at most 90 % of the way to the outline on either side)."""
+    from ..patterns.pattern import point_in_polygon
+
     a = garment.panels[panel].grain_angle
     d = np.array([np.cos(a), np.sin(a)])
-    c = pts.mean(0)
-    t = (pts - c) @ d
+    outline = next(o for o in panel_outlines(garment, pattern) if o.index == panel)
+    loops = [pattern[lp] for lp in outline.loops]
+    pts = pattern[garment.vertex_panel == panel]
+    t = (pts - pts.mean(0)) @ d
     half = 0.3 * (t.max() - t.min())
-    return np.stack([c - half * d, c + half * d])
+
+    def inside(q) -> bool:
+        q = np.asarray(q, dtype=np.float64)[None]
+        return bool(point_in_polygon(q, loops[0])[0]) and not any(point_in_polygon(q, h)[0] for h in loops[1:])
+
+    def reach(c) -> tuple[float, float]:
+        """Distances from c along +d and -d to the nearest outline crossing."""
+        fwd, back = np.inf, np.inf
+        nrm = np.array([-d[1], d[0]])
+        for loop in loops:
+            p0, p1 = loop, np.roll(loop, -1, axis=0)
+            s0, s1 = (p0 - c) @ nrm, (p1 - c) @ nrm
+            cross = (s0 > 0) != (s1 > 0)
+            w = s0[cross] / (s0[cross] - s1[cross])
+            along = ((p0[cross] + w[:, None] * (p1[cross] - p0[cross])) - c) @ d
+            if (along > 0).any():
+                fwd = min(fwd, float(along[along > 0].min()))
+            if (along < 0).any():
+                back = min(back, float(-along[along < 0].max()))
+        return fwd, back
+
+    c = pts.mean(0)
+    if not inside(c):
+        # the triangle centre (strictly inside the piece) with the most room along the warp
+        tris = garment.triangles[garment.triangle_panel == panel]
+        centres = pattern[tris].mean(axis=1)
+        c = max(centres, key=lambda q: min(reach(q)))
+    fwd, back = reach(c)
+    h = min(half, 0.9 * fwd, 0.9 * back)
+    return np.stack([c - h * d, c + h * d])
 
 
 def notches(garment: Garment, pattern: np.ndarray) -> list[tuple[int, np.ndarray]]:
@@ -294,24 +328,46 @@ def write_pattern_svg(path: str | Path, garment: Garment, source_pattern: np.nda
 
 # -- DXF-AAMA -------------------------------------------------------------------------------
 
-AAMA_LAYERS = {"1": "boundary", "4": "notches", "7": "grain line", "8": "internal lines",
-               "11": "internal cut-outs", "15": "annotation text"}
+AAMA_LAYERS = {"1": "boundary", "2": "turn points", "3": "curve points", "4": "notches", "7": "grain line",
+               "8": "internal lines", "11": "internal cut-outs", "15": "annotation text"}
+#: An outline vertex where the boundary turns by more than this is a turn point (a corner) [deg];
+#: one where it turns by less than CURVE_ANGLE lies on a straight line and is neither.
+TURN_ANGLE = 20.0
+CURVE_ANGLE = 0.5
 
 
-def pattern_dxf(garment: Garment):
-    """The pattern as an ezdxf document (DXF R12, AAMA layers, millimetres)."""
+def outline_points(loop_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the turn points (corners: the outline turns by more than :data:`TURN_ANGLE`)
+    and of the curve points (turns between :data:`CURVE_ANGLE` and that) of a closed loop."""
+    prev, nxt = np.roll(loop_xy, 1, axis=0), np.roll(loop_xy, -1, axis=0)
+    u, w = loop_xy - prev, nxt - loop_xy
+    cos = np.einsum("ij,ij->i", u, w) / np.maximum(np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1), 1e-15)
+    turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return np.flatnonzero(turn > TURN_ANGLE), np.flatnonzero((turn > CURVE_ANGLE) & (turn <= TURN_ANGLE))
+
+
+def pattern_dxf(garment: Garment, *, size: str | None = None, sample_size: str | None = None):
+    """The pattern as an ezdxf document: DXF-AAMA (ASTM D6673 layers) in DXF R2000, millimetres.
+
+    One BLOCK per piece, named as the piece, inserted in model space; in it: layer 1 the
+    boundary (closed polyline) and the ``Piece Name:`` text, 2 turn points and 3 curve points
+    (POINTs on the boundary's vertices, :func:`outline_points`), 4 notches, 7 the grain line
+    (inside the piece), 8 internal lines, 11 internal cut-outs, 15 the annotation text
+    (``Size:``, ``Sample Size:``, ``Category:``, ``Material:``, ``Quantity:``).  The header says
+    millimetres (``$INSUNITS`` 4, ``$MEASUREMENT`` 1) and holds the drawing's extents.
+
+    Args:
+        size: the size the pattern is for (a refit: the target body's name); the garment's
+            name when not given.
+        sample_size: the size it was graded from (a refit: the source body's name); the same
+            as ``size`` when not given.
+    """
     import ezdxf
 
     uv = garment.pattern
-    # R12 has no $INSUNITS (ezdxf warns that it drops it); units=4 (mm) still sets $MEASUREMENT
-    # to metric, which R12 keeps
-    log = logging.getLogger("ezdxf")
-    level = log.level
-    log.setLevel(logging.ERROR)
-    try:
-        doc = ezdxf.new("R12", units=4)
-    finally:
-        log.setLevel(level)
+    doc = ezdxf.new("R2000", units=4)
+    doc.header["$INSUNITS"] = 4
+    doc.header["$MEASUREMENT"] = 1
     for name in AAMA_LAYERS:
         doc.layers.add(name)
     msp = doc.modelspace()
@@ -322,14 +378,22 @@ def pattern_dxf(garment: Garment):
     internal: dict[int, list[np.ndarray]] = {}
     for panel, side in interior_seam_lines(garment):
         internal.setdefault(panel, []).append(side)
-    used = set()
+    size = size or garment.name
+    sample_size = sample_size or size
+    used: set[str] = set()
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    mm = lambda pts: [tuple(map(float, q)) for q in np.asarray(pts) * MM]  # noqa: E731
     for outline in panel_outlines(garment):
         i = outline.index
         p = garment.panels[i]
         block_name = _block_name(p.name, used)
         blk = doc.blocks.new(block_name)
-        mm = lambda pts: [tuple(map(float, q)) for q in np.asarray(pts) * MM]
-        blk.add_polyline2d(mm(uv[outline.loops[0]]), close=True, dxfattribs={"layer": "1"})
+        outer = uv[outline.loops[0]]
+        blk.add_polyline2d(mm(outer), close=True, dxfattribs={"layer": "1"})
+        turns, curves = outline_points(outer)
+        for layer, idx in (("2", turns), ("3", curves)):
+            for q in mm(outer[idx]):
+                blk.add_point(q, dxfattribs={"layer": layer})
         for loop in outline.loops[1:]:
             blk.add_polyline2d(mm(uv[loop]), close=True, dxfattribs={"layer": "11"})
         g = mm(grain_line(garment, uv, i))
@@ -340,18 +404,30 @@ def pattern_dxf(garment: Garment):
         for side in internal.get(i, []):
             blk.add_polyline2d(mm(uv[side]), dxfattribs={"layer": "8"})
         c = mm(uv[garment.vertex_panel == i].mean(0, keepdims=True))[0]
-        for k, text in enumerate((f"Piece Name: {p.name}", f"Category: {p.label}", f"Material: {p.fabric.name}",
-                                  "Quantity: 1")):
+        texts = (f"Piece Name: {block_name}", f"Size: {size}", f"Sample Size: {sample_size}",
+                 f"Category: {p.label}", f"Material: {p.fabric.name}", "Quantity: 1")
+        for k, text in enumerate(texts):
             layer = "1" if k == 0 else "15"
             blk.add_text(text, dxfattribs={"layer": layer, "height": 8.0, "insert": (c[0], c[1] - 12.0 * k)})
         msp.add_blockref(block_name, tuple(map(float, off[i] * MM)))
+        placed = (outer + off[i]) * MM
+        lo, hi = np.minimum(lo, placed.min(0)), np.maximum(hi, placed.max(0))
     msp.add_text(f"Style Name: {garment.name}", dxfattribs={"layer": "15", "height": 10.0, "insert": (0.0, 40.0)})
     msp.add_text("Units: METRIC", dxfattribs={"layer": "15", "height": 10.0, "insert": (0.0, 25.0)})
+    # the style texts sit at x = 0 above the pieces
+    lo, hi = np.minimum(lo, [0.0, 0.0]), np.maximum(hi, [0.0, 50.0])
+    # ezdxf writes the header's extents from the model space's on saving
+    msp.dxf.extmin = (float(lo[0]), float(lo[1]), 0.0)
+    msp.dxf.extmax = (float(hi[0]), float(hi[1]), 0.0)
     return doc
 
 
 def _block_name(name: str, used: set[str]) -> str:
-    base = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name) or "piece"
+    """The piece's name as its block's name: DXF table names may not hold ``<>/\\":;?*|=`` (and
+    no leading or trailing space); those characters become ``_``, and a repeated name is
+    numbered."""
+    bad = set('<>/\\":;?*|=`')
+    base = "".join("_" if ch in bad or ord(ch) < 32 else ch for ch in name).strip() or "piece"
     out, k = base, 1
     while out in used:
         k += 1
@@ -360,9 +436,11 @@ def _block_name(name: str, used: set[str]) -> str:
     return out
 
 
-def write_pattern_dxf(path: str | Path, garment: Garment) -> None:
+def write_pattern_dxf(path: str | Path, garment: Garment, *, size: str | None = None,
+                      sample_size: str | None = None) -> None:
+    """Write :func:`pattern_dxf` atomically."""
     stream = io.StringIO()
-    pattern_dxf(garment).write(stream)
+    pattern_dxf(garment, size=size, sample_size=sample_size).write(stream)
     write_text_atomic(path, stream.getvalue())
 
 

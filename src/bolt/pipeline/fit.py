@@ -501,7 +501,7 @@ class _State:
                      "dxf": f"patterns/{stem}.pattern.dxf"}
             write_pattern_json(out / paths["json"], g, src)
             write_pattern_svg(out / paths["svg"], g, src)
-            write_pattern_dxf(out / paths["dxf"], g)
+            write_pattern_dxf(out / paths["dxf"], g, size=self.target.name, sample_size=item.source.name)
             files["patterns"][g.name] = paths
             gpath = f"garments/{stem}.bolt.json"
             write_garment(out / gpath, dataclasses.replace(g, file=None))
