@@ -321,7 +321,7 @@ def test_pieces_are_labelled_by_what_they_are_not_by_the_body_part_they_cover():
 
 def test_a_folding_collar_is_not_where_the_garment_hangs_from(female_body):
     """A turtle neck's free edge drops as the collar folds over: that is no slide.  The garment
-    is judged by its highest other opening, which moves when the whole top does."""
+    is judged by the neckline the collar is sewn to, which moves when the whole top does."""
     from bolt.metrics.gates import hanging_opening_shift
 
     design = "rand_s01176"
@@ -331,6 +331,29 @@ def test_a_folding_collar_is_not_where_the_garment_hangs_from(female_body):
     assert collar.any()
     folded = placed.with_vertices(placed.vertices - np.where(collar[:, None], [0.0, 0.10, 0.0], 0.0))
     (top,) = hanging_opening_shift(placed, folded, female_body)
-    assert top["shift_m"] < 1e-6 and top["height_m"] < placed.vertices[collar, 1].min()
-    slid = placed.with_vertices(placed.vertices - [0.0, 0.05, 0.0])
-    assert hanging_opening_shift(placed, slid, female_body)[0]["shift_m"] > 0.03
+    sewn_on = np.unique(np.concatenate([s.side_a if not collar[s.side_a].all() else s.side_b for s in placed.seams
+                                        if collar[s.side_a].all() != collar[s.side_b].all()]))
+    assert top["shift_m"] < 1e-6 and top["vertices"] == len(sewn_on)
+    assert top["height_m"] == pytest.approx(placed.vertices[sewn_on, 1].mean(), abs=1e-4)
+    slid = placed.with_vertices(placed.vertices - [0.0, 0.08, 0.0])
+    assert hanging_opening_shift(placed, slid, female_body)[0]["shift_m"] > 0.03  # over the gate
+
+
+def test_sewn_torso_pieces_are_placed_where_they_meet(female_body):
+    """GarmentCode lays pieces out apart: rand_s01151's waistband sits 5-6 cm above the skirt
+    top it is sewn to, and closing that gap pulled the waistband, where the skirt hangs from,
+    6.7 cm down.  The import moves the lower pieces to meet the top one, which stays at its
+    landmark, and notes the moves."""
+    design = "rand_s01151"
+    imported = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json", body=female_body)
+    assert any("moved up or down to meet" in n for n in imported.notes)
+    placed, _ = mesh_pattern(imported.pattern, edge_length=0.03, body=female_body)
+    for seam in placed.seams:
+        names = {placed.panels[placed.vertex_panel[side[0]]].name for side in (seam.side_a, seam.side_b)}
+        if names in ({"wb_front", "skirt_front"}, {"wb_back", "skirt_back"}):
+            dy = placed.vertices[seam.side_a, 1].mean() - placed.vertices[seam.side_b, 1].mean()
+            assert abs(dy) < 0.01, (names, dy)
+    wb = np.array([p.name.startswith("wb_") for p in placed.panels])[placed.vertex_panel]
+    assert placed.vertices[wb, 1].max() == pytest.approx(placed.vertices[:, 1].max())
+    # the waistband, at the top, kept its place: its top edge at the body's waist
+    assert placed.vertices[wb, 1].max() == pytest.approx(female_body.landmarks["waist"][1], abs=0.01)

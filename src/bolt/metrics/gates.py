@@ -200,7 +200,8 @@ def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: 
 
 
 #: Panels whose free edge is not where a garment hangs from: a collar stands up or folds over
-#: (a turtle neck's top edge drops 10-15 cm as it folds, the garment staying put).
+#: (a turtle neck's top edge drops 10-15 cm as it folds, the garment staying put); the seam
+#: that sews it on is.
 FOLDING_LABELS = frozenset({"collar"})
 
 
@@ -208,10 +209,15 @@ def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[di
     """:func:`opening_shifts` of the one opening a garment hangs from, its highest (a waist, a
     neckline), from where the placement put it before sewing to where it is sewn on the same
     body: a move there means the garment slid (a hem may drop as the cloth drapes, and is left
-    out; so is a collar's free edge, :data:`FOLDING_LABELS`).  Empty when the body has no
+    out).  A collar's free edge (:data:`FOLDING_LABELS`) is not that opening: the neckline it is
+    sewn to (the other side of its seams) stands in for it.  Empty when the body has no
     landmarks."""
     folding = np.array([p.label in FOLDING_LABELS for p in placed.panels])[placed.vertex_panel]
     loops = [loop for loop in openings(placed) if not folding[loop].all()]
+    neckline = [side_b if folding[side_a].all() else side_a for seam in placed.seams
+                for side_a, side_b in [(seam.side_a, seam.side_b)] if folding[side_a].all() != folding[side_b].all()]
+    if neckline:
+        loops.append(np.unique(np.concatenate(neckline)))
     shifts = opening_shifts(placed, body, sewn, body, loops=loops)
     return [max(shifts, key=lambda s: s["height_m"])] if shifts else []
 

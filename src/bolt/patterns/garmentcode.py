@@ -336,6 +336,72 @@ def _sleeve_placement(edges, matrix, body: Body):
 
 
 
+#: A layout gap between sewn torso pieces smaller than this is left as it is [m].
+LAYOUT_GAP_MIN = 0.005
+
+
+def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[list, list[tuple[str, float]]]:
+    """Move wrapped torso panels up or down so that the pieces they are sewn to meet them.
+
+    GarmentCode lays its pieces out apart, for its own simulator: a waistband's lower edge sits
+    5-6 cm above the skirt top it is sewn to.  Placed as laid out, the seam springs then pull the
+    light waistband down to the skirt, and the garment no longer hangs where the design puts
+    it (a skirt's waist 6.7 cm below its placement on the average female body).  Per wrapped
+    panel a vertical shift is solved (least squares over the stitches between wrapped panels:
+    each stitch's two sides at the same mean height) with the panels at the top of the design
+    (within 1 cm of its highest point, collars and hoods left out: where it hangs from) held
+    still.  Returns the panels
+    and (name, shift [m]) for each panel moved by more than :data:`LAYOUT_GAP_MIN`."""
+    import dataclasses
+
+    wrapped = [i for i, p in enumerate(panels) if p.placement.part == "torso"]
+    if len(wrapped) < 2:
+        return panels, []
+    index = {panels[i].name: k for k, i in enumerate(wrapped)}
+    by_name = {p.name: p for p in panels}
+
+    def side_height(pname, edge) -> float:
+        e = by_name[pname].edges[edge]
+        pts = e.polyline()
+        xyz = np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T
+        return float(xyz[:, 1].mean())
+
+    rows, rhs = [], []
+    for s, st in enumerate(stitches):
+        (pa, ea), (pb, eb), _ = _stitch_sides(s, st, by_name, file)
+        if pa == pb or pa not in index or pb not in index:
+            continue
+        row = np.zeros(len(wrapped))
+        row[index[pa]], row[index[pb]] = 1.0, -1.0
+        rows.append(row)
+        rhs.append(side_height(pb, eb) - side_height(pa, ea))  # s_a - s_b = y_b - y_a
+    if not rows:
+        return panels, []
+    tops = np.array([max(float((np.c_[e.polyline(), np.zeros(len(e.polyline())), np.ones(len(e.polyline()))]
+                                 @ transforms[panels[i].name].T)[:, 1].max()) for e in panels[i].edges)
+                     for i in wrapped])
+    # a collar or a hood stands above the piece the garment hangs from: it is moved to meet it
+    bearing = np.array([panels[i].label not in ("collar", "hood", "cuff") for i in wrapped])
+    if not bearing.any():
+        bearing[:] = True
+    held = bearing & (tops >= tops[bearing].max() - 0.01)
+    a = np.array(rows)
+    # the held panels do not move; a faint pull to zero keeps pieces no stitch ties in place
+    a = np.vstack([a, 1e3 * np.diag(held.astype(float))[held], 1e-3 * np.eye(len(wrapped))])
+    b = np.concatenate([rhs, np.zeros(int(held.sum())), np.zeros(len(wrapped))])
+    shift = np.linalg.lstsq(a, b, rcond=None)[0]
+    out, moved = list(panels), []
+    for k, i in enumerate(wrapped):
+        if abs(shift[k]) > LAYOUT_GAP_MIN:
+            p = panels[i]
+            moved_to = dataclasses.replace(p.placement, v0=float(p.placement.v0 + shift[k]))
+            out[i] = dataclasses.replace(p, placement=moved_to)
+            transforms[p.name] = transforms[p.name].copy()
+            transforms[p.name][1, 3] += shift[k]
+            moved.append((p.name, float(shift[k])))
+    return out, moved
+
+
 def _stitch_sides(s, st, by_name, file):
     """The two (panel, edge index) sides of stitch ``s`` and its third entry (or None)."""
     where = f"stitch {s}"
@@ -475,13 +541,23 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         except BoltInputError as err:
             raise err.with_file(f) from None
     by_name = {p.name: p for p in result_panels}
+    if wrap and body is not None:
+        result_panels, closed = _close_layout_gaps(result_panels, transforms, stitches, f)
+        by_name = {p.name: p for p in result_panels}
+        if closed:
+            gaps_note = ", ".join(f"{n} {d * 100:+.1f} cm" for n, d in closed)
+            notes_pre = [f"panels moved up or down to meet the pieces they are sewn to: {gaps_note}"]
+        else:
+            notes_pre = []
+    else:
+        notes_pre = []
 
     def ends3d(pname, k):
         e = by_name[pname].edges[k]
         p = np.array([[*e.start, 0.0, 1.0], [*e.end, 0.0, 1.0]]) @ transforms[pname].T
         return p[:, :3]
 
-    seams, notes = [], []
+    seams, notes = [], list(notes_pre)
     for s, st in enumerate(stitches):
         (pa, ea), (pb, eb), extra = _stitch_sides(s, st, by_name, f)
         if pa == pb and set(vertex_index[pa][ea]) & set(vertex_index[pb][eb]):
