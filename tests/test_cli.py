@@ -129,3 +129,41 @@ def test_convert_refuses_to_drop_a_rig_unless_told(tmp_path):
     assert out.is_file()
 
 
+
+
+def test_info_on_a_character_lists_every_garment_and_renders_it_dressed(tmp_path, female_body):
+    """A character GLB or USD: the body and each garment (vertices, triangles, influences,
+    materials), and --png draws the garments on the body (before, a naked body)."""
+    from PIL import Image
+    from tests.conftest import tube_garment
+
+    from bolt.io.glb import write_character_glb
+    from bolt.io.usd import write_character_usd
+    from bolt.rig import transfer_weights
+
+    garments = [tube_garment(radius=0.19, height=0.3, nu=17, nv=9, y0=1.0, name="top"),
+                tube_garment(radius=0.21, height=0.2, nu=17, nv=7, y0=0.95, name="over-top", layer=1)]
+    rigs = [transfer_weights(g, female_body) for g in garments]
+    from bolt.io import write_body_glb
+
+    body_glb, naked = tmp_path / "body.glb", tmp_path / "naked.png"
+    write_body_glb(body_glb, female_body)
+    assert run("info", str(body_glb), "--png", str(naked)).exit_code == 0
+    for name in ("c.glb", "c.usda"):
+        path = tmp_path / name
+        (write_character_glb if name.endswith(".glb") else write_character_usd)(path, female_body, garments, rigs)
+        r = run("info", str(path), "--json")
+        assert r.exit_code == 0, r.output
+        d = json.loads(r.output)
+        assert d["kind"] == "character" and d["body"]["vertices"] == female_body.vertex_count
+        assert d["joints"] == female_body.skeleton.joint_count
+        assert [g["vertices"] for g in d["garments"]] == [g.vertex_count for g in garments]
+        assert [g["triangles"] for g in d["garments"]] == [len(g.triangles) for g in garments]
+        assert all(1 <= g["influences"] <= 4 and g["materials"] for g in d["garments"])
+        png = tmp_path / f"{name}.png"
+        r = run("info", str(path), "--png", str(png))
+        assert r.exit_code == 0 and "2 garments" in r.output
+        dressed = np.asarray(Image.open(png).convert("RGB")).astype(int)
+        bare = np.asarray(Image.open(naked).convert("RGB")).astype(int)
+        assert dressed.shape == bare.shape
+        assert (np.abs(dressed - bare).sum(axis=2) > 60).mean() > 0.01  # the garments show

@@ -162,15 +162,104 @@ def _summary(asset, *, influences_written: int | None = None) -> str:
     return "\n".join(lines)
 
 
+def _character(file: Path) -> dict | None:
+    """What a character file (a GLB with more than one mesh, or a USD written by Bolt) holds: the
+    body and every garment with its vertices, triangles, skin influences and materials; None
+    for a GLB with one mesh (a body)."""
+    import numpy as np
+
+    from .model import FileFormatError
+
+    def influences(weights) -> int:
+        return 0 if weights is None else int((np.asarray(weights) > 0).sum(axis=1).max(initial=0))
+
+    if not file.is_file():
+        raise FileFormatError("no such file", file=str(file), fix="check the path")
+    name = file.name.lower()
+    if name.endswith(".glb"):
+        from .io import check_file_size
+        from .io.glb import read_glb
+
+        check_file_size(file, what="GLB file")
+        scene = read_glb(file)
+        if len(scene.meshes) < 2:
+            return None
+        joints = scene.skeleton.joint_count if scene.skeleton else 0
+        meshes = [(m.name, m.vertices, m.faces, m.weights, list(m.group_names) or [m.name], tuple(m.color))
+                  for m in scene.meshes]
+    else:
+        from pxr import Usd, UsdShade
+
+        from .io.usd import read_character_usd
+
+        usd = read_character_usd(file)
+        joints = len(usd.joint_names)
+        stage = Usd.Stage.Open(str(file))
+        # read_character_usd lists the meshes in the stage's traversal order
+        prims = [p for p in stage.Traverse() if p.GetTypeName() == "Mesh"]
+        meshes = []
+        for prim, m in zip(prims, usd.meshes):
+            subsets = [c for c in prim.GetChildren() if c.GetTypeName() == "GeomSubset"]
+            bound = []
+            for q in subsets or [prim]:
+                material = UsdShade.MaterialBindingAPI(q).ComputeBoundMaterial()[0]
+                if material:
+                    bound.append(material.GetPrim().GetName())
+            meshes.append((m.name, m.vertices, m.faces, m.weights, bound, None))
+        # the body is the mesh outside /Character/Garments
+        worn = [p.GetParent().GetName() == "Garments" for p in prims]
+        meshes = [m for m, w in zip(meshes, worn) if not w] + [m for m, w in zip(meshes, worn) if w]
+    first, *rest = meshes
+    return {
+        "kind": "character", "file": str(file), "joints": joints,
+        "body": {"name": first[0], "vertices": len(first[1]), "triangles": len(first[2]),
+                 "influences": influences(first[3])},
+        "garments": [{"name": n, "vertices": len(v), "triangles": len(f), "influences": influences(w),
+                      "materials": mats} for n, v, f, w, mats, _ in rest],
+        "_meshes": meshes,
+    }
+
+
 @main.command()
 @click.argument("file", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @click.option("--png", type=click.Path(dir_okay=False, path_type=Path), help="Also render the asset (front view).")
 def info(file, as_json, png):
-    """Validate FILE (.glb, .obj body; .bolt.json, .obj garment) and print a summary or the errors."""
+    """Validate FILE and print a summary or the errors.
+
+    \b
+    FILE: a body (.glb, .obj), a garment (.bolt.json, .obj with pattern UVs) or a dressed
+    character (a .glb with garments, or a .usd/.usda/.usdc written by bolt fit): a character
+    lists its body and every garment (vertices, triangles, skin influences, materials), and
+    --png renders it dressed.
+    """
     from .io import load_asset
     from .model import Body
 
+    character = _character(file) if file.name.lower().endswith((".glb", ".usd", ".usda", ".usdc")) else None
+    if character is not None:
+        meshes = character.pop("_meshes")
+        if png:
+            from .io.glb import GARMENT_COLORS
+            from .render import BODY_COLOR, render, save_png
+
+            parts = []
+            for k, (_, v, f, _, _, color) in enumerate(meshes):
+                rgb = BODY_COLOR if k == 0 else tuple((color or GARMENT_COLORS[(k - 1) % len(GARMENT_COLORS)])[:3])
+                parts.append((v, f, rgb))
+            save_png(png, render(parts, view="front"))
+        if as_json:
+            click.echo(json.dumps(character, indent=1))
+        else:
+            b = character["body"]
+            click.echo(f"{file}: valid")
+            click.echo(f"character: body {b['name']!r} ({b['vertices']} vertices, {b['triangles']} triangles, "
+                       f"{character['joints']} joints, up to {b['influences']} influences), "
+                       f"{len(character['garments'])} garments")
+            for g in character["garments"]:
+                click.echo(f"  garment {g['name']!r:<16} {g['vertices']:>6} vertices {g['triangles']:>6} triangles, "
+                           f"up to {g['influences']} influences, materials: {', '.join(g['materials']) or '-'}")
+        return
     asset = load_asset(file)
     if png:
         from .render import BODY_COLOR, GARMENT_COLOR, render, save_png
