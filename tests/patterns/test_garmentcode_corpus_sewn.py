@@ -1,14 +1,16 @@
 """Corpus designs that sew clean at 3 cm on the average female body stay clean: every gate
 ``bolt sew`` applies (nothing inside or crossed by the body, no self-intersection, nothing on the
-floor, seams shut, settled) and the garment where the design puts it (its top opening within
-3 cm of its landmark placement), the corpus benchmark's own judgement (benchmarks/corpus.py).
+floor, seams shut, settled) and the garment where the design puts it (the opening it hangs from
+within 3 cm of its landmark placement), the corpus benchmark's own judgement
+(benchmarks/corpus.py).
 
-Eight of the 15 that pass today, of each kind that does: a circle skirt, a sleeveless dress over a
+Ten of the 19 that pass today, of each kind that does: a circle skirt, a sleeveless dress over a
 circle skirt, a short-sleeved dress, a fitted sleeveless top, a dress with a waistband, pants with
-cuffs, pants with a waistband and a top with sleeves and cuffs.  The hood (placement: it slides
-14.5 cm), the turtle necks, the jumpsuits and the long sleeves do not pass yet (see the
-benchmark).  rand_s01184, a V-neck crop top that passed before the body's vertices were kept off
-the cloth while the seams close, now has 4 cloth triangles crossed by the bust apex."""
+cuffs, pants with a waistband, a top with sleeves and cuffs, a sleeveless turtle-neck top and a
+turtle-neck dress over a tiered skirt.  The hood (rand_s01093) and the jumpsuits do not pass yet
+(see the benchmark).  rand_s01184, a V-neck crop top that passed before the body's vertices
+were kept off the cloth while the seams close, now has 4 cloth triangles crossed by the bust
+apex."""
 
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
 CLEAN = ["rand_s01112", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01007", "rand_s01083", "rand_s01153",
-         "rand_s01177"]
+         "rand_s01177", "rand_s01176", "rand_s01077"]
 
 
 @pytest.mark.parametrize("design", CLEAN)
