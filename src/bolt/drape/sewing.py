@@ -67,6 +67,11 @@ class SewConfig:
             with them throughout, cloth triangles crossed by the body after closing fell in 30
             of 40 designs and rose in 5 (01057: 615 → 0; 01049: 171 → 0), self-intersections
             after closing fell in 25 and rose in 8.
+        release_gap: the body's vertices are let go only when they hold a seam wider than this
+            open [m]; a seam held less open (the cloth pressed on the bust apex) stays guarded
+            for the rest of the budget and is snapped shut.  By measurement: rand_s01120 and
+            rand_s01049, let go at 4 and 2 mm, ended with 17 and 35 cloth triangles crossed at
+            the bust; kept, with none.
  when the settled garment intersects itself
             (folds the closing phase passed through the cloth, which contact then holds):
             intersection contour minimization, then settling with contact on every edge.
@@ -82,6 +87,7 @@ class SewConfig:
     max_sew_stiffness: float = 1.0e5
     closing_gravity: float = 0.3
     closing_obstacles: bool = True
+    release_gap: float = 0.01
     untangle: UntangleConfig = UntangleConfig()
 
     def __post_init__(self) -> None:
@@ -304,8 +310,9 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
     and, when the body's vertices were let go, (steps until then, gap then [m]) (else None).
 
     With ``config.closing_obstacles`` the body's vertices are kept off the cloth's faces while
-    the seams close; when they hold a seam open (the springs at their stiffest and the gap not
-    shrinking), the rest of the step budget closes it without them."""
+    the seams close; when they hold a seam more than ``config.release_gap`` open (the springs at
+    their stiffest and the gap not shrinking), the rest of the step budget closes it without
+    them."""
     mode = config.sew_self_collision
     guarded = obstacles is not None and (mode == "all" or config.closing_obstacles)
     closing, x, now, gap = _closing_run(garment, garment.vertices, collider, config, offsets,
@@ -361,7 +368,8 @@ def _closing_run(garment, start, collider, config: SewConfig, offsets, obstacles
         if state["since"] >= config.stall_steps and s._p.sew_k < config.max_sew_stiffness:
             s._p.sew_k = min(4.0 * s._p.sew_k, config.max_sew_stiffness)
             state["best"], state["since"] = gap, 0
-        stuck = give_up and s._p.sew_k >= config.max_sew_stiffness and state["since"] >= 2 * config.stall_steps
+        stuck = (give_up and s._p.sew_k >= config.max_sew_stiffness and state["since"] >= 2 * config.stall_steps
+                 and gap > config.release_gap)
         return gap < tol or stuck
 
     closing = solver.run(until=closed)
