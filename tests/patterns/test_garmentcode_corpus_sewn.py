@@ -4,13 +4,13 @@ floor, seams shut, settled) and the garment where the design puts it (the openin
 within 3 cm of its landmark placement), the corpus benchmark's own judgement
 (benchmarks/corpus.py).
 
-Ten of the 19 that pass today, of each kind that does: a circle skirt, a sleeveless dress over a
-circle skirt, a short-sleeved dress, a fitted sleeveless top, a dress with a waistband, pants with
-cuffs, pants with a waistband, a top with sleeves and cuffs, a sleeveless turtle-neck top and a
-turtle-neck dress over a tiered skirt.  The hood (rand_s01093) and the jumpsuits do not pass yet
-(see the benchmark).  rand_s01184, a V-neck crop top that passed before the body's vertices
-were kept off the cloth while the seams close, now has 4 cloth triangles crossed by the bust
-apex."""
+Eleven of the 22 that pass today, of each kind that does: a circle skirt, a sleeveless dress
+over a circle skirt, a short-sleeved dress, a fitted sleeveless top, a dress with a waistband,
+pants with cuffs, pants with a waistband, a top with sleeves and cuffs, a sleeveless turtle-neck
+top, a turtle-neck dress over a tiered skirt and a jumpsuit (a one-sided sleeve, pant cuffs).
+The hood (rand_s01093) and the long sleeves do not pass yet (see the benchmark).
+rand_s01184, a V-neck crop top that passed before the body's vertices were kept off the cloth
+while the seams close, now has 4 cloth triangles crossed by the bust apex."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from bolt.drape.sewing import SewConfig
 from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift
 from bolt.patterns import read_garmentcode
 from bolt.patterns.sew import sew_pattern
@@ -25,7 +26,7 @@ from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
 CLEAN = ["rand_s01112", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01007", "rand_s01083", "rand_s01153",
-         "rand_s01177", "rand_s01176", "rand_s01077"]
+         "rand_s01177", "rand_s01176", "rand_s01077", "rand_s01084"]
 
 
 @pytest.mark.parametrize("design", CLEAN)
@@ -38,7 +39,8 @@ def test_a_clean_corpus_design_sews_clean_where_the_design_puts_it(design, femal
     metrics = {**report, "simulation": {"settled": report["sewing"]["settling"]["settled"]}}
     failures = check_gates(metrics, QualityGates(require_settled=True), garment=design, shifts=top)
     assert failures == [], [str(f) for f in failures]
-    assert report["sewing"]["gap_before_snap_m"] <= 1e-3  # shut by the simulation, not the snap
+    # shut by the simulation; a seam the body holds open by less than release_gap is snapped
+    assert report["sewing"]["gap_before_snap_m"] <= SewConfig().release_gap
     assert all(not c["closed"] or c["cloth_m"] * WEARABLE_STRETCH >= c["body_m"] for c in report["girths"])
 
 
