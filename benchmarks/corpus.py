@@ -12,8 +12,9 @@ Per design it prints: panels, vertices, seconds (``sew_pattern``: meshing, place
 the metrics), cloth vertices inside the body and the deepest, cloth triangles crossed by the
 body's, self-intersecting triangle pairs, cloth vertices on the floor, the largest seam gap,
 whether the settling settled, how far the garment slid (the move of the opening it hangs from,
-its highest: a waist or a neckline, from where the design's placement put it: the import puts a
-top's shoulder line at the body's neck joint and a skirt's or pants' waist at the body's waist;
+its highest: a waist or a neckline, a collar judged by the neckline it is sewn to, from where the
+design's placement put it: the import puts a top's shoulder line at the body's neck joint and a
+skirt's or pants' waist at the body's waist;
 measured along the body segment it sits on, see bolt.metrics.gates; hems are left out, as they
 may drop while the cloth drapes), the untangling's share of the sewing time, and pass/fail
 against bolt.metrics.gates' gates (the ones ``bolt sew`` applies): 0 inside, 0 body crossings,
