@@ -12,18 +12,17 @@ Per design it prints: panels, vertices, seconds (``sew_pattern``: meshing, place
 the metrics), cloth vertices inside the body and the deepest, cloth triangles crossed by the
 body's, self-intersecting triangle pairs, cloth vertices on the floor, the largest seam gap,
 whether the settling settled, how far the garment slid (the move of the opening it hangs from,
-its highest: a waist or a neckline, a collar judged by the neckline it is sewn to, from where the
-design's placement put it: the import puts a top's shoulder line at the body's neck joint and a
-skirt's or pants' waist at the body's waist;
-measured along the body segment it sits on, see bolt.metrics.gates; hems are left out, as they
-may drop while the cloth drapes), the untangling's share of the sewing time, and pass/fail
-against bolt.metrics.gates' gates (the ones ``bolt sew`` applies): 0 inside, 0 body crossings,
-0 self-intersections, nothing on the floor, seam gap <= 1 mm, settled, and the top opening
-within 3 cm of its placement.  A design refused with a typed error, by the import
-(:class:`bolt.model.BoltInputError`) or as too small for the body
-(:class:`bolt.patterns.wearable.UnwearableError`, before any simulation), is reported as
+its highest: a waist or a neckline, a collar judged by the neckline it is sewn to, from where
+the design's placement put it: the import puts a top's shoulder line at the body's neck joint
+and a skirt's or pants' waist at the body's waist; measured along the body segment it sits on,
+see bolt.metrics.gates; hems are left out, as they may drop while the cloth drapes), the
+untangling's share of the sewing time, and pass/fail against bolt.metrics.gates' gates (the ones
+``bolt sew`` applies): 0 inside, 0 body crossings, 0 self-intersections, nothing on the floor,
+seam gap <= 1 mm, settled, and the top opening within 3 cm of its placement. A design refused
+with a typed error, by the import (:class:`bolt.model.BoltInputError`) or as too small for the
+body (:class:`bolt.patterns.wearable.UnwearableError`, before any simulation), is reported as
 ``refused`` with its message, apart from the failures; a typed error raised later (meshing,
-placement, sewing) is an ``error``.  Then per body: the pass rate, the median and the largest
+placement, sewing) is an ``error``. Then per body: the pass rate, the median and the largest
 time.
 
 ``--sew key=value,...`` overrides bolt.drape.sewing.SewConfig for every design (e.g.
@@ -71,15 +70,14 @@ def sew_config(overrides: str):
     from bolt.drape.sewing import SewConfig
 
     values = {}
+    words = {"true": True, "false": False}
     for item in filter(None, overrides.split(",")):
         key, _, text = item.partition("=")
-        words = {"true": True, "false": False}
         try:
             values[key.strip()] = words[text.lower()] if text.lower() in words else float(text)
         except ValueError:
             values[key.strip()] = text
     return dataclasses.replace(SewConfig(), **values)
-
 
 
 def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None, sew: str = "") -> None:

@@ -162,21 +162,18 @@ def _summary(asset, *, influences_written: int | None = None) -> str:
     return "\n".join(lines)
 
 
-def _character(file: Path) -> dict | None:
+def _character(file: Path) -> tuple[dict, list] | None:
     """What a character file (a GLB with more than one mesh, or a USD written by Bolt) holds: the
-    body and every garment with its vertices, triangles, skin influences and materials; None
-    for a GLB with one mesh (a body)."""
+    body and every garment with its vertices, triangles, skin influences and materials, and the
+    meshes as (name, vertices, faces, RGBA or None) to draw, the body first; None for a GLB with
+    one mesh (a body)."""
     import numpy as np
 
     from .model import FileFormatError
 
-    def influences(weights) -> int:
-        return 0 if weights is None else int((np.asarray(weights) > 0).sum(axis=1).max(initial=0))
-
     if not file.is_file():
         raise FileFormatError("no such file", file=str(file), fix="check the path")
-    name = file.name.lower()
-    if name.endswith(".glb"):
+    if file.name.lower().endswith(".glb"):
         from .io import check_file_size
         from .io.glb import read_glb
 
@@ -185,39 +182,25 @@ def _character(file: Path) -> dict | None:
         if len(scene.meshes) < 2:
             return None
         joints = scene.skeleton.joint_count if scene.skeleton else 0
-        meshes = [(m.name, m.vertices, m.faces, m.weights, list(m.group_names) or [m.name], tuple(m.color))
-                  for m in scene.meshes]
+        meshes = [(m, list(m.group_names) or [m.name], tuple(m.color)) for m in scene.meshes]
     else:
-        from pxr import Usd, UsdShade
-
         from .io.usd import read_character_usd
 
         usd = read_character_usd(file)
         joints = len(usd.joint_names)
-        stage = Usd.Stage.Open(str(file))
-        # read_character_usd lists the meshes in the stage's traversal order
-        prims = [p for p in stage.Traverse() if p.GetTypeName() == "Mesh"]
-        meshes = []
-        for prim, m in zip(prims, usd.meshes):
-            subsets = [c for c in prim.GetChildren() if c.GetTypeName() == "GeomSubset"]
-            bound = []
-            for q in subsets or [prim]:
-                material = UsdShade.MaterialBindingAPI(q).ComputeBoundMaterial()[0]
-                if material:
-                    bound.append(material.GetPrim().GetName())
-            meshes.append((m.name, m.vertices, m.faces, m.weights, bound, None))
         # the body is the mesh outside /Character/Garments
-        worn = [p.GetParent().GetName() == "Garments" for p in prims]
-        meshes = [m for m, w in zip(meshes, worn) if not w] + [m for m, w in zip(meshes, worn) if w]
-    first, *rest = meshes
-    return {
-        "kind": "character", "file": str(file), "joints": joints,
-        "body": {"name": first[0], "vertices": len(first[1]), "triangles": len(first[2]),
-                 "influences": influences(first[3])},
-        "garments": [{"name": n, "vertices": len(v), "triangles": len(f), "influences": influences(w),
-                      "materials": mats} for n, v, f, w, mats, _ in rest],
-        "_meshes": meshes,
-    }
+        order = sorted(usd.meshes, key=lambda m: "/Garments/" in m.path)
+        meshes = [(m, list(m.materials), None) for m in order]
+
+    def entry(m, materials=None) -> dict:
+        used = 0 if m.weights is None else int((np.asarray(m.weights) > 0).sum(axis=1).max(initial=0))
+        out = {"name": m.name, "vertices": len(m.vertices), "triangles": len(m.faces), "influences": used}
+        return out if materials is None else {**out, "materials": materials}
+
+    (body, _, _), *worn = meshes
+    summary = {"kind": "character", "file": str(file), "joints": joints, "body": entry(body),
+               "garments": [entry(m, materials) for m, materials, _ in worn]}
+    return summary, [(m.name, m.vertices, m.faces, color) for m, _, color in meshes]
 
 
 @main.command()
@@ -236,15 +219,15 @@ def info(file, as_json, png):
     from .io import load_asset
     from .model import Body
 
-    character = _character(file) if file.name.lower().endswith((".glb", ".usd", ".usda", ".usdc")) else None
-    if character is not None:
-        meshes = character.pop("_meshes")
+    found = _character(file) if file.name.lower().endswith((".glb", ".usd", ".usda", ".usdc")) else None
+    if found is not None:
+        character, meshes = found
         if png:
             from .io.glb import GARMENT_COLORS
             from .render import BODY_COLOR, render, save_png
 
             parts = []
-            for k, (_, v, f, _, _, color) in enumerate(meshes):
+            for k, (_, v, f, color) in enumerate(meshes):
                 rgb = BODY_COLOR if k == 0 else tuple((color or GARMENT_COLORS[(k - 1) % len(GARMENT_COLORS)])[:3])
                 parts.append((v, f, rgb))
             save_png(png, render(parts, view="front"))

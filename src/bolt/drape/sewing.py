@@ -41,7 +41,8 @@ class SewConfig:
             and the body's vertices kept off the cloth throughout, never let go).  Off by default,
             by measurement: on the library garments either scope stalls seams 0.2–1.5 cm open
             after 200 steps (panel corners held by their own contacts; a sleeve cap must slide
-            past the armhole's cloth) and leaves more intersections, not fewer.  The settling phase has all contacts on.
+            past the armhole's cloth) and leaves more intersections, not fewer.  The settling
+            phase has all contacts on.
         stall_steps: steps without the largest gap shrinking by 2 % before the seam springs are
             made four times stiffer [-] (a tight panel holds a seam open against weak springs).
         max_sew_stiffness: the springs' stiffness cap [N/m].
@@ -59,20 +60,21 @@ class SewConfig:
             the seams close, not only while the garment settles.  The collision field keeps the
             cloth's vertices out of the body, but the seam springs pull the faces between them
             across thin parts (arms, fingers, the bust apex at 3 cm edges), and the body then
-            holds the cloth on the wrong side.  Where the body's vertices hold a seam open (the
-            springs at their stiffest, the gap not shrinking for 2 × ``stall_steps``), the rest
-            of the step budget closes it without them.  Measured on the 40-design corpus at 3 cm
-            (``benchmarks/corpus.py --sew closing_obstacles=...``): on female-average 6 designs
-            clean on every gate without, 15 with, the median sewing time 11.9 → 7.8 s.  Closing
-            with them throughout, cloth triangles crossed by the body after closing fell in 30
-            of 40 designs and rose in 5 (01057: 615 → 0; 01049: 171 → 0), self-intersections
-            after closing fell in 25 and rose in 8.
+            holds the cloth on the wrong side.  Where the body's vertices hold a seam more than
+            ``release_gap`` open (the springs at their stiffest, the gap not shrinking for
+            2 × ``stall_steps``), the rest of the step budget closes it without them.  Measured
+            on the 40-design corpus at 3 cm (``benchmarks/corpus.py --sew
+            closing_obstacles=...``): on female-average 6 designs clean on every gate without,
+            15 with, the median sewing time 11.9 → 7.8 s.  Closing with them throughout, cloth
+            triangles crossed by the body after closing fell in 30 of 40 designs and rose in 5
+            (01057: 615 → 0; 01049: 171 → 0), self-intersections after closing fell in 25 and
+            rose in 8.
         release_gap: the body's vertices are let go only when they hold a seam wider than this
             open [m]; a seam held less open (the cloth pressed on the bust apex) stays guarded
             for the rest of the budget and is snapped shut.  By measurement: rand_s01120 and
             rand_s01049, let go at 4 and 2 mm, ended with 17 and 35 cloth triangles crossed at
             the bust; kept, with none.
- when the settled garment intersects itself
+        untangle: what settles the garment again when the settled garment intersects itself
             (folds the closing phase passed through the cloth, which contact then holds):
             intersection contour minimization, then settling with contact on every edge.
     """
@@ -315,30 +317,24 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
     them."""
     mode = config.sew_self_collision
     guarded = obstacles is not None and (mode == "all" or config.closing_obstacles)
+    may_release = guarded and mode != "all"
     closing, x, now, gap = _closing_run(garment, garment.vertices, collider, config, offsets,
                                         obstacles if guarded else None, device, config.sew_steps,
-                                        give_up=guarded and mode != "all")
+                                        give_up=may_release)
     left = config.sew_steps - closing.steps
-    if not guarded or mode == "all" or gap < config.gap_tolerance or left <= 0:
+    if not may_release or gap < config.gap_tolerance or left <= 0:
         return closing, x, now, gap, None
     released = (closing.steps, gap)
-    more, x, now, gap = _closing_run(garment, x, collider, config, offsets, None, device, left, give_up=False,
-                                     follow_from=garment.vertices)
-    closing.positions = more.positions
-    closing.steps += more.steps
-    closing.settled = more.settled
-    closing.seconds += more.seconds
-    for name in ("moving_fraction", "max_move", "self_contacts"):
-        getattr(closing, name).extend(getattr(more, name))
-    closing.contact_growths += more.contact_growths
+    more, x, now, gap = _closing_run(garment, x, collider, config, offsets, None, device, left, give_up=False)
+    closing.append(more)
     return closing, x, now, gap, released
 
 
 def _closing_run(garment, start, collider, config: SewConfig, offsets, obstacles, device, steps: int, *,
-                 give_up: bool, follow_from=None):
-    """One closing simulation from ``start`` for at most ``steps`` steps; with ``give_up`` it
-    stops when the springs are at their stiffest and the gap has not shrunk for
-    2 × ``stall_steps`` steps."""
+                 give_up: bool):
+    """One closing simulation of the placed ``garment`` from positions ``start`` for at most
+    ``steps`` steps; with ``give_up`` it stops when the springs are at their stiffest and a gap
+    over ``config.release_gap`` has not shrunk for 2 × ``stall_steps`` steps."""
     cloth = config.cloth
     mode = config.sew_self_collision
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=steps, min_steps=1,
@@ -351,8 +347,7 @@ def _closing_run(garment, start, collider, config: SewConfig, offsets, obstacles
     tol = config.gap_tolerance
     state = {"best": np.inf, "since": 0}
     # attachments follow their host from where the garment was placed
-    reference = garment.vertices if follow_from is None else follow_from
-    follow = HostFrameOffsets(garment, reference, offsets)
+    follow = HostFrameOffsets(garment, garment.vertices, offsets)
 
     def closed(s: ClothSolver) -> bool:
         x = s.positions()

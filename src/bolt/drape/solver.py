@@ -186,6 +186,18 @@ class SimulationResult:
     self_contacts: list[int] = field(default_factory=list)
     contact_growths: int = 0
 
+    def append(self, more: "SimulationResult") -> None:
+        """Take ``more``, a run that went on from this one's end, into this one: its steps,
+        time, per-step series, final positions and whether it settled."""
+        self.positions = more.positions
+        self.steps += more.steps
+        self.settled = more.settled
+        self.seconds += more.seconds
+        self.moving_fraction.extend(more.moving_fraction)
+        self.max_move.extend(more.max_move)
+        self.self_contacts.extend(more.self_contacts)
+        self.contact_growths += more.contact_growths
+
     def summary(self) -> dict:
         return {
             "steps": self.steps,

@@ -19,12 +19,11 @@ FORMAT = "bolt-garment"
 VERSION = 1
 
 
-def garment_to_dict(garment: Garment) -> dict:
+def garment_metadata(garment: Garment) -> dict:
+    """What a garment is besides its mesh: ``name``, ``layer``, ``fabrics``, ``panels`` and
+    ``seams``, as the native file holds them (also the OBJ sidecar's content)."""
     fabrics = {p.fabric.name: p.fabric for p in garment.panels}
     return {
-        "format": FORMAT,
-        "version": VERSION,
-        "units": "m",
         "name": garment.name,
         "layer": int(garment.layer),
         "fabrics": {
@@ -34,14 +33,28 @@ def garment_to_dict(garment: Garment) -> dict:
             {"name": p.name, "label": p.label, "fabric": p.fabric.name, "grain_angle": p.grain_angle}
             for p in garment.panels
         ],
-        "vertices": garment.vertices.tolist(),
-        "pattern": garment.pattern.tolist(),
-        "triangles": garment.triangles.tolist(),
-        "triangle_panel": garment.triangle_panel.tolist(),
         "seams": [
             {"name": s.name, "side_a": s.side_a.tolist(), "side_b": s.side_b.tolist(), "gathering": s.gathering}
             for s in garment.seams
         ],
+    }
+
+
+def garment_to_dict(garment: Garment) -> dict:
+    meta = garment_metadata(garment)
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "units": "m",
+        "name": meta["name"],
+        "layer": meta["layer"],
+        "fabrics": meta["fabrics"],
+        "panels": meta["panels"],
+        "vertices": garment.vertices.tolist(),
+        "pattern": garment.pattern.tolist(),
+        "triangles": garment.triangles.tolist(),
+        "triangle_panel": garment.triangle_panel.tolist(),
+        "seams": meta["seams"],
     }
 
 

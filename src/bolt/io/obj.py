@@ -431,16 +431,11 @@ def write_garment_obj(path: str | Path, garment: Garment, *, sidecar: bool = Tru
     :func:`read_garment_obj` gives the same garment back.  Both are written atomically."""
     import json
 
-    from .garment_file import garment_to_dict
+    from .garment_file import garment_metadata
 
     side = sidecar_path(path)
     groups = [(p.name, np.flatnonzero(garment.triangle_panel == i)) for i, p in enumerate(garment.panels)]
-    names = [p.name for p in garment.panels]
-    if len(set(names)) != len(names):
-        from ..model import BoltInputError
-
-        raise BoltInputError("two panels share a name; OBJ groups would merge them", element=f"garment "
-                             f"{garment.name!r}", fix="give every panel its own name")
+    names = [p.name for p in garment.panels]  # unique: the garment holds them so
     labels = {p.name: p.label for p in garment.panels}
     note = f"; seams, labels, fabrics and layer in {side.name}" if sidecar else "; no seams (OBJ holds none)"
     write_obj(path, garment.vertices, garment.triangles, pattern=garment.pattern, groups=groups, materials=labels,
@@ -449,9 +444,8 @@ def write_garment_obj(path: str | Path, garment: Garment, *, sidecar: bool = Tru
         return
     # the OBJ's own order: faces grouped by panel, as read back
     order = np.concatenate([idx for _, idx in groups])
-    d = garment_to_dict(garment)
     meta = {"format": SIDECAR_FORMAT, "version": SIDECAR_VERSION, "obj": Path(path).name,
             "vertex_count": garment.vertex_count, "triangle_count": len(garment.triangles),
             "topology_sha256": _topology_digest(garment.triangles[order], garment.triangle_panel[order], names),
-            **{k: d[k] for k in ("name", "layer", "fabrics", "panels", "seams")}}
+            **garment_metadata(garment)}
     write_text_atomic(side, json.dumps(meta, indent=1, allow_nan=False))

@@ -82,16 +82,18 @@ def panel_offsets(garment: Garment, patterns: list[np.ndarray], *, gap: float = 
     return offsets
 
 
-def grain_line(garment: Garment, pattern: np.ndarray, panel: int) -> np.ndarray:
+def grain_line(garment: Garment, pattern: np.ndarray, panel: int, outline: PanelOutline | None = None) -> np.ndarray:
     """Grain line of a panel [m], shape [2, 2]: along the warp through a point inside the piece
-    (its centroid, or the triangle centre with the most room along the warp when the
-    centroid falls outside a concave piece), 60 % of the panel's extent in that direction, shortened where needed so
-    that it stays inside the piece (at most 90 % of the way to the outline on either side)."""
+    (its centroid, or the triangle centre with the most room along the warp when the centroid
+    falls outside a concave piece), 60 % of the panel's extent in that direction, shortened
+    where needed so that it stays inside the piece (at most 90 % of the way to the outline on
+    either side).  ``outline``: the panel's, when the caller has it (:func:`panel_outlines`)."""
     from ..patterns.pattern import point_in_polygon
 
     a = garment.panels[panel].grain_angle
     d = np.array([np.cos(a), np.sin(a)])
-    outline = next(o for o in panel_outlines(garment, pattern) if o.index == panel)
+    if outline is None:
+        outline = next(o for o in panel_outlines(garment, pattern) if o.index == panel)
     loops = [pattern[lp] for lp in outline.loops]
     pts = pattern[garment.vertex_panel == panel]
     t = (pts - pts.mean(0)) @ d
@@ -186,7 +188,7 @@ def pattern_to_dict(garment: Garment, source_pattern: np.ndarray | None = None) 
             "name": p.name, "label": p.label, "fabric": p.fabric.name, "grain_angle": p.grain_angle,
             "outline": uv[outline.loops[0]].tolist(), "holes": [uv[lp].tolist() for lp in outline.loops[1:]],
             "outline_vertices": outline.loops[0].tolist(),
-            "grain_line": grain_line(garment, uv, outline.index).tolist(),
+            "grain_line": grain_line(garment, uv, outline.index, outline).tolist(),
             "area": abs(loop_area(uv[outline.loops[0]])) - sum(abs(loop_area(uv[lp])) for lp in outline.loops[1:]),
         }
         if sp is not None:
@@ -282,7 +284,7 @@ def pattern_svg(garment: Garment, source_pattern: np.ndarray | None = None, *, m
                 body.append(f'<path class="source" d="{path(sp[loop], i)}"/>')
         for loop in outline.loops:
             body.append(f'<path class="refit" d="{path(uv[loop], i)}"/>')
-        g = grain_line(garment, uv, i)
+        g = grain_line(garment, uv, i, outline)
         (x0, x1), (y0, y1) = xy(g, i)
         body.append(f'<line class="grain" x1="{x0:.3f}" y1="{y0:.3f}" x2="{x1:.3f}" y2="{y1:.3f}" '
                     'marker-end="url(#arrow)"/>')
@@ -365,9 +367,7 @@ def pattern_dxf(garment: Garment, *, size: str | None = None, sample_size: str |
     import ezdxf
 
     uv = garment.pattern
-    doc = ezdxf.new("R2000", units=4)
-    doc.header["$INSUNITS"] = 4
-    doc.header["$MEASUREMENT"] = 1
+    doc = ezdxf.new("R2000", units=4)  # $INSUNITS 4 (mm), $MEASUREMENT 1 (metric)
     for name in AAMA_LAYERS:
         doc.layers.add(name)
     msp = doc.modelspace()
@@ -396,7 +396,7 @@ def pattern_dxf(garment: Garment, *, size: str | None = None, sample_size: str |
                 blk.add_point(q, dxfattribs={"layer": layer})
         for loop in outline.loops[1:]:
             blk.add_polyline2d(mm(uv[loop]), close=True, dxfattribs={"layer": "11"})
-        g = mm(grain_line(garment, uv, i))
+        g = mm(grain_line(garment, uv, i, outline))
         blk.add_line(g[0], g[1], dxfattribs={"layer": "7"})
         for seg in by_panel.get(i, []):
             s = mm(seg)
@@ -480,7 +480,7 @@ def render_pattern(garment: Garment, source_pattern: np.ndarray | None = None, *
             if sp is not None:
                 draw.line(px(sp[closed], i), fill=(150, 150, 150), width=3)
             draw.line(px(uv[closed], i), fill=(31, 78, 156), width=2)
-        g = px(grain_line(garment, uv, i), i)
+        g = px(grain_line(garment, uv, i, outline), i)
         draw.line(g, fill=(176, 48, 48), width=2)
         draw.ellipse([g[1][0] - 4, g[1][1] - 4, g[1][0] + 4, g[1][1] + 4], fill=(176, 48, 48))
         c = px(uv[vp == i].mean(0), i)[0]

@@ -238,6 +238,8 @@ class UsdMesh:
     joints: np.ndarray
     weights: np.ndarray
     uv: np.ndarray | None = None
+    path: str = ""
+    materials: tuple[str, ...] = ()
 
 
 @dataclass
@@ -248,8 +250,9 @@ class UsdCharacter:
 
 
 def read_character_usd(path: str | Path) -> UsdCharacter:
-    """The skeleton and skinned meshes of a USD file written by :func:`write_character_usd`."""
-    from pxr import Usd, UsdGeom, UsdSkel
+    """The skeleton and skinned meshes of a USD file written by :func:`write_character_usd`, each
+    mesh with its prim path and the names of the materials bound to it (or to its subsets)."""
+    from pxr import Usd, UsdGeom, UsdShade, UsdSkel
 
     stage = Usd.Stage.Open(str(path))
     if stage is None:
@@ -267,10 +270,13 @@ def read_character_usd(path: str | Path) -> UsdCharacter:
         binding = UsdSkel.BindingAPI(prim)
         k = binding.GetJointIndicesPrimvar().GetElementSize()
         st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
+        subsets = [c for c in prim.GetChildren() if c.IsA(UsdGeom.Subset)]
+        bound = [UsdShade.MaterialBindingAPI(q).ComputeBoundMaterial()[0] for q in subsets or [prim]]
         out.meshes.append(UsdMesh(
             name=prim.GetName(), vertices=np.array(mesh.GetPointsAttr().Get(), np.float64),
             faces=np.array(mesh.GetFaceVertexIndicesAttr().Get(), np.int64).reshape(-1, 3),
             joints=np.array(binding.GetJointIndicesPrimvar().Get(), np.int64).reshape(-1, k),
             weights=np.array(binding.GetJointWeightsPrimvar().Get(), np.float64).reshape(-1, k),
-            uv=np.array(st.Get(), np.float64) if st and st.HasValue() else None))
+            uv=np.array(st.Get(), np.float64) if st and st.HasValue() else None,
+            path=str(prim.GetPath()), materials=tuple(m.GetPrim().GetName() for m in bound if m)))
     return out

@@ -214,8 +214,11 @@ def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[di
     landmarks."""
     folding = np.array([p.label in FOLDING_LABELS for p in placed.panels])[placed.vertex_panel]
     loops = [loop for loop in openings(placed) if not folding[loop].all()]
-    neckline = [side_b if folding[side_a].all() else side_a for seam in placed.seams
-                for side_a, side_b in [(seam.side_a, seam.side_b)] if folding[side_a].all() != folding[side_b].all()]
+    neckline = []  # the non-collar side of every seam between a collar and the rest
+    for seam in placed.seams:
+        a_folds, b_folds = folding[seam.side_a].all(), folding[seam.side_b].all()
+        if a_folds != b_folds:
+            neckline.append(seam.side_b if a_folds else seam.side_a)
     if neckline:
         loops.append(np.unique(np.concatenate(neckline)))
     shifts = opening_shifts(placed, body, sewn, body, loops=loops)

@@ -350,8 +350,8 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
     panel a vertical shift is solved (least squares over the stitches between wrapped panels:
     each stitch's two sides at the same mean height) with the panels at the top of the design
     (within 1 cm of its highest point, collars and hoods left out: where it hangs from) held
-    still.  Returns the panels
-    and (name, shift [m]) for each panel moved by more than :data:`LAYOUT_GAP_MIN`."""
+    still.  Returns the panels and (name, shift [m]) for each panel moved by more than
+    :data:`LAYOUT_GAP_MIN`."""
     import dataclasses
 
     wrapped = [i for i, p in enumerate(panels) if p.placement.part == "torso"]
@@ -360,11 +360,10 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
     index = {panels[i].name: k for k, i in enumerate(wrapped)}
     by_name = {p.name: p for p in panels}
 
-    def side_height(pname, edge) -> float:
-        e = by_name[pname].edges[edge]
-        pts = e.polyline()
-        xyz = np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T
-        return float(xyz[:, 1].mean())
+    def heights(pname, edge) -> np.ndarray:
+        """GarmentCode heights [m] of the points along a panel's edge, placed by its transform."""
+        pts = by_name[pname].edges[edge].polyline()
+        return (np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T)[:, 1]
 
     rows, rhs = [], []
     for s, st in enumerate(stitches):
@@ -374,12 +373,10 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
         row = np.zeros(len(wrapped))
         row[index[pa]], row[index[pb]] = 1.0, -1.0
         rows.append(row)
-        rhs.append(side_height(pb, eb) - side_height(pa, ea))  # s_a - s_b = y_b - y_a
+        rhs.append(heights(pb, eb).mean() - heights(pa, ea).mean())  # s_a - s_b = y_b - y_a
     if not rows:
         return panels, []
-    tops = np.array([max(float((np.c_[e.polyline(), np.zeros(len(e.polyline())), np.ones(len(e.polyline()))]
-                                 @ transforms[panels[i].name].T)[:, 1].max()) for e in panels[i].edges)
-                     for i in wrapped])
+    tops = np.array([max(heights(panels[i].name, k).max() for k in range(len(panels[i].edges))) for i in wrapped])
     # a collar or a hood stands above the piece the garment hangs from: it is moved to meet it
     bearing = np.array([panels[i].label not in ("collar", "hood", "cuff") for i in wrapped])
     if not bearing.any():
@@ -540,24 +537,20 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                                               placement=placement))
         except BoltInputError as err:
             raise err.with_file(f) from None
-    by_name = {p.name: p for p in result_panels}
+    notes = []
     if wrap and body is not None:
-        result_panels, closed = _close_layout_gaps(result_panels, transforms, stitches, f)
-        by_name = {p.name: p for p in result_panels}
-        if closed:
-            gaps_note = ", ".join(f"{n} {d * 100:+.1f} cm" for n, d in closed)
-            notes_pre = [f"panels moved up or down to meet the pieces they are sewn to: {gaps_note}"]
-        else:
-            notes_pre = []
-    else:
-        notes_pre = []
+        result_panels, moved = _close_layout_gaps(result_panels, transforms, stitches, f)
+        if moved:
+            notes.append("panels moved up or down to meet the pieces they are sewn to: "
+                         + ", ".join(f"{n} {d * 100:+.1f} cm" for n, d in moved))
+    by_name = {p.name: p for p in result_panels}
 
     def ends3d(pname, k):
         e = by_name[pname].edges[k]
         p = np.array([[*e.start, 0.0, 1.0], [*e.end, 0.0, 1.0]]) @ transforms[pname].T
         return p[:, :3]
 
-    seams, notes = [], list(notes_pre)
+    seams = []
     for s, st in enumerate(stitches):
         (pa, ea), (pb, eb), extra = _stitch_sides(s, st, by_name, f)
         if pa == pb and set(vertex_index[pa][ea]) & set(vertex_index[pb][eb]):
