@@ -182,7 +182,7 @@ def _character(file: Path) -> tuple[dict, list] | None:
         if len(scene.meshes) < 2:
             return None
         joints = scene.skeleton.joint_count if scene.skeleton else 0
-        meshes = [(m, list(m.group_names) or [m.name], tuple(m.color)) for m in scene.meshes]
+        meshes = [(m, list(m.group_names) or [m.name], _glb_parts(m)) for m in scene.meshes]
     else:
         from .io.usd import read_character_usd
 
@@ -190,7 +190,8 @@ def _character(file: Path) -> tuple[dict, list] | None:
         joints = len(usd.joint_names)
         # the body is the mesh outside /Character/Garments
         order = sorted(usd.meshes, key=lambda m: "/Garments/" in m.path)
-        meshes = [(m, list(m.materials), None) for m in order]
+        meshes = [(m, list(m.materials), [(m.faces[f], c) for f, c in zip(m.material_faces, m.material_colors)]
+                   or [(m.faces, None)]) for m in order]
 
     def entry(m, materials=None) -> dict:
         used = 0 if m.weights is None else int((np.asarray(m.weights) > 0).sum(axis=1).max(initial=0))
@@ -200,7 +201,14 @@ def _character(file: Path) -> tuple[dict, list] | None:
     (body, _, _), *worn = meshes
     summary = {"kind": "character", "file": str(file), "joints": joints, "body": entry(body),
                "garments": [entry(m, materials) for m, materials, _ in worn]}
-    return summary, [(m.name, m.vertices, m.faces, color) for m, _, color in meshes]
+    return summary, [(m.vertices, faces, color) for m, _, parts in meshes for faces, color in parts]
+
+
+def _glb_parts(mesh) -> list[tuple]:
+    """(faces, sRGB colour) of each material of a mesh read from a GLB."""
+    if mesh.face_groups is None or not mesh.group_colors:
+        return [(mesh.faces, tuple(mesh.color[:3]))]
+    return [(mesh.faces[mesh.face_groups == g], tuple(c[:3])) for g, c in enumerate(mesh.group_colors)]
 
 
 @main.command()
@@ -223,14 +231,9 @@ def info(file, as_json, png):
     if found is not None:
         character, meshes = found
         if png:
-            from .io.glb import GARMENT_COLORS
-            from .render import BODY_COLOR, render, save_png
+            from .render import GARMENT_COLOR, render, save_png
 
-            parts = []
-            for k, (_, v, f, color) in enumerate(meshes):
-                rgb = BODY_COLOR if k == 0 else tuple((color or GARMENT_COLORS[(k - 1) % len(GARMENT_COLORS)])[:3])
-                parts.append((v, f, rgb))
-            save_png(png, render(parts, view="front"))
+            save_png(png, render([(v, f, color or GARMENT_COLOR) for v, f, color in meshes], view="front"))
         if as_json:
             click.echo(json.dumps(character, indent=1))
         else:

@@ -122,24 +122,13 @@ def test_character_glb_reads_back_weights_pattern_and_materials(tmp_path, female
             assert ours == theirs
         assert len(set(m.group_colors)) == len(g.panels)                   # distinguishable panel colours
     body = scene.meshes[0]
-    assert body.face_groups is None and body.group_names == ()
+    assert body.face_groups is None and body.group_names == (female_body.name,)   # its one material
 
 
 def dense_weights_of(joints, weights, joint_count):
     out = np.zeros((len(joints), joint_count))
     np.add.at(out, (np.arange(len(joints))[:, None], joints), weights)
     return out
-
-
-def test_character_glb_with_one_material_per_garment(tmp_path, female_body, outfit):
-    from bolt.io.glb import write_character_glb
-
-    garments, rigs = outfit
-    path = tmp_path / "c.glb"
-    write_character_glb(path, female_body, garments, rigs, garment_colors=[(1, 0, 0), (0, 0, 1, 1)])
-    scene = read_glb(path)
-    assert [m.color for m in scene.meshes[1:]] == [(1, 0, 0, 1), (0, 0, 1, 1)]
-    assert all(m.face_groups is None for m in scene.meshes)
 
 
 def test_character_glb_rejects_mismatched_or_invalid_rigs(tmp_path, female_body, outfit):

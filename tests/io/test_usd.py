@@ -64,7 +64,7 @@ def test_character_usd_reads_back_the_rig_weights_and_pattern(tmp_path, characte
     assert back.joint_names == body.skeleton.joint_names
     assert np.abs(back.bind_matrices - body.skeleton.bind_matrices).max() < 1e-12
     meshes = {m.name: m for m in back.meshes}
-    assert set(meshes) == {"female_average", "top", "sleeve"}
+    assert set(meshes) == {"female-average", "top", "sleeve"}                  # Bolt's names back
     J = body.skeleton.joint_count
     for g, rig in zip(garments, rigs):
         m = meshes[g.name]
@@ -72,7 +72,7 @@ def test_character_usd_reads_back_the_rig_weights_and_pattern(tmp_path, characte
         assert np.array_equal(m.faces, g.triangles)
         assert np.abs(_dense(m.joints, m.weights, J) - rig.dense(J)).max() < 1e-6
         assert np.abs(m.uv - g.pattern).max() < 1e-6
-    assert np.abs(_dense(meshes["female_average"].joints, meshes["female_average"].weights, J)
+    assert np.abs(_dense(meshes["female-average"].joints, meshes["female-average"].weights, J)
                   - _dense(body.skin_joints, body.skin_weights, J)).max() < 1e-6
 
 
@@ -110,7 +110,9 @@ def test_usdskel_skins_the_posed_frames_as_bolt_does(tmp_path, character):
 def test_joint_paths_are_valid_usd_paths(female_body):
     from pxr import Sdf
 
-    paths = joint_paths(female_body.skeleton)
+    from bolt.io.glb import export_names
+
+    paths = joint_paths(female_body.skeleton, export_names(female_body.skeleton, [])[0])
     assert len(set(paths)) == len(paths)
     assert all(Sdf.Path(p) != Sdf.Path.emptyPath and Sdf.Path(p).IsPrimPath() for p in paths)
     assert paths[female_body.skeleton.index("upperarm01.L")].endswith("/shoulder01_L/upperarm01_L")

@@ -27,7 +27,7 @@ def garment_metadata(garment: Garment) -> dict:
         "name": garment.name,
         "layer": int(garment.layer),
         "fabrics": {
-            name: {k: v for k, v in vars(f).items() if k != "name"} for name, f in fabrics.items()
+            name: {k: v for k, v in vars(f).items() if k != "name" and v is not None} for name, f in fabrics.items()
         },
         "panels": [
             {"name": p.name, "label": p.label, "fabric": p.fabric.name, "grain_angle": p.grain_angle}

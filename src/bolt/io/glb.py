@@ -23,8 +23,10 @@ from ..model import (
     Skeleton,
     limit_influences,
 )
+from ..model.appearance import BODY_RGB, linear_to_srgb, srgb_to_linear
 from ..model.mesh import vertex_normals
 from .atomic import write_bytes_atomic
+from .names import ExportNames
 
 _MAGIC = 0x46546C67  # "glTF"
 _JSON = 0x4E4F534A
@@ -45,10 +47,12 @@ class SkinnedMesh:
         faces: triangles, shape [F, 3].
         joints, weights: skin influences, shape [V, K]; rows sum to one.
         uv: optional TEXCOORD_0, shape [V, 2] (Bolt stores pattern coordinates in metres).
-        color: base colour RGBA in [0, 1] (of the one material when there are no face groups).
+        color: base colour, sRGB and alpha in [0, 1] (of the one material when there are no face
+            groups); the GLB stores it linear, as glTF asks.
         face_groups: optional group index per face, shape [F]; each group becomes its own
             primitive (sharing the vertex data) with its own material, e.g. one per panel.
-        group_names, group_colors: material name and RGBA colour of each face group.
+        group_names, group_colors: material name and RGBA colour of each face group (without
+            face groups, one name: of the one material, else it is named after the mesh).
     """
 
     name: str
@@ -66,7 +70,7 @@ class SkinnedMesh:
         """(material name, RGBA, faces [n, 3]) of each primitive to write."""
         faces = np.asarray(self.faces)
         if self.face_groups is None:
-            return [(self.name, tuple(self.color), faces)]
+            return [(self.group_names[0] if len(self.group_names) == 1 else self.name, tuple(self.color), faces)]
         groups = np.asarray(self.face_groups).reshape(-1)
         count = len(self.group_names)
         if groups.shape != (len(faces),) or len(self.group_colors) != count or count == 0:
@@ -184,6 +188,31 @@ def _float32_weights(weights: np.ndarray) -> np.ndarray:
     return w
 
 
+#: names the USD layout uses for its own prims, kept free for it in every export
+RESERVED_NAMES = ("Character", "Skeleton", "Garments", "Materials", "Poses")
+
+
+def export_names(skeleton: Skeleton, meshes: list[SkinnedMesh]) -> tuple[list[str], list[str], list[list[str]]]:
+    """The names GLB and USD both write (:mod:`bolt.io.names`): of the joints, of the meshes, and
+    of each mesh's materials. Joints and meshes share one kind (glTF nodes), materials another."""
+    nodes, materials = ExportNames(RESERVED_NAMES), ExportNames()
+    joints = [nodes(name) for name in skeleton.joint_names]
+    mesh_names = [nodes(m.name) for m in meshes]
+    return joints, mesh_names, [[materials(name) for name, _, _ in m.groups()] for m in meshes]
+
+
+def _named(name: str, exported: str) -> dict:
+    """The export name and, where it differs from Bolt's, Bolt's in ``extras.boltName``."""
+    return {"name": exported} if exported == name else {"name": exported, "extras": {"boltName": name}}
+
+
+def _bolt_name(item: dict, default: str) -> str:
+    """The name Bolt wrote an item under: ``extras.boltName``, else ``name``."""
+    extras = item.get("extras")
+    kept = extras.get("boltName") if isinstance(extras, dict) else None
+    return kept if isinstance(kept, str) else item.get("name", default)
+
+
 def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: int = 4) -> bytes:
     """A GLB with every mesh skinned to ``skeleton``; influences limited to 4 or 8."""
     if max_influences not in (4, 8):
@@ -192,8 +221,9 @@ def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: 
     nodes: list[dict] = []
     local = skeleton.local_matrices
     world = np.zeros_like(local)
+    joint_names, mesh_names, material_names = export_names(skeleton, meshes)
     for j, name in enumerate(skeleton.joint_names):
-        node = {"name": name, **_trs(local[j])}
+        node = {**_named(name, joint_names[j]), **_trs(local[j])}
         nodes.append(node)
         m = _node_matrix(node)
         world[j] = m if skeleton.parents[j] < 0 else world[skeleton.parents[j]] @ m
@@ -208,7 +238,7 @@ def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: 
     joint_type = _UBYTE if skeleton.joint_count <= 256 else _USHORT
 
     gltf_meshes, materials, mesh_nodes = [], [], []
-    for m in meshes:
+    for k, m in enumerate(meshes):
         joints, weights = limit_influences(np.asarray(m.joints, np.int64), np.asarray(m.weights, np.float64), max_influences)
         weights = _float32_weights(weights)
         attrs = {
@@ -222,17 +252,18 @@ def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: 
             attrs[f"JOINTS_{set_index}"] = buf.add(joints[:, cols], joint_type, "VEC4", _ARRAY_BUFFER)
             attrs[f"WEIGHTS_{set_index}"] = buf.add(weights[:, cols], _FLOAT, "VEC4", _ARRAY_BUFFER)
         primitives = []
-        for material_name, color, faces in m.groups():
+        for (material_name, color, faces), exported in zip(m.groups(), material_names[k]):
             indices = buf.add(faces.reshape(-1), _UINT, "SCALAR", _ELEMENT_ARRAY_BUFFER)
+            factor = [*srgb_to_linear(color[:3]), float(color[3]) if len(color) > 3 else 1.0]
             materials.append({
-                "name": material_name,
-                "pbrMetallicRoughness": {"baseColorFactor": [float(c) for c in color], "metallicFactor": 0.0,
-                                         "roughnessFactor": 0.8},
+                **_named(material_name, exported),
+                "pbrMetallicRoughness": {"baseColorFactor": factor, "metallicFactor": 0.0, "roughnessFactor": 0.8},
                 "doubleSided": True,
             })
             primitives.append({"attributes": attrs, "indices": indices, "material": len(materials) - 1, "mode": 4})
-        gltf_meshes.append({"name": m.name, "primitives": primitives})
-        nodes.append({"name": m.name, "mesh": len(gltf_meshes) - 1, "skin": 0})
+        named = _named(m.name, mesh_names[k])
+        gltf_meshes.append({**named, "primitives": primitives})
+        nodes.append({**named, "mesh": len(gltf_meshes) - 1, "skin": 0})
         mesh_nodes.append(len(nodes) - 1)
     while len(buf.data) % 4:
         buf.data.append(0)
@@ -273,10 +304,8 @@ def write_body_glb(path: str | Path, body: Body, *, max_influences: int = 4,
                                                 body.skin_weights, color=color)], max_influences=max_influences)
 
 
-#: garment colours (RGBA) in outfit order, and a body colour
-GARMENT_COLORS = ((0.25, 0.45, 0.75, 1.0), (0.80, 0.35, 0.25, 1.0), (0.30, 0.62, 0.38, 1.0),
-                  (0.85, 0.70, 0.25, 1.0), (0.55, 0.35, 0.70, 1.0), (0.30, 0.65, 0.70, 1.0))
-BODY_COLOR = (0.82, 0.66, 0.56, 1.0)
+#: the body's colour (sRGB and alpha)
+BODY_COLOR = (*BODY_RGB, 1.0)
 
 
 def _panel_colors(base, count: int) -> tuple:
@@ -295,48 +324,56 @@ def _rig_arrays(rig):
     return (rig.joints, rig.weights) if hasattr(rig, "joints") else tuple(rig)
 
 
-def character_meshes(body: Body, garments: list[Garment], rigs: list, *, panel_colors: bool = False,
-                     garment_colors=None) -> list[SkinnedMesh]:
+def character_meshes(body: Body, garments: list[Garment], rigs: list, *,
+                     panel_colors: bool = False) -> list[SkinnedMesh]:
     """The body and every garment as skinned meshes on the body's skeleton.
+
+    Each garment's materials come from its fabrics and panel labels
+    (:func:`bolt.model.appearance.garment_materials`), one face group per material.
 
     Args:
         rigs: per garment, a ``bolt.rig.RigResult`` or a (joints, weights) pair, shapes [V, k].
-        panel_colors: one material per panel (named ``garment/panel``) instead of one per garment.
-        garment_colors: RGBA per garment; defaults to :data:`GARMENT_COLORS` in order.
+        panel_colors: one material per panel (named ``garment/panel``, shades of the garment's
+            first material) instead, to tell the panels apart.
 
     Garments carry their pattern coordinates [m] as TEXCOORD_0.
     """
     from ..model import check_skin_weights
+    from ..model.appearance import garment_materials
 
     if not body.is_rigged:
         raise FileFormatError("the body has no rig; a rigged character needs skeleton and weights",
                               element=f"body {body.name!r}", fix="make the body with bolt.bodies or read a rigged GLB")
     if len(rigs) != len(garments):
         raise FileFormatError(f"{len(rigs)} rigs for {len(garments)} garments", fix="give one rig per garment")
-    colors = list(garment_colors) if garment_colors is not None else [
-        GARMENT_COLORS[k % len(GARMENT_COLORS)] for k in range(len(garments))]
     meshes = [SkinnedMesh(body.name, body.vertices, body.faces, body.skin_joints, body.skin_weights, color=BODY_COLOR)]
-    for g, rig, color in zip(garments, rigs, colors):
+    for g, rig in zip(garments, rigs):
         joints, weights = check_skin_weights(*_rig_arrays(rig), vertex_count=g.vertex_count,
                                              joint_count=body.skeleton.joint_count, file=g.file)
-        color = tuple(float(c) for c in color) + ((1.0,) if len(color) == 3 else ())
-        mesh = SkinnedMesh(g.name, g.vertices, g.triangles, joints, weights, uv=g.pattern, color=color)
+        materials, triangle_material = garment_materials(g)
+        colors = tuple(tuple(m.color) + (1.0,) for m in materials)
+        mesh = SkinnedMesh(g.name, g.vertices, g.triangles, joints, weights, uv=g.pattern, color=colors[0])
         if panel_colors:
             mesh.face_groups = g.triangle_panel
             mesh.group_names = tuple(f"{g.name}/{p.name}" for p in g.panels)
-            mesh.group_colors = _panel_colors(color, len(g.panels))
+            mesh.group_colors = _panel_colors(colors[0], len(g.panels))
+        else:
+            mesh.face_groups = triangle_material
+            mesh.group_names = tuple(m.name for m in materials)
+            mesh.group_colors = colors
         meshes.append(mesh)
     return meshes
 
 
 def write_character_glb(path: str | Path, body: Body, garments: list[Garment], rigs: list, *,
-                        max_influences: int = 4, panel_colors: bool = False, garment_colors=None) -> None:
+                        max_influences: int = 4, panel_colors: bool = False) -> None:
     """Write a rigged character atomically: body + garments skinned to one skeleton.
 
-    One material per garment (per panel with ``panel_colors``), pattern coordinates as
-    TEXCOORD_0, 4 or 8 influences. See :func:`character_meshes` for the arguments.
+    Materials from fabrics and panel labels (per panel with ``panel_colors``), pattern
+    coordinates as TEXCOORD_0, 4 or 8 influences, names by :mod:`bolt.io.names`. See
+    :func:`character_meshes` for the arguments.
     """
-    meshes = character_meshes(body, garments, rigs, panel_colors=panel_colors, garment_colors=garment_colors)
+    meshes = character_meshes(body, garments, rigs, panel_colors=panel_colors)
     write_glb(path, body.skeleton, meshes, max_influences=max_influences)
 
 
@@ -447,7 +484,7 @@ def read_glb(path: str | Path) -> GlbScene:
         node_to_joint = {joint_nodes[j]: int(remap[j]) for j in range(len(joint_nodes))}
         parents = [-1 if joint_parent(joint_nodes[j]) is None else node_to_joint[joint_parent(joint_nodes[j])]
                    for j in order]
-        names = [nodes[joint_nodes[j]].get("name", f"joint{j}") for j in order]
+        names = [_bolt_name(nodes[joint_nodes[j]], f"joint{j}") for j in order]
         skeleton = Skeleton(joint_names=tuple(names), parents=np.array(parents), bind_matrices=bind[order], file=file)
 
     meshes = []
@@ -478,15 +515,15 @@ def read_glb(path: str | Path) -> GlbScene:
             else:
                 joints = weights = None
             uv = _accessor(doc, binary, attrs["TEXCOORD_0"], file).astype(np.float64) if "TEXCOORD_0" in attrs else None
-            color = tuple(doc.get("materials", [{}])[prim["material"]].get("pbrMetallicRoughness", {}).get(
-                "baseColorFactor", [0.8, 0.8, 0.8, 1.0])) if "material" in prim else (0.8, 0.8, 0.8, 1.0)
-            material = doc.get("materials", [{}])[prim["material"]].get("name", "") if "material" in prim else ""
-            meshes.append(SkinnedMesh(node.get("name", gmesh.get("name", "mesh")), pos, faces, joints, weights, uv, color,
-                                      group_names=(material,)))
+            material = doc.get("materials", [{}])[prim["material"]] if "material" in prim else {}
+            factor = material.get("pbrMetallicRoughness", {}).get("baseColorFactor", [0.6, 0.6, 0.6, 1.0])
+            color = (*linear_to_srgb(factor[:3]), float(factor[3]))
+            meshes.append(SkinnedMesh(_bolt_name(node, gmesh.get("name", "mesh")), pos, faces, joints, weights, uv,
+                                      color, group_names=(_bolt_name(material, ""),)))
         prims = gmesh["primitives"]
         if len(prims) > 1 and all(p["attributes"] == prims[0]["attributes"] for p in prims):
             meshes[first:] = [_merge_primitives(meshes[first:])]
-        else:
+        elif len(prims) > 1:
             for m in meshes[first:]:
                 m.group_names = ()
     return GlbScene(skeleton=skeleton, meshes=meshes)

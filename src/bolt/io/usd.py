@@ -11,37 +11,27 @@ Layout of the stage (``defaultPrim`` = /Character, +Y up, metres)::
         Poses                 SkelAnimation (optional): one time sample per given frame
 
 USD stores matrices for row vectors (``p' = p M``), so Bolt's column-vector matrices are written
-transposed. Joint names are made valid USD identifiers (``upperarm01.L`` → ``upperarm01_L``) for the
-joint paths; the original names are kept in ``jointNames``.
+transposed. Joint, mesh and material names follow :mod:`bolt.io.names`, the same as in the GLB
+(``upperarm01.L`` → ``upperarm01_L``, in the joint paths and in ``jointNames``); Bolt's own names are
+kept in ``customData`` (``boltName`` on a mesh or material, ``boltJointNames`` on the Skeleton)
+where they differ. Colours are written linear, as UsdPreviewSurface asks.
 """
 
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..model import Body, FileFormatError, Garment, limit_influences
+from ..model.appearance import linear_to_srgb, srgb_to_linear
 from ..model.mesh import vertex_normals
 from .atomic import atomic_path
-from .glb import character_meshes
+from .glb import character_meshes, export_names
 
 _SUFFIXES = (".usda", ".usdc", ".usd")
-
-
-def _identifier(name: str, taken: set[str]) -> str:
-    """A valid, unused USD prim name made from ``name``."""
-    base = re.sub(r"[^A-Za-z0-9_]", "_", name) or "_"
-    if base[0].isdigit():
-        base = "_" + base
-    out, k = base, 1
-    while out in taken:
-        out, k = f"{base}_{k}", k + 1
-    taken.add(out)
-    return out
 
 
 def _matrices(m: np.ndarray):
@@ -50,23 +40,45 @@ def _matrices(m: np.ndarray):
     return Vt.Matrix4dArray([Gf.Matrix4d(*np.asarray(x, np.float64).T.reshape(-1).tolist()) for x in m])
 
 
-def joint_paths(skeleton) -> list[str]:
-    """UsdSkel joint tokens: each joint's path from its root, e.g. ``root/spine05/spine04``."""
+def joint_paths(skeleton, names: list[str]) -> list[str]:
+    """UsdSkel joint tokens: each joint's path from its root through the joints' export
+    ``names``, e.g. ``root/spine05/spine04``."""
     paths: list[str] = []
-    siblings: dict[int, set[str]] = {}
-    for j, (name, p) in enumerate(zip(skeleton.joint_names, skeleton.parents)):
-        leaf = _identifier(name, siblings.setdefault(int(p), set()))
+    for leaf, p in zip(names, skeleton.parents):
         paths.append(leaf if p < 0 else f"{paths[p]}/{leaf}")
     return paths
 
 
-def _material(stage, path: str, color):
+def _keep_name(prim, name: str) -> None:
+    """Keep Bolt's ``name`` on a prim whose export name differs from it."""
+    if prim.GetName() != name:
+        prim.SetCustomDataByKey("boltName", name)
+
+
+def _surface_color(material) -> tuple[float, float, float]:
+    """sRGB diffuse colour of a material's UsdPreviewSurface (grey where it has none)."""
+
+    source = material.ComputeSurfaceSource()[0]
+    color = source.GetInput("diffuseColor") if source else None
+    value = color.Get() if color else None
+    return linear_to_srgb(tuple(value)) if value is not None else (0.6, 0.6, 0.6)
+
+
+def _bolt_name(prim) -> str:
+    """The name Bolt wrote a prim under: ``customData`` ``boltName``, else the prim's name."""
+    kept = prim.GetCustomDataByKey("boltName")
+    return kept if isinstance(kept, str) else prim.GetName()
+
+
+def _material(stage, path: str, name: str, color):
+    """A UsdPreviewSurface material of sRGB ``color`` (RGBA), written linear."""
     from pxr import Gf, Sdf, UsdShade
 
     material = UsdShade.Material.Define(stage, path)
+    _keep_name(material.GetPrim(), name)
     shader = UsdShade.Shader.Define(stage, f"{path}/PreviewSurface")
     shader.CreateIdAttr("UsdPreviewSurface")
-    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*[float(c) for c in color[:3]]))
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*srgb_to_linear(color[:3])))
     shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.8)
     shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
     if len(color) > 3 and color[3] < 1:
@@ -76,7 +88,7 @@ def _material(stage, path: str, color):
 
 
 def character_stage(body: Body, garments: list[Garment], rigs: list, *, max_influences: int = 4,
-                    panel_colors: bool = False, garment_colors=None, frames=()):
+                    panel_colors: bool = False, frames=()):
     """An in-memory ``Usd.Stage`` of the rigged character (see the module docstring).
 
     Args:
@@ -91,8 +103,9 @@ def character_stage(body: Body, garments: list[Garment], rigs: list, *, max_infl
 
     if max_influences not in (4, 8):
         raise ValueError("max_influences must be 4 or 8")
-    meshes = character_meshes(body, garments, rigs, panel_colors=panel_colors, garment_colors=garment_colors)
+    meshes = character_meshes(body, garments, rigs, panel_colors=panel_colors)
     skeleton = body.skeleton
+    joint_names, mesh_names, material_names = export_names(skeleton, meshes)
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
@@ -100,9 +113,11 @@ def character_stage(body: Body, garments: list[Garment], rigs: list, *, max_infl
     stage.SetDefaultPrim(root.GetPrim())
 
     skel = UsdSkel.Skeleton.Define(stage, "/Character/Skeleton")
-    joints = joint_paths(skeleton)
+    joints = joint_paths(skeleton, joint_names)
     skel.CreateJointsAttr(Vt.TokenArray(joints))
-    skel.CreateJointNamesAttr(Vt.TokenArray(list(skeleton.joint_names)))
+    skel.CreateJointNamesAttr(Vt.TokenArray(joint_names))
+    if tuple(joint_names) != skeleton.joint_names:
+        skel.GetPrim().SetCustomDataByKey("boltJointNames", Vt.StringArray(list(skeleton.joint_names)))
     skel.CreateBindTransformsAttr(_matrices(skeleton.bind_matrices))
     skel.CreateRestTransformsAttr(_matrices(skeleton.local_matrices))
     if len(frames):
@@ -110,13 +125,10 @@ def character_stage(body: Body, garments: list[Garment], rigs: list, *, max_infl
 
     UsdGeom.Scope.Define(stage, "/Character/Garments")
     UsdGeom.Scope.Define(stage, "/Character/Materials")
-    names: set[str] = {"Skeleton", "Garments", "Materials", "Poses"}
-    garment_names: set[str] = set()
-    material_names: set[str] = set()
     for k, m in enumerate(meshes):
-        path = f"/Character/{_identifier(m.name, names)}" if k == 0 else \
-            f"/Character/Garments/{_identifier(m.name, garment_names)}"
-        mesh = UsdGeom.Mesh.Define(stage, path)
+        mesh = UsdGeom.Mesh.Define(stage, f"/Character/{mesh_names[k]}" if k == 0 else
+                                   f"/Character/Garments/{mesh_names[k]}")
+        _keep_name(mesh.GetPrim(), m.name)
         points = np.asarray(m.vertices, np.float32)
         faces = np.asarray(m.faces, np.int32)
         mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(points))
@@ -142,17 +154,16 @@ def character_stage(body: Body, garments: list[Garment], rigs: list, *, max_infl
 
         bind_api = UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim())
         groups = m.groups()
-        if m.face_groups is None:
-            name, color, _ = groups[0]
-            bind_api.Bind(_material(stage, f"/Character/Materials/{_identifier(name, material_names)}", color))
+        materials = [_material(stage, f"/Character/Materials/{exported}", name, color)
+                     for (name, color, _), exported in zip(groups, material_names[k])]
+        if len(groups) == 1:
+            bind_api.Bind(materials[0])
         else:
-            subset_names: set[str] = set()
             face_groups = np.asarray(m.face_groups)
-            for g, (name, color, _) in enumerate(groups):
-                material = _material(stage, f"/Character/Materials/{_identifier(name, material_names)}", color)
+            for g, material in enumerate(materials):
                 subset = bind_api.CreateMaterialBindSubset(
-                    _identifier(name.rsplit("/", 1)[-1], subset_names),
-                    Vt.IntArray.FromNumpy(np.flatnonzero(face_groups == g).astype(np.int32)), UsdGeom.Tokens.face)
+                    material_names[k][g], Vt.IntArray.FromNumpy(np.flatnonzero(face_groups == g).astype(np.int32)),
+                    UsdGeom.Tokens.face)
                 UsdShade.MaterialBindingAPI.Apply(subset.GetPrim()).Bind(material)
             bind_api.SetMaterialBindSubsetsFamilyType(UsdGeom.Tokens.partition)
     return stage
@@ -240,6 +251,8 @@ class UsdMesh:
     uv: np.ndarray | None = None
     path: str = ""
     materials: tuple[str, ...] = ()
+    material_colors: tuple[tuple[float, float, float], ...] = ()
+    material_faces: tuple[np.ndarray, ...] = ()
 
 
 @dataclass
@@ -251,7 +264,8 @@ class UsdCharacter:
 
 def read_character_usd(path: str | Path) -> UsdCharacter:
     """The skeleton and skinned meshes of a USD file written by :func:`write_character_usd`, each
-    mesh with its prim path and the names of the materials bound to it (or to its subsets)."""
+    mesh with its prim path and, for each material bound to it (or to its subsets), the name,
+    the sRGB colour of its UsdPreviewSurface and the faces it covers."""
     from pxr import Usd, UsdGeom, UsdShade, UsdSkel
 
     stage = Usd.Stage.Open(str(path))
@@ -260,7 +274,8 @@ def read_character_usd(path: str | Path) -> UsdCharacter:
     skel = next((UsdSkel.Skeleton(p) for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)), None)
     if skel is None:
         raise FileFormatError("no Skeleton prim", file=str(path), fix="export the character with its skeleton")
-    names = skel.GetJointNamesAttr().Get() or skel.GetJointsAttr().Get()
+    names = skel.GetPrim().GetCustomDataByKey("boltJointNames") or skel.GetJointNamesAttr().Get() or [
+        str(token).rsplit("/", 1)[-1] for token in skel.GetJointsAttr().Get()]
     bind = np.array([np.array(m).reshape(4, 4).T for m in skel.GetBindTransformsAttr().Get()])
     out = UsdCharacter(joint_names=tuple(names), bind_matrices=bind)
     for prim in stage.Traverse():
@@ -272,11 +287,16 @@ def read_character_usd(path: str | Path) -> UsdCharacter:
         st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
         subsets = [c for c in prim.GetChildren() if c.IsA(UsdGeom.Subset)]
         bound = [UsdShade.MaterialBindingAPI(q).ComputeBoundMaterial()[0] for q in subsets or [prim]]
+        faces = np.array(mesh.GetFaceVertexIndicesAttr().Get(), np.int64).reshape(-1, 3)
+        covered = [np.array(UsdGeom.Subset(q).GetIndicesAttr().Get(), np.int64) for q in subsets] or [
+            np.arange(len(faces))]
         out.meshes.append(UsdMesh(
-            name=prim.GetName(), vertices=np.array(mesh.GetPointsAttr().Get(), np.float64),
-            faces=np.array(mesh.GetFaceVertexIndicesAttr().Get(), np.int64).reshape(-1, 3),
+            name=_bolt_name(prim), vertices=np.array(mesh.GetPointsAttr().Get(), np.float64),
+            faces=faces,
             joints=np.array(binding.GetJointIndicesPrimvar().Get(), np.int64).reshape(-1, k),
             weights=np.array(binding.GetJointWeightsPrimvar().Get(), np.float64).reshape(-1, k),
             uv=np.array(st.Get(), np.float64) if st and st.HasValue() else None,
-            path=str(prim.GetPath()), materials=tuple(m.GetPrim().GetName() for m in bound if m)))
+            path=str(prim.GetPath()), materials=tuple(_bolt_name(m.GetPrim()) for m in bound if m),
+            material_colors=tuple(_surface_color(m) for m, _ in zip(bound, covered) if m),
+            material_faces=tuple(f for m, f in zip(bound, covered) if m)))
     return out

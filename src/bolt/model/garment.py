@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -21,6 +22,7 @@ PANEL_LABELS = frozenset(
     }
 )
 DECORATIVE_LABELS = frozenset({"pocket", "strap", "trim"})
+_HEX_COLOR = re.compile(r"#[0-9a-fA-F]{6}")
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,8 @@ class Fabric:
         density: area density [kg/m²].
         thickness: cloth thickness [m], the collision offset between layers.
         friction: Coulomb friction coefficient [-].
+        color: the cloth's colour as sRGB hex ``"#rrggbb"``, or None for the preset's colour of
+            that name (docs/fabrics.md); it becomes the garment's material in every export.
     """
 
     name: str
@@ -48,10 +52,16 @@ class Fabric:
     density: float
     thickness: float
     friction: float = 0.3
+    color: str | None = None
 
     def __post_init__(self) -> None:
+        if self.color is not None and not (isinstance(self.color, str) and _HEX_COLOR.fullmatch(self.color)):
+            raise BoltInputError(
+                f"color = {self.color!r} is not an sRGB hex colour", element=f"fabric {self.name!r}",
+                fix='write it as "#rrggbb", e.g. "#2f4a73"',
+            )
         for f in dataclasses.fields(self):
-            if f.name == "name":
+            if f.name in ("name", "color"):
                 continue
             value = getattr(self, f.name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
@@ -72,15 +82,15 @@ class Fabric:
 FABRICS = {
     f.name: f
     for f in (
-        Fabric("cotton-jersey", 800.0, 500.0, 60.0, 2e-6, 1.5e-6, 1e-6, 0.16, 0.0008, 0.35),
-        Fabric("cotton-poplin", 3000.0, 2200.0, 150.0, 6e-6, 5e-6, 3e-6, 0.12, 0.0005, 0.3),
-        Fabric("denim", 9000.0, 6000.0, 400.0, 3e-5, 2.5e-5, 1.5e-5, 0.40, 0.0012, 0.4),
-        Fabric("silk", 4000.0, 3000.0, 25.0, 2e-6, 1.5e-6, 1e-6, 0.06, 0.0002, 0.2),
-        Fabric("wool-coat", 6000.0, 5000.0, 100.0, 5e-5, 4e-5, 2e-5, 0.50, 0.0020, 0.45),
-        Fabric("polyester", 2500.0, 2500.0, 120.0, 4e-6, 4e-6, 2e-6, 0.10, 0.0004, 0.25),
-        Fabric("spandex", 300.0, 250.0, 30.0, 1e-6, 1e-6, 5e-7, 0.20, 0.0006, 0.5),
-        Fabric("fleece", 600.0, 500.0, 50.0, 1e-5, 1e-5, 6e-6, 0.30, 0.0025, 0.45),
-        Fabric("reflective-tape", 20000.0, 20000.0, 2000.0, 4e-5, 4e-5, 2e-5, 0.25, 0.0006, 0.3),
+        Fabric("cotton-jersey", 800.0, 500.0, 60.0, 2e-6, 1.5e-6, 1e-6, 0.16, 0.0008, 0.35, "#a3a7ad"),
+        Fabric("cotton-poplin", 3000.0, 2200.0, 150.0, 6e-6, 5e-6, 3e-6, 0.12, 0.0005, 0.3, "#e9ecef"),
+        Fabric("denim", 9000.0, 6000.0, 400.0, 3e-5, 2.5e-5, 1.5e-5, 0.40, 0.0012, 0.4, "#34507a"),
+        Fabric("silk", 4000.0, 3000.0, 25.0, 2e-6, 1.5e-6, 1e-6, 0.06, 0.0002, 0.2, "#e6d7b9"),
+        Fabric("wool-coat", 6000.0, 5000.0, 100.0, 5e-5, 4e-5, 2e-5, 0.50, 0.0020, 0.45, "#4b4f56"),
+        Fabric("polyester", 2500.0, 2500.0, 120.0, 4e-6, 4e-6, 2e-6, 0.10, 0.0004, 0.25, "#2e3b5e"),
+        Fabric("spandex", 300.0, 250.0, 30.0, 1e-6, 1e-6, 5e-7, 0.20, 0.0006, 0.5, "#26262b"),
+        Fabric("fleece", 600.0, 500.0, 50.0, 1e-5, 1e-5, 6e-6, 0.30, 0.0025, 0.45, "#7d8c9a"),
+        Fabric("reflective-tape", 20000.0, 20000.0, 2000.0, 4e-5, 4e-5, 2e-5, 0.25, 0.0006, 0.3, "#c9cdd2"),
     )
 }
 

@@ -703,7 +703,7 @@ def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -
     from pxr import Sdf, Usd, UsdGeom, Vt
 
     from ..io.atomic import atomic_path
-    from ..io.usd import _identifier
+    from ..io.names import ExportNames, export_name
 
     path = Path(path)
     points, point_of = _welded(garment)
@@ -711,7 +711,7 @@ def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
-    m = UsdGeom.Mesh.Define(stage, f"/{_identifier(garment.name, set())}")
+    m = UsdGeom.Mesh.Define(stage, f"/{export_name(garment.name)}")
     stage.SetDefaultPrim(m.GetPrim())
     m.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(points.astype(np.float32)))
     m.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(garment.triangles), 3, np.int32)))
@@ -720,10 +720,10 @@ def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -
     st = UsdGeom.PrimvarsAPI(m).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
     st.Set(Vt.Vec2fArray.FromNumpy(uv.astype(np.float32)))
     st.SetIndices(Vt.IntArray.FromNumpy(garment.triangles.reshape(-1).astype(np.int32)))
-    taken: set[str] = set()
+    subset_name = ExportNames()
     for i, panel in enumerate(garment.panels):
         faces = np.flatnonzero(garment.triangle_panel == i).astype(np.int32)
-        UsdGeom.Subset.CreateGeomSubset(m, _identifier(panel.name, taken), UsdGeom.Tokens.face,
+        UsdGeom.Subset.CreateGeomSubset(m, subset_name(panel.name), UsdGeom.Tokens.face,
                                         Vt.IntArray.FromNumpy(faces), "panel")
     with atomic_path(path) as tmp:
         export = tmp.with_name(tmp.name + path.suffix)

@@ -13,7 +13,7 @@ sewn to.  Options are keyword arguments with the defaults below; lengths in metr
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -29,6 +29,9 @@ from .pattern import (
     cubic,
     line,
 )
+
+#: the vest's cloth: polyester in fluorescent yellow (EN ISO 20471 asks for a fluorescent colour)
+HI_VIS = replace(FABRICS["polyester"], color="#d7ef1e")
 
 # -- helpers ---------------------------------------------------------------------------------
 
@@ -400,7 +403,7 @@ def hi_vis_vest(body: Body, *, ease: float = 0.24, length: float = 0.0, strap_wi
                                                                               host_offset=(cu, dv, 0.0))))
         path = sewn.points_at_fractions(np.linspace(0.0, 1.0, 97)) + np.array([cu, dv])
         seams.append(PatternSeam(SeamSide(name, "sewn"), SeamSide("front", path=path), name=f"{name}-sewn"))
-    return Pattern("hi-vis-vest", tuple(panels), tuple(seams), layer=layer, fabric=FABRICS["polyester"],
+    return Pattern("hi-vis-vest", tuple(panels), tuple(seams), layer=layer, fabric=HI_VIS,
                    description=GARMENTS["hi-vis-vest"].description)
 
 

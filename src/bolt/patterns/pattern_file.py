@@ -21,7 +21,7 @@ VERSION = 1
 
 
 def _fabric_dict(f: Fabric) -> dict:
-    return {k: v for k, v in vars(f).items() if k != "name"}
+    return {k: v for k, v in vars(f).items() if k != "name" and v is not None}
 
 
 def _edge_dict(e: Edge) -> dict:

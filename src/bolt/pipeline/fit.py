@@ -35,11 +35,6 @@ from ..transfer import RefitConfig, TransferConfig
 #: Stage names, in order.
 STAGES = ("validate", "proxy", "transfer", "refit", "drape", "restore", "rig", "export")
 
-#: Render colours per layer order (linear RGB); decorative panels (straps, pockets) get TRIM_COLOR.
-GARMENT_PALETTE = ((0.20, 0.30, 0.55), (0.78, 0.26, 0.22), (0.93, 0.78, 0.10), (0.30, 0.62, 0.38),
-                   (0.55, 0.35, 0.70), (0.30, 0.65, 0.70))
-TRIM_COLOR = (0.82, 0.84, 0.86)
-RENDER_BODY_COLOR = (0.80, 0.64, 0.54)
 
 
 @dataclass(frozen=True)
@@ -579,17 +574,14 @@ def _strain_vs_source(draped: Garment, source: Garment) -> dict:
 
 
 def garment_colors(garments: list[Garment]) -> list[np.ndarray]:
-    """Per-triangle render colours: one palette colour per garment (in layer order), decorative
-    panels (straps, pockets) in a light grey so that they read as trim."""
-    order = sorted(range(len(garments)), key=lambda k: garments[k].layer)
-    out = [None] * len(garments)
-    for rank, k in enumerate(order):
-        g = garments[k]
-        base = np.array(GARMENT_PALETTE[rank % len(GARMENT_PALETTE)])
-        deco = np.array([p.is_decorative for p in g.panels])[g.triangle_panel]
-        colors = np.tile(base, (len(g.triangles), 1))
-        colors[deco] = TRIM_COLOR
-        out[k] = colors
+    """Per-triangle sRGB render colours [F, 3] of each garment: its materials' colours, the same
+    as in the GLB and USD (:func:`bolt.model.appearance.garment_materials`)."""
+    from ..model.appearance import garment_materials
+
+    out = []
+    for g in garments:
+        materials, triangle_material = garment_materials(g)
+        out.append(np.array([m.color for m in materials])[triangle_material])
     return out
 
 
@@ -603,9 +595,9 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640, view
     silhouettes and the shading across the coarse triangles."""
     from PIL import Image
 
-    from ..render import render
+    from ..render import BODY_COLOR, render
 
-    meshes = [(body.vertices, body.faces, RENDER_BODY_COLOR)]
+    meshes = [(body.vertices, body.faces, BODY_COLOR)]
     for g, colors in zip(garments, garment_colors(garments)):
         for color in np.unique(colors, axis=0):
             mask = (colors == color).all(axis=1)

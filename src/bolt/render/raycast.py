@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from ..model.appearance import BODY_RGB
+
 
 @wp.kernel
 def raycast_kernel(
@@ -47,8 +49,8 @@ def raycast_kernel(
     image[tid] = color
 
 
-#: Default colours (linear RGB in [0, 1]): skin for bodies, a blue for garments.
-BODY_COLOR = (0.80, 0.62, 0.52)
+#: Default colours (sRGB in [0, 1], shaded as given): skin for bodies, a blue for garments.
+BODY_COLOR = tuple(BODY_RGB)
 GARMENT_COLOR = (0.25, 0.45, 0.75)
 
 

@@ -34,7 +34,8 @@ def _strongest_joints(result, joint_count: int, count: int = 3) -> list[int]:
 @click.option("--search-distance", type=float, default=0.12, show_default=True,
               help="How far the normal search looks in each direction [m].")
 @click.option("--inpaint", is_flag=True, help="Solve unmatched vertices by a Laplace equation instead of closest point.")
-@click.option("--panel-colors", is_flag=True, help="One material per panel instead of one per garment.")
+@click.option("--panel-colors", is_flag=True,
+              help="One material per panel instead of the fabric and label materials (docs/exports.md).")
 @click.option("--pictures/--no-pictures", default=True, show_default=True,
               help="Write weight heat maps and the posed character as PNG.")
 def command(body_spec, garment_paths, out, usd_format, influences, method, search_distance, inpaint, panel_colors,
