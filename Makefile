@@ -3,6 +3,10 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.bolt-installed
 PYTHON ?= python3
+# Blender as a Python module, a real client the tests import characters into; bpy 5.0.1 pins
+# numpy<2, so it gets its own environment (tests/io/test_blender.py runs it in a subprocess)
+BLENDER_VENV ?= .venv-blender
+BLENDER_STAMP := $(BLENDER_VENV)/.bpy-installed
 
 .PHONY: setup demo test clean
 
@@ -14,13 +18,18 @@ $(STAMP): pyproject.toml tools/gltf-validator/package.json tools/gltf-validator/
 	cd tools/gltf-validator && npm ci --no-audit --no-fund --loglevel=error
 	touch $(STAMP)
 
-setup: $(STAMP)
+$(BLENDER_STAMP):
+	test -x $(BLENDER_VENV)/bin/python || $(PYTHON) -m venv $(BLENDER_VENV)
+	$(BLENDER_VENV)/bin/python -m pip install --quiet "bpy==5.0.1"
+	touch $(BLENDER_STAMP)
+
+setup: $(STAMP) $(BLENDER_STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/bolt demo --out bolt-demo
 
-test: $(STAMP)
+test: $(STAMP) $(BLENDER_STAMP)
 	$(PY) -m pytest
 
 clean:
-	rm -rf $(VENV) tools/gltf-validator/node_modules bolt-demo
+	rm -rf $(VENV) $(BLENDER_VENV) tools/gltf-validator/node_modules bolt-demo
