@@ -117,6 +117,25 @@ def test_convert_garment_to_obj_and_back_loses_nothing(tmp_path):
     assert r.exit_code == 0 and f"{len(a['seams'])} seams" in r.output
 
 
+def test_convert_through_dcc_obj_and_usd_loses_no_seam(tmp_path):
+    """native -> DCC USD -> DCC OBJ -> native: seams (13 on the trousers, not the 11 the welded
+    mesh alone gives), labels, fabrics, layer and name come back; only points move (welding)."""
+    from importlib.resources import files
+
+    from bolt.io import read_garment
+    from bolt.io.garment_file import garment_metadata
+
+    src = files("bolt.data") / "demo-trousers.bolt.json"
+    steps = [(str(src), "t.usdc"), ("t.usdc", "t.obj"), ("t.obj", "t.bolt.json")]
+    for a, b in steps:
+        r = run("convert", a if a == str(src) else str(tmp_path / a), "--out", str(tmp_path / b), "--dcc")
+        assert r.exit_code == 0, r.output
+    original, back = read_garment(src), read_garment(tmp_path / "t.bolt.json")
+    assert garment_metadata(back) == garment_metadata(original) and len(back.seams) == 13
+    assert np.array_equal(back.triangles, original.triangles)
+    assert np.abs(back.pattern - original.pattern).max() < 1e-6
+
+
 def test_convert_refuses_to_drop_a_rig_unless_told(tmp_path):
     glb = tmp_path / "b.glb"
     assert run("body", "female-slim", "--out", str(glb)).exit_code == 0

@@ -271,17 +271,23 @@ def info(file, as_json, png):
 @main.command()
 @click.argument("file", type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="Output: .bolt.json or .obj for a garment; .obj (or .glb for a rigged body) for a body.")
+              help="Output: .bolt.json, .obj or .usd/.usda/.usdc (DCC form) for a garment; .obj (or .glb for a "
+                   "rigged body) for a body.")
+@click.option("--dcc", is_flag=True,
+              help="The garment OBJ (FILE or --out) is in the DCC form: points welded at seams, a UV per face "
+                   "corner, as Marvelous Designer or CLO export it.")
 @click.option("--mesh-only", is_flag=True,
-              help="Write the mesh alone: a rigged body's OBJ without its rig, a garment's OBJ without the "
+              help="Write the mesh alone: a rigged body's OBJ without its rig, a garment's OBJ or USD without the "
                    "sidecar that keeps its seams, labels, fabrics and layer.")
-def convert(file, out, mesh_only):
+def convert(file, out, dcc, mesh_only):
     """Validate FILE and write it in another format (nothing is written if FILE is bad).
 
     \b
     Nothing is dropped silently: a garment's OBJ gets a sidecar (NAME.bolt-sidecar.json) with its
-    seams, panel labels, fabrics and layer, which reading the OBJ back restores; a rigged body is
-    refused as OBJ (it holds no skeleton or skin) unless --mesh-only says to drop them.
+    seams, panel labels, fabrics and layer, a garment's USD keeps them in the mesh's customData,
+    and reading either back restores them; a rigged body is refused as OBJ (it holds no skeleton
+    or skin) unless --mesh-only says to drop them. FILE may be a DCC garment (.usd/.usda/.usdc,
+    or an .obj with --dcc): its seams come from the welded points.
     """
     from .io import (
         load_asset,
@@ -292,7 +298,15 @@ def convert(file, out, mesh_only):
     )
     from .model import Body, BoltInputError
 
-    asset = load_asset(file)
+    if file.name.lower().endswith((".usd", ".usda", ".usdc")) or (dcc and file.name.lower().endswith(".obj")):
+        from .patterns.dcc import read_dcc_garment
+
+        imported = read_dcc_garment(file)
+        asset = imported.garment
+        for note in imported.notes:
+            click.echo(f"note: {note}")
+    else:
+        asset = load_asset(file)
     suffix = out.name.lower()
     if isinstance(asset, Body):
         if suffix.endswith(".glb"):
@@ -309,14 +323,19 @@ def convert(file, out, mesh_only):
     else:
         if suffix.endswith(".json"):
             write_garment(out, asset)
-        elif suffix.endswith(".obj"):
-            write_garment_obj(out, asset, sidecar=not mesh_only)
-            if not mesh_only:
-                from .io.obj import sidecar_path
+        elif suffix.endswith((".obj", ".usd", ".usda", ".usdc")):
+            from .io.obj import sidecar_path
+            from .patterns.dcc import write_dcc_obj, write_dcc_usd
 
-                click.echo(f"wrote {sidecar_path(out)} (seams, labels, fabrics, layer)")
+            if suffix.endswith(".obj"):
+                (write_dcc_obj if dcc else write_garment_obj)(out, asset, sidecar=not mesh_only)
+                if not mesh_only:
+                    click.echo(f"wrote {sidecar_path(out)} (seams, labels, fabrics, layer)")
+            else:
+                # panels laid apart: a DCC tool's UV islands must not overlap
+                write_dcc_usd(out, asset, layout=True, sidecar=not mesh_only)
         else:
-            raise click.UsageError("a garment converts to .bolt.json or .obj")
+            raise click.UsageError("a garment converts to .bolt.json, .obj or .usd/.usda/.usdc")
     click.echo(f"wrote {out}")
 
 

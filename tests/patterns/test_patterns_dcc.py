@@ -115,7 +115,7 @@ def test_unequal_seam_sides_get_a_gathering_ratio(tmp_path):
 def test_units_are_detected_or_given(tmp_path):
     g = tube_garment()
     for units, scale in (("cm", 100.0), ("mm", 1000.0)):
-        write_dcc_obj(tmp_path / f"tube-{units}.obj", g, layout=True, units=units)
+        write_dcc_obj(tmp_path / f"tube-{units}.obj", g, layout=True, units=units, sidecar=False)
         imported = read_dcc_garment(tmp_path / f"tube-{units}.obj")
         assert imported.metres_per_unit == imported.pattern_metres_per_unit == pytest.approx(1 / scale)
         assert len(imported.garment.seams) == 2
@@ -129,7 +129,7 @@ def test_units_are_detected_or_given(tmp_path):
 def test_uvs_not_at_pattern_scale_are_refused(tmp_path):
     g = tube_garment()
     path = tmp_path / "atlas.obj"
-    write_dcc_obj(path, g.with_pattern(g.pattern * 0.2), layout=True)  # a 0..1-ish texture atlas
+    write_dcc_obj(path, g.with_pattern(g.pattern * 0.2), layout=True, sidecar=False)  # a 0..1-ish atlas
     with pytest.raises(UnitsError, match="not at pattern scale") as err:
         read_dcc_garment(path)
     assert str(path) in str(err.value) and "units=" in str(err.value)
@@ -151,7 +151,7 @@ def library_garments(female_body):
 def test_library_garment_round_trips_through_dcc_form(library_garments, tmp_path, name, suffix):
     original = library_garments[name]
     path = tmp_path / f"{name}{suffix}"
-    (write_dcc_obj if suffix == ".obj" else write_dcc_usd)(path, original)
+    (write_dcc_obj if suffix == ".obj" else write_dcc_usd)(path, original, sidecar=False)  # as a DCC tool exports
     imported = read_dcc_garment(path)
     g = imported.garment  # constructed, so it validated (seam lengths, boundaries, areas)
     assert len(g.panels) == len(original.panels)
@@ -176,9 +176,9 @@ def test_library_garment_round_trips_through_dcc_form(library_garments, tmp_path
 def test_tube_fixture_round_trips_with_its_panels_laid_apart(tmp_path):
     original = tube_garment()  # front and back share their pattern coordinates
     with pytest.raises(PatternError, match="overlap"):
-        write_dcc_obj(tmp_path / "as-is.obj", original)
+        write_dcc_obj(tmp_path / "as-is.obj", original, sidecar=False)
         read_dcc_garment(tmp_path / "as-is.obj")
-    write_dcc_obj(tmp_path / "tube.obj", original, layout=True)
+    write_dcc_obj(tmp_path / "tube.obj", original, layout=True, sidecar=False)
     g = read_dcc_garment(tmp_path / "tube.obj").garment
     laid = dcc_layout(original, layout=True)
     dist, match = cKDTree(laid).query(g.pattern)
@@ -408,3 +408,89 @@ def test_unreadable_usd_and_empty_obj_and_bad_units_are_refused(tmp_path):
     _error(FileFormatError, tmp_path / "empty.obj", "no faces")
     path = squares_obj(tmp_path / "s.obj")
     _error(UnitsError, path, "positive number", units=-1.0)
+
+
+# -- the sidecar: Bolt's own DCC files read back whole ------------------------------------------
+
+
+def _demo(name):
+    from importlib.resources import files
+
+    from bolt.io import read_garment
+
+    return read_garment(files("bolt.data") / f"demo-{name}.bolt.json")
+
+
+def _same_garment(back, original, *, pattern_atol):
+    from bolt.io.garment_file import garment_metadata
+
+    assert garment_metadata(back) == garment_metadata(original)   # name, layer, fabrics, panels, seams
+    assert np.array_equal(back.triangles, original.triangles)
+    assert np.array_equal(back.triangle_panel, original.triangle_panel)
+    assert np.abs(back.pattern - original.pattern).max() <= pattern_atol
+
+
+@pytest.mark.parametrize("name", ["trousers", "hi-vis-vest"])
+def test_native_dcc_obj_dcc_usd_native_round_trip_is_lossless(tmp_path, name):
+    """Seams (13 on the trousers, outseam and hip seam apart), labels, layer, fabrics and colours,
+    grain and the pattern's place survive every trip; only the DCC form's welding moves points."""
+    from bolt.io import read_garment, write_garment
+    from bolt.io.obj import sidecar_path
+    from bolt.patterns.dcc import _welded
+
+    original = _demo(name)
+    points, point_of = _welded(original)
+    write_dcc_obj(tmp_path / "g.obj", original, layout=True, units="cm")
+    assert sidecar_path(tmp_path / "g.obj").is_file()
+    first = read_dcc_garment(tmp_path / "g.obj")
+    assert "restored from its sidecar" in first.notes[0]
+    _same_garment(first.garment, original, pattern_atol=1e-12)
+    assert np.abs(first.garment.vertices - points[point_of]).max() < 1e-12   # welded seams, nothing else moved
+    write_dcc_usd(tmp_path / "g.usdc", first.garment)
+    second = read_dcc_garment(tmp_path / "g.usdc").garment
+    _same_garment(second, original, pattern_atol=1e-6)                      # USD stores float32
+    assert np.abs(second.vertices - points[point_of]).max() < 1e-6
+    write_garment(tmp_path / "g.bolt.json", second)
+    _same_garment(read_garment(tmp_path / "g.bolt.json"), original, pattern_atol=1e-6)
+
+
+def test_dcc_sidecar_overrides_and_plain_import_without_it(tmp_path):
+    from bolt.io.obj import sidecar_path
+
+    original = _demo("trousers")
+    write_dcc_obj(tmp_path / "t.obj", original)
+    back = read_dcc_garment(tmp_path / "t.obj", name="jeans", layer=3, fabric="spandex").garment
+    assert (back.name, back.layer, {p.fabric.name for p in back.panels}) == ("jeans", 3, {"spandex"})
+    assert len(back.seams) == len(original.seams)
+    sidecar_path(tmp_path / "t.obj").unlink()      # a plain DCC export: seams recovered from the welding
+    plain = read_dcc_garment(tmp_path / "t.obj")
+    assert plain.garment.layer == 0 and len(plain.garment.seams) == 11   # outseam and hip seam chained
+    assert not any("sidecar" in n for n in plain.notes)
+
+
+def test_stale_or_broken_dcc_sidecar_is_refused(tmp_path):
+    from bolt.io import read_garment_obj
+    from bolt.io.obj import sidecar_path
+
+    original = _demo("hi-vis-vest")
+    path = tmp_path / "v.obj"
+    write_dcc_obj(path, original)
+    lines = path.read_text().splitlines()
+    faces = [k for k, line in enumerate(lines) if line.startswith("f ")]
+    a, b = faces[0], faces[-1]
+    lines[a], lines[b] = lines[b], lines[a]           # re-ordered faces: the sidecar's numbers no longer fit
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FileFormatError, match="not those its sidecar was written for") as err:
+        read_dcc_garment(path)
+    assert "remove the sidecar" in err.value.fix and "v.bolt-sidecar.json" in err.value.element
+    write_dcc_obj(path, original)
+    sidecar_path(path).write_text("{not json")
+    with pytest.raises(FileFormatError, match="not valid JSON"):
+        read_dcc_garment(path)
+    sidecar_path(path).write_text('{"format": "something-else"}')
+    with pytest.raises(FileFormatError, match="not a bolt-garment-dcc-sidecar"):
+        read_dcc_garment(path)
+    # the native OBJ reader points at the DCC importer instead of guessing
+    write_dcc_obj(tmp_path / "s.obj", tube_garment(), layout=True)
+    with pytest.raises((FileFormatError, PatternError), match="DCC"):
+        read_garment_obj(tmp_path / "s.obj")

@@ -365,6 +365,9 @@ def _with_sidecar(side: Path, file: str, v, pattern, faces, triangle_panel, name
         raise FileFormatError(f"the OBJ's sidecar is not valid JSON: {err}", file=where,
                               fix=f"write {Path(file).name} again with bolt convert, or remove the sidecar to "
                                   "read the OBJ without its seams") from err
+    if isinstance(meta, dict) and meta.get("format") == "bolt-garment-dcc-sidecar":
+        raise FileFormatError("the OBJ is in DCC form (its sidecar says so)", file=where,
+                              fix="read it with bolt.patterns.read_dcc_garment")
     if not isinstance(meta, dict) or meta.get("format") != SIDECAR_FORMAT:
         raise FileFormatError(f"not a {SIDECAR_FORMAT} file", file=where,
                               fix="remove or rename it: Bolt reads this name as the OBJ's sidecar")

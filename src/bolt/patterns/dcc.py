@@ -39,6 +39,8 @@ welded per seam group, a UV per face corner), the way the DCC tools export it.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -70,6 +72,9 @@ UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
 #: units are chosen: a drape stretches or compresses cloth by far less.
 MAX_SIZE_RATIO = 1.35
 DEFAULT_FABRIC = "cotton-jersey"
+#: the sidecar of a DCC-form file written by Bolt (OBJ: a file beside it; USD: the mesh's customData key)
+DCC_SIDECAR = "bolt-garment-dcc-sidecar"
+DCC_SIDECAR_VERSION = 1
 
 
 @dataclass
@@ -101,14 +106,17 @@ class _Corners:
     material: list[str]
     metres_per_unit: float | None = None  # from the file, when it says
     notes: list[str] = field(default_factory=list)
+    corner_uv_index: np.ndarray | None = None  # [F, 3]: the file's UV index of each corner
+    sidecar: dict | None = None  # what Bolt's DCC writer kept beside the mesh (see DCC_SIDECAR)
+    sidecar_file: str = ""
 
 
 # -- entry point ------------------------------------------------------------------------------
 
 
 def read_dcc_garment(path: str | Path, *, units: str | float | None = None, tolerance: float = 1e-5,
-                     fabric: str | Fabric | None = None, name: str | None = None, layer: int = 0,
-                     grain_angle: float = math.pi / 2) -> DccImport:
+                     fabric: str | Fabric | None = None, name: str | None = None, layer: int | None = None,
+                     grain_angle: float | None = None) -> DccImport:
     """Read a DCC garment (OBJ or USD) whose UV islands are its pattern panels.
 
     Args:
@@ -121,9 +129,17 @@ def read_dcc_garment(path: str | Path, *, units: str | float | None = None, tole
         fabric: a :data:`bolt.model.FABRICS` name or a Fabric for every panel (default
             cotton jersey).
         name: the garment's name (default: the file stem).
-        layer: its layer number.
+        layer: its layer number (default 0).
         grain_angle: warp direction [rad] of every panel from the pattern's +u axis (OBJ and USD
             carry none; default +v, the vertical of the DCC tools' 2D view and of Bolt's panels).
+
+    A file written by :func:`write_dcc_obj` or :func:`write_dcc_usd` keeps what the DCC form
+    cannot hold (name, layer, fabrics, panel labels and grain, seams as sewn, the pattern's
+    place) in a sidecar (OBJ: ``NAME.bolt-sidecar.json``; USD: the mesh's ``customData``); read
+    with it, the garment is the one written, seams and all, checked against the file's faces
+    (``name``, ``layer`` and ``fabric``, when given, override the sidecar's; ``units``,
+    ``tolerance`` and ``grain_angle`` are not used). Remove the sidecar to import the mesh as a
+    plain DCC export.
 
     Raises:
         FileFormatError, NonFiniteError, UnitsError, PatternError, SeamError: naming the file, the
@@ -145,10 +161,13 @@ def read_dcc_garment(path: str | Path, *, units: str | float | None = None, tole
     else:
         raise FileFormatError(f"unknown DCC file type {path.suffix!r}", file=file,
                               fix="give an .obj or a .usd/.usda/.usdc file")
+    if raw.sidecar is not None:
+        return _restore(raw, file=file, name=name, layer=layer, fabric=fabric)
     fab = _fabric(fabric, file)
     try:
+        grain = math.pi / 2 if grain_angle is None else float(grain_angle)
         return _build(raw, name=name or path.name.split(".")[0], file=file, units=units, tolerance=tolerance,
-                      fabric=fab, layer=layer, grain_angle=float(grain_angle))
+                      fabric=fab, layer=layer or 0, grain_angle=grain)
     except BoltInputError as err:
         raise err.with_file(file) from None
 
@@ -169,7 +188,7 @@ def _fabric(fabric, file: str) -> Fabric:
 
 def _read_obj(path: Path) -> _Corners:
     """The strict OBJ parser of :mod:`bolt.io.obj`, plus the ``usemtl`` name of every face."""
-    from ..io.obj import read_obj_data
+    from ..io.obj import read_obj_data, sidecar_path
 
     file = str(path)
     data = read_obj_data(path)
@@ -191,11 +210,15 @@ def _read_obj(path: Path) -> _Corners:
         elif line[0] == "f":
             material.append(current)
     vt = np.array(data.vt, dtype=np.float64)
+    face_vt = np.array(data.face_vt, dtype=np.int64).reshape(-1, 3)
+    side = sidecar_path(path)
     return _Corners(
         positions=np.array(data.v, dtype=np.float64).reshape(-1, 3),
         corner_vertex=np.array(data.faces, dtype=np.int64).reshape(-1, 3),
-        corner_uv=vt[np.array(data.face_vt, dtype=np.int64)],
-        group=list(data.face_group), material=material,
+        corner_uv=vt[face_vt],
+        group=list(data.face_group), material=material, corner_uv_index=face_vt,
+        sidecar=_load_json(str(side), side.read_text(encoding="utf-8"), what="sidecar") if side.is_file() else None,
+        sidecar_file=str(side),
     )
 
 
@@ -217,7 +240,7 @@ def _read_usd(path: Path) -> _Corners:
     z_up = UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
     if z_up:
         notes.append("stage is Z-up: rotated to Bolt's +Y up")
-    positions, corners, uvs, group, material = [], [], [], [], []
+    positions, corners, uvs, uv_indices, group, material = [], [], [], [], [], []
     base = 0
     prims = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
     if not prims:
@@ -243,17 +266,18 @@ def _read_usd(path: Path) -> _Corners:
             raise PatternError("mesh has no 'st' primvar (UVs): a DCC garment's UVs are its pattern", file=file,
                                element=element, fix="export the garment with its UVs (the pattern layout)")
         st = np.array(pv.ComputeFlattened(), dtype=np.float64).reshape(-1, 2)
+        st_index = np.array(pv.GetIndices() or [], dtype=np.int64) if pv.IsIndexed() else np.arange(len(st))
         interpolation = pv.GetInterpolation()
         if interpolation == UsdGeom.Tokens.faceVarying and len(st) == len(indices):
-            uv = st.reshape(-1, 3, 2)
+            uv, uv_index = st.reshape(-1, 3, 2), st_index.reshape(-1, 3)
         elif interpolation in (UsdGeom.Tokens.vertex, UsdGeom.Tokens.varying) and len(st) == len(points):
-            uv = st[faces]
+            uv, uv_index = st[faces], faces
         else:
             raise PatternError(f"'st' has {interpolation} interpolation and {len(st)} values for {len(points)} "
                                f"points and {len(indices)} face corners", file=file, element=element,
                                fix="write 'st' as faceVarying (one UV per face corner)")
         if m.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded:
-            faces, uv = faces[:, ::-1], uv[:, ::-1]
+            faces, uv, uv_index = faces[:, ::-1], uv[:, ::-1], uv_index[:, ::-1]
         xf = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(Usd.TimeCode.Default()))
         world = points @ xf[:3, :3] + xf[3, :3]  # USD: row vectors, p' = p M
         if z_up:
@@ -268,11 +292,15 @@ def _read_usd(path: Path) -> _Corners:
         positions.append(world)
         corners.append(faces + base)
         uvs.append(uv)
+        uv_indices.append(uv_index)
         group += names
         material += names
         base += len(points)
+    kept = prims[0].GetCustomDataByKey(DCC_SIDECAR) if len(prims) == 1 else None
+    sidecar = _load_json(file, kept, what=f"customData {DCC_SIDECAR!r}") if isinstance(kept, str) else None
     return _Corners(np.concatenate(positions), np.concatenate(corners), np.concatenate(uvs), group, material,
-                    metres_per_unit=mpu, notes=notes)
+                    metres_per_unit=mpu, notes=notes, corner_uv_index=np.concatenate(uv_indices), sidecar=sidecar,
+                    sidecar_file=f"{file} (customData {DCC_SIDECAR!r} of {prims[0].GetPath()})")
 
 
 # -- units ------------------------------------------------------------------------------------
@@ -660,12 +688,7 @@ def _closest_boundary_gap(vertices, loops, vertex_island) -> float:
 def dcc_layout(garment: Garment, *, layout: bool) -> np.ndarray:
     """The pattern [m] the DCC writers store as UVs: as it is, or with panels laid out apart
     (``bolt.io.pattern_export.panel_offsets``) when their pattern coordinates overlap."""
-    if not layout:
-        return garment.pattern
-    from ..io.pattern_export import panel_offsets
-
-    off = panel_offsets(garment, [garment.pattern])
-    return garment.pattern + off[garment.vertex_panel]
+    return garment.pattern + _panel_offsets(garment, layout)[garment.vertex_panel]
 
 
 def _welded(garment: Garment) -> tuple[np.ndarray, np.ndarray]:
@@ -677,29 +700,68 @@ def _welded(garment: Garment) -> tuple[np.ndarray, np.ndarray]:
     return sums / np.bincount(point_of)[:, None], point_of
 
 
-def write_dcc_obj(path: str | Path, garment: Garment, *, layout: bool = False, units: str = "m") -> None:
+def _dcc_sidecar(garment: Garment, uv_index: np.ndarray, groups: list[str], *, units: str,
+                 offsets: np.ndarray) -> dict:
+    """What the DCC form cannot hold, and the digest of the faces it belongs to."""
+    from ..io.garment_file import garment_metadata
+
+    return {"format": DCC_SIDECAR, "version": DCC_SIDECAR_VERSION, **garment_metadata(garment), "units": units,
+            "panel_offsets": np.asarray(offsets, np.float64).tolist(), "vertex_count": garment.vertex_count,
+            "triangle_count": len(garment.triangles), "topology_sha256": _corner_digest(uv_index, groups)}
+
+
+def _corner_digest(uv_index: np.ndarray, groups: list[str]) -> str:
+    """SHA-256 of each face's UV indices and group name: what the sidecar's vertex numbers refer
+    to (moving points or UVs keeps it; welding, re-triangulating or regrouping changes it)."""
+    import hashlib
+
+    h = hashlib.sha256(np.ascontiguousarray(uv_index, dtype="<i8").tobytes())
+    h.update("\n".join(groups).encode("utf-8"))
+    return h.hexdigest()
+
+
+def _panel_offsets(garment: Garment, layout: bool) -> np.ndarray:
+    """Offset [m] of each panel's UVs from its pattern coordinates (zero without a layout)."""
+    if not layout:
+        return np.zeros((len(garment.panels), 2))
+    from ..io.pattern_export import panel_offsets
+
+    return np.asarray(panel_offsets(garment, [garment.pattern]), np.float64)
+
+
+def write_dcc_obj(path: str | Path, garment: Garment, *, layout: bool = False, units: str = "m",
+                  sidecar: bool = True) -> None:
     """Write ``garment`` as a DCC tool exports it: 3D vertices welded per seam group, one ``vt``
     per garment vertex (several per ``v`` along seams), ``g <panel name>`` and ``usemtl <label>``
-    per panel, coordinates in ``units`` (written atomically)."""
+    per panel, coordinates in ``units``; with ``sidecar``, what the form cannot hold in
+    ``NAME.bolt-sidecar.json`` beside it (see :func:`read_dcc_garment`). Written atomically."""
     from ..io.atomic import write_text_atomic
-    from ..io.obj import _fmt
+    from ..io.obj import _fmt, sidecar_path
 
     scale = 1.0 / _units_scale(units, "units")
     points, point_of = _welded(garment)
-    uv = dcc_layout(garment, layout=layout) * scale
+    offsets = _panel_offsets(garment, layout)
+    uv = (garment.pattern + offsets[garment.vertex_panel]) * scale
     lines = [f"# Bolt garment {garment.name} in DCC form: UV islands = pattern panels, units {units}"]
     lines += [f"v {_fmt(a)} {_fmt(b)} {_fmt(c)}" for a, b, c in points * scale]
     lines += [f"vt {_fmt(a)} {_fmt(b)}" for a, b in uv]
-    for i, panel in enumerate(garment.panels):
-        lines += [f"g {panel.name}", f"usemtl {panel.label}"]
-        for tri in garment.triangles[garment.triangle_panel == i]:
-            lines.append("f " + " ".join(f"{point_of[t] + 1}/{t + 1}" for t in tri))
+    current = None
+    for tri, i in zip(garment.triangles, garment.triangle_panel):  # the garment's face order, a group per run
+        if i != current:
+            lines += [f"g {garment.panels[i].name}", f"usemtl {garment.panels[i].label}"]
+            current = i
+        lines.append("f " + " ".join(f"{point_of[t] + 1}/{t + 1}" for t in tri))
+    if sidecar:
+        side = _dcc_sidecar(garment, garment.triangles, [garment.panels[i].name for i in garment.triangle_panel],
+                            units=units, offsets=offsets)
+        write_text_atomic(sidecar_path(path), json.dumps(side, indent=1))
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
-def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -> None:
+def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False, sidecar: bool = True) -> None:
     """Write ``garment`` as one ``UsdGeom.Mesh`` (metres, +Y up): points welded per seam group, an
-    indexed faceVarying ``st`` primvar, one face GeomSubset per panel (written atomically)."""
+    indexed faceVarying ``st`` primvar, one face GeomSubset per panel; with ``sidecar``, what the
+    form cannot hold in the mesh's ``customData`` (see :func:`read_dcc_garment`). Written atomically."""
     from pxr import Sdf, Usd, UsdGeom, Vt
 
     from ..io.atomic import atomic_path
@@ -707,7 +769,8 @@ def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -
 
     path = Path(path)
     points, point_of = _welded(garment)
-    uv = dcc_layout(garment, layout=layout)
+    offsets = _panel_offsets(garment, layout)
+    uv = garment.pattern + offsets[garment.vertex_panel]
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
@@ -721,10 +784,14 @@ def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -
     st.Set(Vt.Vec2fArray.FromNumpy(uv.astype(np.float32)))
     st.SetIndices(Vt.IntArray.FromNumpy(garment.triangles.reshape(-1).astype(np.int32)))
     subset_name = ExportNames()
-    for i, panel in enumerate(garment.panels):
+    names = [subset_name(panel.name) for panel in garment.panels]
+    for i, name in enumerate(names):
         faces = np.flatnonzero(garment.triangle_panel == i).astype(np.int32)
-        UsdGeom.Subset.CreateGeomSubset(m, subset_name(panel.name), UsdGeom.Tokens.face,
-                                        Vt.IntArray.FromNumpy(faces), "panel")
+        UsdGeom.Subset.CreateGeomSubset(m, name, UsdGeom.Tokens.face, Vt.IntArray.FromNumpy(faces), "panel")
+    if sidecar:
+        side = _dcc_sidecar(garment, garment.triangles, [names[i] for i in garment.triangle_panel], units="m",
+                            offsets=offsets)
+        m.GetPrim().SetCustomDataByKey(DCC_SIDECAR, json.dumps(side, separators=(",", ":")))
     with atomic_path(path) as tmp:
         export = tmp.with_name(tmp.name + path.suffix)
         try:
@@ -734,3 +801,81 @@ def write_dcc_usd(path: str | Path, garment: Garment, *, layout: bool = False) -
         finally:
             if export.exists():
                 export.unlink()
+
+
+# -- the sidecar: a DCC file written by Bolt read back whole -----------------------------------
+
+
+def _load_json(where: str, text: str, *, what: str) -> dict:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise FileFormatError(f"the {what} is not valid JSON: {err}", file=where,
+                              fix="write the garment again with Bolt, or remove the sidecar to import the mesh "
+                                  "as a plain DCC export") from err
+
+
+def _restore(raw: _Corners, *, file: str, name, layer, fabric) -> DccImport:
+    """The garment Bolt wrote, from the file's points and UVs and its sidecar's metadata."""
+    from ..io.garment_file import FORMAT, VERSION, garment_from_dict
+
+    meta, where = raw.sidecar, raw.sidecar_file
+    if not isinstance(meta, dict) or meta.get("format") != DCC_SIDECAR:
+        raise FileFormatError(f"not a {DCC_SIDECAR} sidecar", file=where,
+                              fix="remove or rename it: Bolt reads this name as the DCC file's sidecar")
+    if meta.get("version") != DCC_SIDECAR_VERSION:
+        raise FileFormatError(f"sidecar version {meta.get('version')!r} is not supported (this Bolt reads "
+                              f"{DCC_SIDECAR_VERSION})", file=where, fix="upgrade Bolt or write the file again")
+    if raw.corner_uv_index is None or meta.get("topology_sha256") != _corner_digest(raw.corner_uv_index, raw.group):
+        raise FileFormatError(
+            f"the file's faces, UV indices or groups are not those its sidecar was written for (file: "
+            f"{len(raw.corner_vertex)} faces; sidecar: {meta.get('triangle_count')} triangles): its seams would join "
+            "the wrong vertices", file=file, element=f"sidecar {Path(where.split(' (')[0]).name}",
+            fix="keep faces, UVs and groups when editing (move points only), or remove the sidecar to import "
+                "the mesh as a plain DCC export")
+    try:
+        count, scale = int(meta["vertex_count"]), _units_scale(meta["units"], "units")
+        offsets = np.asarray(meta["panel_offsets"], np.float64).reshape(-1, 2)
+    except (KeyError, TypeError, ValueError) as err:
+        raise FileFormatError(f"the sidecar lacks or mangles {err}", file=where,
+                              fix="write the garment again with Bolt") from None
+    triangles = raw.corner_uv_index
+    if triangles.min(initial=0) < 0 or triangles.max(initial=-1) != count - 1 or len(np.unique(triangles)) != count:
+        raise FileFormatError(f"the UV indices do not number {count} vertices", file=file,
+                              fix="write the garment again with Bolt")
+    vertices, pattern = np.empty((count, 3)), np.empty((count, 2))
+    vertices[triangles.reshape(-1)] = raw.positions[raw.corner_vertex.reshape(-1)] * scale
+    pattern[triangles.reshape(-1)] = raw.corner_uv.reshape(-1, 2) * scale
+    panel_of = {p["name"]: k for k, p in enumerate(meta.get("panels", [])) if isinstance(p, dict)}
+    groups = raw.group
+    names = list(panel_of)
+    if set(groups) - set(panel_of):
+        from ..io.names import ExportNames  # the USD form names its subsets by the export rule
+
+        rule = ExportNames()
+        panel_of = {rule(n): k for n, k in panel_of.items()}
+    try:
+        triangle_panel = np.array([panel_of[g] for g in groups], np.int64)
+    except KeyError as err:
+        raise FileFormatError(f"face group {err} is not a panel of the sidecar", file=file,
+                              fix="keep the panel groups when editing, or remove the sidecar") from None
+    if len(offsets) == len(names):
+        vertex_panel = np.empty(count, np.int64)
+        vertex_panel[triangles.reshape(-1)] = np.repeat(triangle_panel, 3)
+        pattern -= offsets[vertex_panel]
+    d = {key: meta[key] for key in ("name", "layer", "fabrics", "panels", "seams") if key in meta}
+    d.update(format=FORMAT, version=VERSION, units="m", vertices=vertices.tolist(), pattern=pattern.tolist(),
+             triangles=triangles.tolist(), triangle_panel=triangle_panel.tolist())
+    if name is not None:
+        d["name"] = name
+    if layer is not None:
+        d["layer"] = int(layer)
+    garment = garment_from_dict(d, file=where)
+    if fabric is not None:
+        fab = _fabric(fabric, file)
+        garment = dataclasses.replace(garment, panels=tuple(dataclasses.replace(p, fabric=fab)
+                                                             for p in garment.panels))
+    return DccImport(garment=dataclasses.replace(garment, file=file), metres_per_unit=scale,
+                     pattern_metres_per_unit=scale,
+                     notes=[f"restored from its sidecar ({Path(where.split(' (')[0]).name}): name, layer, fabrics, "
+                            "panel labels and grain, the seams as sewn; points welded at seams by the DCC form"])
