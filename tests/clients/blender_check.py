@@ -5,6 +5,9 @@ Run with the Python that has ``bpy`` (``make setup`` puts it in ``.venv-blender`
     .venv-blender/bin/python tests/clients/blender_check.py CHARACTER.glb|.usd OUT.json \\
         --bone upperarm01_L --axis 0 0 1 --degrees -40
 
+With ``--fbx F.fbx`` the imported scene is also exported as FBX, imported afresh and its
+armature, bone, mesh and material names reported under ``fbx``.
+
 The rotation turns the bone about ``axis`` (Bolt's frame: +Y up, +Z forward) through its head,
 in world space, as ``bolt.rig.pose.JointRotation`` does. OUT.json holds, in Bolt's frame:
 the armatures and their bone names, and per mesh object its name, the armature its Armature
@@ -55,6 +58,7 @@ def main() -> None:
     ap.add_argument("--bone", required=True)
     ap.add_argument("--axis", type=float, nargs=3, required=True)
     ap.add_argument("--degrees", type=float, required=True)
+    ap.add_argument("--fbx", help="also export the scene as this FBX, import it afresh and report its names")
     args = ap.parse_args()
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -90,6 +94,20 @@ def main() -> None:
             "materials": [{"name": s.material.name if s.material else None, "color": base_color(s.material)}
                           for s in o.material_slots],
             "rest": rest[o.name].tolist(), "posed": posed.tolist()})
+    if args.fbx:
+        for o in armatures:  # the FBX of the rest pose
+            for bone in o.pose.bones:
+                bone.matrix_basis = Matrix.Identity(4)
+        bpy.ops.export_scene.fbx(filepath=args.fbx, add_leaf_bones=False)
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        bpy.ops.import_scene.fbx(filepath=args.fbx)
+        objects = bpy.context.scene.objects
+        out["fbx"] = {
+            "armatures": [{"name": a.name, "bones": [b.name for b in a.data.bones]}
+                          for a in objects if a.type == "ARMATURE"],
+            "meshes": [{"name": o.name, "materials": [s.material.name if s.material else None
+                                                      for s in o.material_slots]}
+                       for o in objects if o.type == "MESH"]}
     with open(args.out, "w") as f:
         json.dump(out, f)
 

@@ -1,6 +1,7 @@
 """Blender (the ``bpy`` module, a real client) imports Bolt's GLB and USD characters: one
 armature, every garment skinned to it, names and material colours as written, and posing a bone
-moves body and garments as Bolt's own linear blend skinning does.
+moves body and garments as Bolt's own linear blend skinning does; Blender's FBX of the imported
+GLB, imported afresh, keeps the same names.
 
 ``bpy`` 5.0.1 pins numpy < 2, so it lives in its own environment (``make setup`` makes
 ``.venv-blender``) and runs ``tests/clients/blender_check.py`` in a subprocess.
@@ -48,10 +49,10 @@ def dressed(female_body):
     return female_body, garments, rigs, posed_body, posed
 
 
-def in_blender(path: Path) -> dict:
+def in_blender(path: Path, *, fbx: Path | None = None) -> dict:
     out = path.with_suffix(".blender.json")
     run = subprocess.run([str(blender_python()), str(SCRIPT), str(path), str(out), "--bone", export_name(BONE),
-                          "--axis", *map(str, AXIS), "--degrees", str(DEGREES)],
+                          "--axis", *map(str, AXIS), "--degrees", str(DEGREES)] + (["--fbx", str(fbx)] if fbx else []),
                          capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr[-4000:]
     return json.loads(out.read_text())
@@ -66,7 +67,7 @@ def test_blender_imports_and_poses_the_character_as_bolt_does(tmp_path, dressed,
     path = tmp_path / f"character{suffix}"
     # 8 influences: all of the body's, so Blender and Bolt skin with the same weights
     (write_character_glb if suffix == ".glb" else write_character_usd)(path, body, garments, rigs, max_influences=8)
-    found = in_blender(path)
+    found = in_blender(path, fbx=tmp_path / "character.fbx" if suffix == ".glb" else None)
 
     assert len(found["armatures"]) == 1
     armature = found["armatures"][0]
@@ -88,3 +89,9 @@ def test_blender_imports_and_poses_the_character_as_bolt_does(tmp_path, dressed,
             assert [s["name"] for s in m["materials"]] == [export_name(x.name) for x in materials], name
             for slot, x in zip(m["materials"], materials):
                 assert np.abs(np.array(slot["color"]) - srgb_to_linear(x.color)).max() < 1e-5, (name, slot)
+    if suffix == ".glb":
+        # Blender's FBX export of the import, imported afresh, keeps every name as written
+        fbx = found["fbx"]
+        assert [sorted(a["bones"]) for a in fbx["armatures"]] == [sorted(armature["bones"])]
+        written = {m["name"]: [s["name"] for s in m["materials"]] for m in found["meshes"] if m["armature"]}
+        assert {m["name"]: m["materials"] for m in fbx["meshes"] if m["name"] in written} == written
