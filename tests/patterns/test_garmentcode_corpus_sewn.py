@@ -4,11 +4,14 @@ floor, seams shut, settled) and the garment where the design puts it (the openin
 within 3 cm of its landmark placement), the corpus benchmark's own judgement
 (benchmarks/corpus.py).
 
-Eleven of the 22 that pass today, of each kind that does: a circle skirt, a sleeveless dress
-over a circle skirt, a short-sleeved dress, a fitted sleeveless top, a dress with a waistband,
-pants with cuffs, pants with a waistband, a top with sleeves and cuffs, a sleeveless turtle-neck
-top, a turtle-neck dress over a tiered skirt and a jumpsuit (a one-sided sleeve, pant cuffs).
-The hood (rand_s01093) and the long sleeves do not pass yet (see the benchmark).
+Ten of the designs that pass, of each kind that does: a circle skirt, a sleeveless dress over a
+circle skirt, a short-sleeved dress, a fitted sleeveless top, a dress with a waistband, pants
+with cuffs, pants with a waistband, a top with sleeves and cuffs, a sleeveless turtle-neck top
+and a turtle-neck dress over a tiered skirt. Each passed on two machines. The hood
+(rand_s01093) and the long sleeves do not pass yet (see the benchmark). The jumpsuit
+rand_s01084 is left out: it sewed clean on one machine and, from the same code and packages,
+with 6 body crossings and 9 self-intersections on another (the simulation's float rounding
+differs between CPUs, and this design is at the edge of what the untangling undoes).
 rand_s01184, a V-neck crop top that passed before the body's vertices were kept off the cloth
 while the seams close, now has 4 cloth triangles crossed by the bust apex."""
 
@@ -26,7 +29,7 @@ from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
 CLEAN = ["rand_s01112", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01007", "rand_s01083", "rand_s01153",
-         "rand_s01177", "rand_s01176", "rand_s01077", "rand_s01084"]
+         "rand_s01177", "rand_s01176", "rand_s01077"]
 
 
 @pytest.mark.parametrize("design", CLEAN)
