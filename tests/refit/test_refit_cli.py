@@ -31,6 +31,13 @@ def test_refit_command_writes_the_refit_garment_and_patterns(tmp_path):
     assert not ezdxf.readfile(out / "tube.pattern.dxf").audit().has_errors
     for suffix in ("json", "svg", "png"):
         assert (out / f"tube.pattern.{suffix}").stat().st_size > 0
+    # the refit pattern back as GarmentCode, its seams and labels kept
+    from bolt.patterns import read_garmentcode
+
+    assert report["files"]["garmentcode"] == "tube_specification.json"
+    back = read_garmentcode(out / "tube_specification.json", wrap=False).pattern
+    assert [s.name for s in back.seams] == [s.name for s in g.seams]
+    assert [(p.name, p.label) for p in back.panels] == [(p.name, p.label) for p in g.panels]
 
 
 def test_refit_command_rejects_a_transferred_garment_of_another_mesh(tmp_path):

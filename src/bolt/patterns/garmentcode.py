@@ -108,6 +108,45 @@ def _label(name: str, label) -> str:
     return "body"
 
 
+def _extras(spec: dict, panels_spec: dict, stitches: list, file: str) -> dict | None:
+    """Bolt's extras of a spec Bolt wrote (:mod:`bolt.patterns.garmentcode_export`), checked
+    against its panels and stitches, with fabrics made; None when the spec has none."""
+    from ..model import Fabric
+    from .garmentcode_export import EXTRAS, EXTRAS_FORMAT, EXTRAS_VERSION
+
+    extras = spec.get(EXTRAS)
+    if extras is None:
+        return None
+
+    def bad(problem: str, element: str = EXTRAS):
+        return FileFormatError(problem, file=file, element=element,
+                               fix=f"write the spec again with Bolt, or remove {EXTRAS!r} to import it as plain "
+                                   "GarmentCode")
+
+    if not isinstance(extras, dict) or extras.get("format") != EXTRAS_FORMAT:
+        raise bad(f"not a {EXTRAS_FORMAT} object")
+    if extras.get("version") != EXTRAS_VERSION:
+        raise bad(f"version {extras.get('version')!r} is not supported (this Bolt reads {EXTRAS_VERSION})")
+    try:
+        fabrics = {n: Fabric(name=n, **params) for n, params in extras["fabrics"].items()}
+        panels = {}
+        for pname in panels_spec:
+            p = extras["panels"][pname]
+            if p["label"] not in PANEL_LABELS or p["fabric"] not in fabrics or not _is_number(p["grain_angle"]):
+                raise bad(f"panel {pname!r}: {p}", f"{EXTRAS}.panels")
+            panels[pname] = {"label": p["label"], "fabric": fabrics[p["fabric"]], "grain_angle": p["grain_angle"]}
+        seams = [{"name": str(x["name"]), "reverse": bool(x["reverse"]), "gathering": float(x["gathering"])}
+                 for x in extras["seams"]]
+        name, layer = str(extras["name"]), int(extras["layer"])
+    except (KeyError, TypeError, ValueError, AttributeError) as err:
+        raise bad(f"lacks or mangles {err}") from None
+    except BoltInputError as err:
+        raise err.with_file(file) from None
+    if len(seams) != len(stitches):
+        raise bad(f"{len(seams)} seams for {len(stitches)} stitches", f"{EXTRAS}.seams")
+    return {"name": name, "layer": layer, "panels": panels, "seams": seams}
+
+
 def _rotation(euler_deg) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
@@ -485,6 +524,7 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                               element="pattern.stitches",
                               fix="give the stitches, or import with allow_no_stitches=True for loose panels")
     scale = 1.0 / float(units)
+    extras = _extras(spec, panels_spec, stitches, f)
     order = pattern.get("panel_order") or list(panels_spec)
     if not isinstance(order, list) or any(not isinstance(p, str) or p not in panels_spec for p in order):
         raise FileFormatError("names a panel that pattern.panels does not have", file=f,
@@ -516,12 +556,13 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         matrix[:3, 3] = t
         transforms[pname] = matrix
         placement = Placement("rigid", matrix=tuple(tuple(float(x) for x in row) for row in matrix))
-        grain = np.pi / 2
+        grain = np.pi / 2 if extras is None else extras["panels"][pname]["grain_angle"]
+        label = _label(pname, ps.get("label")) if extras is None else extras["panels"][pname]["label"]
         if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
             placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
                                                                                dtype=np.float64) * scale,
                                         mirrored=mirror, height=height) or placement
-        elif wrap and body is not None and _label(pname, ps.get("label")) == "sleeve":
+        elif wrap and body is not None and label == "sleeve":
             sleeve = _sleeve_placement(edges, matrix, body)
             if sleeve is not None:
                 edges, placement, quarter_turns, shift = sleeve
@@ -533,8 +574,8 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                 transforms[pname] = matrix @ back
                 grain += quarter_turns * np.pi / 2
         try:
-            result_panels.append(PatternPanel(pname, _label(pname, ps.get("label")), edges, grain_angle=grain,
-                                              placement=placement))
+            result_panels.append(PatternPanel(pname, label, edges, grain_angle=grain, placement=placement,
+                                              fabric=None if extras is None else extras["panels"][pname]["fabric"]))
         except BoltInputError as err:
             raise err.with_file(f) from None
     notes = []
@@ -563,6 +604,11 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
             reverse = crossed < same
         la, lb = by_name[pa].edges[ea].length, by_name[pb].edges[eb].length
         gathering = 1.0
+        if extras is not None:  # as Bolt wrote it
+            kept = extras["seams"][s]
+            seams.append(PatternSeam(SeamSide(pa, f"e{ea}"), SeamSide(pb, f"e{eb}", reverse=kept["reverse"]),
+                                     kept["gathering"], name=kept["name"]))
+            continue
         if abs(la - lb) / max(la, lb) > SEAM_LENGTH_REL:
             gathering = la / lb
             notes.append(f"stitch {s} ({pa}:{ea} - {pb}:{eb}): sides {la * 100:.1f} and {lb * 100:.1f} cm, "
@@ -572,8 +618,12 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                          "sewn as a plain seam")
         seams.append(PatternSeam(SeamSide(pa, f"e{ea}"), SeamSide(pb, f"e{eb}", reverse=reverse), gathering,
                                  name=f"stitch-{s}"))
+    layer, fabric = 0, FABRICS["cotton-jersey"]
+    if extras is not None:
+        name, layer, fabric = extras["name"], extras["layer"], result_panels[0].fabric
+        notes.append(f"Bolt's extras restored: name {name!r}, layer {layer}, labels, fabrics, grain and seams")
     try:
-        out = Pattern(name, tuple(result_panels), tuple(seams), layer=0, fabric=FABRICS["cotton-jersey"],
+        out = Pattern(name, tuple(result_panels), tuple(seams), layer=layer, fabric=fabric,
                       description=f"GarmentCode pattern {name}")
     except BoltInputError as err:
         raise err.with_file(f) from None

@@ -483,6 +483,7 @@ class _State:
         from ..io.glb import write_character_glb
         from ..io.pattern_export import write_pattern_dxf, write_pattern_json, write_pattern_svg
         from ..io.usd import write_character_usd
+        from ..patterns.garmentcode_export import write_garmentcode
         from ..render import save_png
 
         out = report.out
@@ -497,6 +498,12 @@ class _State:
             write_pattern_json(out / paths["json"], g, src)
             write_pattern_svg(out / paths["svg"], g, src)
             write_pattern_dxf(out / paths["dxf"], g, size=self.target.name, sample_size=item.source.name)
+            try:
+                gc_path = f"patterns/{stem}_specification.json"
+                write_garmentcode(out / gc_path, g)
+                paths["garmentcode"] = gc_path
+            except BoltInputError as err:  # what GarmentCode cannot hold (a pocket sewn onto a front)
+                report.warn("export", f"{g.name}: no GarmentCode spec: {err.problem} ({err.element})")
             files["patterns"][g.name] = paths
             gpath = f"garments/{stem}.bolt.json"
             write_garment(out / gpath, dataclasses.replace(g, file=None))

@@ -43,7 +43,8 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
         write_pattern_png,
         write_pattern_svg,
     )
-    from ..model import FileFormatError, Garment
+    from ..model import BoltInputError, FileFormatError, Garment
+    from ..patterns.garmentcode_export import write_garmentcode
     from .refit import RefitConfig, check_same_garment, refit_pattern
 
     check_output_folder(out, marker="refit-report.json")
@@ -78,6 +79,11 @@ def _run(source_path, transferred_path, out, edge_weight, iterations, no_tidy_up
         write_pattern_svg(work / files["svg"], refit, source.pattern)
         write_pattern_dxf(work / files["dxf"], refit)
         write_pattern_png(work / files["png"], refit, source.pattern)
+        try:  # GarmentCode holds no seam inside a panel and no hole: say so rather than drop them
+            write_garmentcode(work / f"{stem}_specification.json", refit)
+            files["garmentcode"] = f"{stem}_specification.json"
+        except BoltInputError as err:
+            click.echo(f"note: no GarmentCode spec written: {err.problem} ({err.element})")
         report = {
             "garment": source.name, "vertices": source.vertex_count, "triangles": len(source.triangles),
             "config": {k: v for k, v in dataclasses.asdict(config).items()},
