@@ -10,12 +10,14 @@ BLENDER_STAMP := $(BLENDER_VENV)/.bpy-installed
 
 .PHONY: setup demo test clean
 
-$(STAMP): pyproject.toml tools/gltf-validator/package.json tools/gltf-validator/package-lock.json
+$(STAMP): pyproject.toml tools/gltf-validator/package.json tools/gltf-validator/package-lock.json \
+		tools/threejs/package.json tools/threejs/package-lock.json
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	# torch==2.13.0 is pinned in pyproject: the CPU build (a larger range would fetch a CUDA build)
 	$(PY) -m pip install --quiet -e ".[test]"
 	cd tools/gltf-validator && npm ci --no-audit --no-fund --loglevel=error
+	cd tools/threejs && npm ci --no-audit --no-fund --loglevel=error
 	touch $(STAMP)
 
 $(BLENDER_STAMP):
@@ -32,4 +34,4 @@ test: $(STAMP) $(BLENDER_STAMP)
 	$(PY) -m pytest
 
 clean:
-	rm -rf $(VENV) $(BLENDER_VENV) tools/gltf-validator/node_modules bolt-demo
+	rm -rf $(VENV) $(BLENDER_VENV) tools/gltf-validator/node_modules tools/threejs/node_modules bolt-demo
