@@ -351,6 +351,16 @@ def read_garment_obj(path: str | Path, *, name: str | None = None, layer: int | 
     )
 
 
+def check_sidecar_header(meta, where: str, form: str, version: int) -> None:
+    """Refuse a sidecar that is not of format ``form`` and ``version`` (FileFormatError naming it)."""
+    if not isinstance(meta, dict) or meta.get("format") != form:
+        raise FileFormatError(f"not a {form} file", file=where,
+                              fix="remove or rename it: Bolt reads this name as the file's sidecar")
+    if meta.get("version") != version:
+        raise FileFormatError(f"sidecar version {meta.get('version')!r} is not supported (this Bolt reads "
+                              f"{version})", file=where, fix="upgrade Bolt or write the file again")
+
+
 def _with_sidecar(side: Path, file: str, v, pattern, faces, triangle_panel, names) -> Garment:
     """The garment of an OBJ whose sidecar holds the rest (see :func:`read_garment_obj`)."""
     import json
@@ -368,12 +378,7 @@ def _with_sidecar(side: Path, file: str, v, pattern, faces, triangle_panel, name
     if isinstance(meta, dict) and meta.get("format") == "bolt-garment-dcc-sidecar":
         raise FileFormatError("the OBJ is in DCC form (its sidecar says so)", file=where,
                               fix="read it with bolt.patterns.read_dcc_garment")
-    if not isinstance(meta, dict) or meta.get("format") != SIDECAR_FORMAT:
-        raise FileFormatError(f"not a {SIDECAR_FORMAT} file", file=where,
-                              fix="remove or rename it: Bolt reads this name as the OBJ's sidecar")
-    if meta.get("version") != SIDECAR_VERSION:
-        raise FileFormatError(f"sidecar version {meta.get('version')!r} is not supported (this Bolt reads "
-                              f"{SIDECAR_VERSION})", file=where, fix="upgrade Bolt or write the OBJ again")
+    check_sidecar_header(meta, where, SIDECAR_FORMAT, SIDECAR_VERSION)
     digest = _topology_digest(faces, triangle_panel, names)
     if meta.get("topology_sha256") != digest:
         counts = f"{len(v)} vertices, {len(faces)} triangles, {len(names)} groups"

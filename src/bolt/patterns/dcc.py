@@ -818,14 +818,10 @@ def _load_json(where: str, text: str, *, what: str) -> dict:
 def _restore(raw: _Corners, *, file: str, name, layer, fabric) -> DccImport:
     """The garment Bolt wrote, from the file's points and UVs and its sidecar's metadata."""
     from ..io.garment_file import FORMAT, VERSION, garment_from_dict
+    from ..io.obj import check_sidecar_header
 
     meta, where = raw.sidecar, raw.sidecar_file
-    if not isinstance(meta, dict) or meta.get("format") != DCC_SIDECAR:
-        raise FileFormatError(f"not a {DCC_SIDECAR} sidecar", file=where,
-                              fix="remove or rename it: Bolt reads this name as the DCC file's sidecar")
-    if meta.get("version") != DCC_SIDECAR_VERSION:
-        raise FileFormatError(f"sidecar version {meta.get('version')!r} is not supported (this Bolt reads "
-                              f"{DCC_SIDECAR_VERSION})", file=where, fix="upgrade Bolt or write the file again")
+    check_sidecar_header(meta, where, DCC_SIDECAR, DCC_SIDECAR_VERSION)
     if raw.corner_uv_index is None or meta.get("topology_sha256") != _corner_digest(raw.corner_uv_index, raw.group):
         raise FileFormatError(
             f"the file's faces, UV indices or groups are not those its sidecar was written for (file: "
