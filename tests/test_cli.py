@@ -179,6 +179,7 @@ def test_info_on_a_character_lists_every_garment_and_renders_it_dressed(tmp_path
         assert [g["vertices"] for g in d["garments"]] == [g.vertex_count for g in garments]
         assert [g["triangles"] for g in d["garments"]] == [len(g.triangles) for g in garments]
         assert all(1 <= g["influences"] <= 4 and g["materials"] for g in d["garments"])
+        assert [g["layer"] for g in d["garments"]] == [g.layer for g in garments]   # kept in extras / customData
         png = tmp_path / f"{name}.png"
         r = run("info", str(path), "--png", str(png))
         assert r.exit_code == 0 and "2 garments" in r.output

@@ -196,7 +196,7 @@ def _character(file: Path) -> tuple[dict, list] | None:
     def entry(m, materials=None) -> dict:
         used = 0 if m.weights is None else int((np.asarray(m.weights) > 0).sum(axis=1).max(initial=0))
         out = {"name": m.name, "vertices": len(m.vertices), "triangles": len(m.faces), "influences": used}
-        return out if materials is None else {**out, "materials": materials}
+        return out if materials is None else {**out, "layer": m.layer, "materials": materials}
 
     (body, _, _), *worn = meshes
     summary = {"kind": "character", "file": str(file), "joints": joints, "body": entry(body),
@@ -243,8 +243,10 @@ def info(file, as_json, png):
                        f"{character['joints']} joints, up to {b['influences']} influences), "
                        f"{len(character['garments'])} garments")
             for g in character["garments"]:
-                click.echo(f"  garment {g['name']!r:<16} {g['vertices']:>6} vertices {g['triangles']:>6} triangles, "
-                           f"up to {g['influences']} influences, materials: {', '.join(g['materials']) or '-'}")
+                layer = "layer ?" if g["layer"] is None else f"layer {g['layer']}"
+                click.echo(f"  garment {g['name']!r:<16} {layer}, {g['vertices']:>6} vertices {g['triangles']:>6} "
+                           f"triangles, up to {g['influences']} influences, "
+                           f"materials: {', '.join(g['materials']) or '-'}")
         return
     asset = load_asset(file)
     if png:

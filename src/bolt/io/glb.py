@@ -53,6 +53,8 @@ class SkinnedMesh:
             primitive (sharing the vertex data) with its own material, e.g. one per panel.
         group_names, group_colors: material name and RGBA colour of each face group (without
             face groups, one name: of the one material, else it is named after the mesh).
+        layer: a garment's layer (0 next to the skin), kept in the node's ``extras.boltLayer``;
+            None for the body.
     """
 
     name: str
@@ -65,6 +67,7 @@ class SkinnedMesh:
     face_groups: np.ndarray | None = None
     group_names: tuple[str, ...] = ()
     group_colors: tuple[tuple[float, float, float, float], ...] = ()
+    layer: int | None = None
 
     def groups(self) -> list[tuple[str, tuple, np.ndarray]]:
         """(material name, RGBA, faces [n, 3]) of each primitive to write."""
@@ -263,7 +266,10 @@ def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: 
             primitives.append({"attributes": attrs, "indices": indices, "material": len(materials) - 1, "mode": 4})
         named = _named(m.name, mesh_names[k])
         gltf_meshes.append({**named, "primitives": primitives})
-        nodes.append({**named, "mesh": len(gltf_meshes) - 1, "skin": 0})
+        node = {**named, "mesh": len(gltf_meshes) - 1, "skin": 0}
+        if m.layer is not None:
+            node["extras"] = {**node.get("extras", {}), "boltLayer": int(m.layer)}
+        nodes.append(node)
         mesh_nodes.append(len(nodes) - 1)
     while len(buf.data) % 4:
         buf.data.append(0)
@@ -352,7 +358,8 @@ def character_meshes(body: Body, garments: list[Garment], rigs: list, *,
                                              joint_count=body.skeleton.joint_count, file=g.file)
         materials, triangle_material = garment_materials(g)
         colors = tuple(tuple(m.color) + (1.0,) for m in materials)
-        mesh = SkinnedMesh(g.name, g.vertices, g.triangles, joints, weights, uv=g.pattern, color=colors[0])
+        mesh = SkinnedMesh(g.name, g.vertices, g.triangles, joints, weights, uv=g.pattern, color=colors[0],
+                           layer=int(g.layer))
         if panel_colors:
             mesh.face_groups = g.triangle_panel
             mesh.group_names = tuple(f"{g.name}/{p.name}" for p in g.panels)
@@ -518,8 +525,10 @@ def read_glb(path: str | Path) -> GlbScene:
             material = doc.get("materials", [{}])[prim["material"]] if "material" in prim else {}
             factor = material.get("pbrMetallicRoughness", {}).get("baseColorFactor", [0.6, 0.6, 0.6, 1.0])
             color = (*linear_to_srgb(factor[:3]), float(factor[3]))
+            layer = node.get("extras", {}).get("boltLayer") if isinstance(node.get("extras"), dict) else None
             meshes.append(SkinnedMesh(_bolt_name(node, gmesh.get("name", "mesh")), pos, faces, joints, weights, uv,
-                                      color, group_names=(_bolt_name(material, ""),)))
+                                      color, group_names=(_bolt_name(material, ""),),
+                                      layer=layer if isinstance(layer, int) else None))
         prims = gmesh["primitives"]
         if len(prims) > 1 and all(p["attributes"] == prims[0]["attributes"] for p in prims):
             meshes[first:] = [_merge_primitives(meshes[first:])]
@@ -535,7 +544,7 @@ def _merge_primitives(parts: list[SkinnedMesh]) -> SkinnedMesh:
     groups = np.concatenate([np.full(len(p.faces), k) for k, p in enumerate(parts)])
     return SkinnedMesh(base.name, base.vertices, np.concatenate([p.faces for p in parts]), base.joints, base.weights,
                        base.uv, base.color, face_groups=groups, group_names=tuple(p.group_names[0] for p in parts),
-                       group_colors=tuple(tuple(p.color) for p in parts))
+                       group_colors=tuple(tuple(p.color) for p in parts), layer=base.layer)
 
 
 def read_body_glb(path: str | Path, *, name: str | None = None, flip_inverted: bool = False) -> Body:

@@ -14,7 +14,7 @@ USD stores matrices for row vectors (``p' = p M``), so Bolt's column-vector matr
 transposed. Joint, mesh and material names follow :mod:`bolt.io.names`, the same as in the GLB
 (``upperarm01.L`` → ``upperarm01_L``, in the joint paths and in ``jointNames``); Bolt's own names are
 kept in ``customData`` (``boltName`` on a mesh or material, ``boltJointNames`` on the Skeleton)
-where they differ. Colours are written linear, as UsdPreviewSurface asks.
+where they differ, and each garment's layer as ``boltLayer``. Colours are written linear, as UsdPreviewSurface asks.
 """
 
 from __future__ import annotations
@@ -129,6 +129,8 @@ def character_stage(body: Body, garments: list[Garment], rigs: list, *, max_infl
         mesh = UsdGeom.Mesh.Define(stage, f"/Character/{mesh_names[k]}" if k == 0 else
                                    f"/Character/Garments/{mesh_names[k]}")
         _keep_name(mesh.GetPrim(), m.name)
+        if m.layer is not None:
+            mesh.GetPrim().SetCustomDataByKey("boltLayer", int(m.layer))
         points = np.asarray(m.vertices, np.float32)
         faces = np.asarray(m.faces, np.int32)
         mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(points))
@@ -253,6 +255,7 @@ class UsdMesh:
     materials: tuple[str, ...] = ()
     material_colors: tuple[tuple[float, float, float], ...] = ()
     material_faces: tuple[np.ndarray, ...] = ()
+    layer: int | None = None
 
 
 @dataclass
@@ -298,5 +301,6 @@ def read_character_usd(path: str | Path) -> UsdCharacter:
             uv=np.array(st.Get(), np.float64) if st and st.HasValue() else None,
             path=str(prim.GetPath()), materials=tuple(_bolt_name(m.GetPrim()) for m in bound if m),
             material_colors=tuple(_surface_color(m) for m, _ in zip(bound, covered) if m),
-            material_faces=tuple(f for m, f in zip(bound, covered) if m)))
+            material_faces=tuple(f for m, f in zip(bound, covered) if m),
+            layer=prim.GetCustomDataByKey("boltLayer")))
     return out
