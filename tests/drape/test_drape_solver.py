@@ -321,3 +321,26 @@ def test_closing_keeps_a_thin_limb_from_cutting_between_the_cloth_vertices():
         assert gap < cfg.gap_tolerance and released is None
         cut[guarded] = len(mesh_intersections(x, g.triangles, bar.vertices, bar.faces))
     assert cut[False] > 0 and cut[True] == 0, cut
+
+
+def test_cloth_the_closing_pulled_through_the_body_is_moved_back_out():
+    """The same sleeve sewn with no obstacles (nothing keeps the bar's vertices off its faces, as
+    when the body holds a seam open and is let go): the bar cuts cloth triangles, and settling
+    keeps them cut. Sewn with the bar as a ``fixed`` mesh, the untangling moves the cloth out round
+    it: no triangle crossed, the seam shut, nothing inside."""
+    from bolt.metrics import mesh_intersections
+
+    g, field = _open_tube_round_a_cylinder(along="x", radius=0.02, length=0.3, n_u=7, ease=0.01, off=0.01,
+                                           centre=0.5, label="sleeve")
+    bar = trimesh.creation.cylinder(radius=0.02, height=0.6, sections=48)
+    bar.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    bar.apply_translation([0, 0.5, 0])
+    bar = bar.subdivide().subdivide().subdivide()
+    cut = {}
+    for name, fixed in (("held", []), ("untangled", [(bar.vertices, bar.faces)])):
+        result = sew(g, field, SewConfig(cloth=FAST), fixed=fixed)
+        x = result.garment.vertices
+        cut[name] = len(mesh_intersections(x, g.triangles, bar.vertices, bar.faces))
+        assert float(seam_pair_gaps(g, x).max()) < 1e-3
+        assert (field.query(x)[0] > 0).all()
+    assert cut["held"] > 0 and cut["untangled"] == 0, cut

@@ -16,6 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 
+from ..metrics import mesh_intersections
 from ..model import Garment
 from .field import CollisionField
 from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
@@ -226,6 +227,7 @@ def sew(
     *,
     offsets: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
+    fixed: list[tuple[np.ndarray, np.ndarray]] = (),
     device=None,
 ) -> SewResult:
     """Close the seams of ``garment`` (placed around the body, seams open) and settle it.
@@ -244,6 +246,10 @@ def sew(
             follows the host's normal as it turns (:class:`HostFrameOffsets`).
         obstacles: (points, outward normals) the cloth's faces must not pass through (the body's
             vertices and their normals).
+        fixed: meshes (vertices, faces) the sewn cloth must not cross (the body): where the closed
+            garment crosses one (a seam the body's vertices held open was closed without them and
+            pulled the cloth through the body), the untangling moves the cloth back out with its
+            own folds, and keeps it out while it settles.
 
     Returns:
         The sewn garment (seam groups coincide, or sit at their offsets) and both phases' stats.
@@ -272,9 +278,12 @@ def sew(
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
     settle_cfg = config.cloth
     rounds = []
+    # the meshes the closing pulled the cloth through (checking every untangling step against a
+    # body that no face crosses only costs time)
+    fixed = [(v, f) for v, f in fixed if len(mesh_intersections(sewn.vertices, sewn.triangles, v, f, device=device))]
     if config.cloth.self_collision and config.untangle.rounds:
         # what the closing phase passed through the cloth, before contact can hold it there
-        first = untangle(sewn, collider=collider, clearance=contact_clearance(sewn, config.cloth),
+        first = untangle(sewn, collider=collider, clearance=contact_clearance(sewn, config.cloth), fixed=fixed,
                          config=config.untangle, device=device)
         if first.pairs_before:
             rounds.append({"sewn": True, **first.summary()})
@@ -284,7 +293,7 @@ def sew(
     positions = settling.positions
     if config.cloth.self_collision:
         settling, more, positions = untangle_and_settle(sewn, settling, collider, config.cloth, config.untangle,
-                                                        obstacles=obstacles, device=device)
+                                                        obstacles=obstacles, fixed=fixed, device=device)
         rounds += more
         if more and more[-1]["pairs_after"]:
             notes.append(f"{more[-1]['pairs_after']} self-intersecting triangle pairs left after "

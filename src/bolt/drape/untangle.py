@@ -30,7 +30,8 @@ import scipy.sparse as sp
 import warp as wp
 from scipy.sparse import csgraph
 
-from ..metrics import mesh_intersections, self_intersections
+from ..metrics import self_intersections
+from ..metrics.geometry import StaticMesh
 from ..model import BoltInputError, Garment
 from . import kernels
 from .field import CollisionField
@@ -123,8 +124,8 @@ def untangle(
     V = len(x)
     arr = lambda a, dtype: wp.array(a, dtype=dtype, device=device)
     w_tri, w_group = arr(tri, wp.vec3i), arr(group, int)
-    w_fixed = [(arr(np.asarray(v, np.float64), wp.vec3d), arr(np.asarray(f, np.int32), wp.vec3i),
-                arr(np.zeros(len(v), np.int32), int)) for v, f in fixed]
+    fixed = [StaticMesh(v, f, device=device) for v, f in fixed]  # their BVHs built once
+    w_fixed = [(f.tp, f.tt, f.tg) for f in fixed]
     move = wp.zeros(V, dtype=wp.vec3d, device=device)  # per seam group, indexed by its smallest vertex
     grad = wp.zeros(V, dtype=wp.vec3d, device=device)
     w_clear = arr(np.broadcast_to(np.asarray(clearance, np.float32), (V,)).copy(), float)
@@ -191,9 +192,9 @@ def untangle(
 
 def _intersections(x, tri, group, fixed, device):
     """Intersecting triangle pairs of the garment (x, tri; seam ``group`` per vertex) with itself,
-    and with each of the ``fixed`` meshes (vertices, faces)."""
+    and with each of the ``fixed`` meshes (:class:`bolt.metrics.geometry.StaticMesh`)."""
     own = self_intersections(x, tri, vertex_group=group, device=device)
-    return own, [mesh_intersections(x, tri, v, f, device=device) for v, f in fixed]
+    return own, [f.intersections(x, tri) for f in fixed]
 
 
 class _Graph:
@@ -270,8 +271,10 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
 
     Returns the last settling run, one summary per round (empty when nothing intersected) and the
     final positions."""
+    static = [StaticMesh(v, f, device=device) for v, f in fixed]
+
     def pairs(x) -> int:
-        own, others = _intersections(x, garment.triangles, garment.seam_group_of, fixed, device)
+        own, others = _intersections(x, garment.triangles, garment.seam_group_of, static, device)
         return len(own) + sum(len(o) for o in others)
 
     rounds = []

@@ -59,23 +59,45 @@ def body_penetration(body_vertices: np.ndarray, body_faces: np.ndarray, points: 
     return Penetration(count, 100.0 * count / len(points), float(d.max()) if count else 0.0, flags, d)
 
 
-def _triangle_pairs(pa, fa, ga, pb, fb, gb, same: bool, device) -> np.ndarray:
+class StaticMesh:
+    """A mesh that does not move (a body, a lower layer) with its BVH built once, for many
+    intersection queries against moving meshes (:meth:`intersections`)."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, device=None):
+        self.device = _device(device)
+        self.vertices = np.asarray(vertices, np.float64)
+        self.faces = np.asarray(faces, np.int32).reshape(-1, 3)
+        tri = self.vertices[self.faces]
+        pad = 1e-6
+        d = self.device
+        self.bvh = wp.Bvh(wp.array((tri.min(axis=1) - pad).astype(np.float32), dtype=wp.vec3, device=d),
+                          wp.array((tri.max(axis=1) + pad).astype(np.float32), dtype=wp.vec3, device=d)) \
+            if len(self.faces) else None
+        self.tp = wp.array(self.vertices, dtype=wp.vec3d, device=d)
+        self.tt = wp.array(self.faces, dtype=wp.vec3i, device=d)
+        self.tg = wp.array(np.zeros(len(self.vertices), np.int32), dtype=wp.int32, device=d)
+
+    def intersections(self, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+        """Intersecting triangle pairs (face of the given mesh, face of this one), shape [n, 2]."""
+        return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), None, self.faces, None, False,
+                               self.device, static=self)
+
+
+def _triangle_pairs(pa, fa, ga, pb, fb, gb, same: bool, device, *, static: StaticMesh | None = None) -> np.ndarray:
     device = _device(device)
     pa = np.asarray(pa, np.float64)
-    pb = np.asarray(pb, np.float64)
     fa = np.asarray(fa, np.int32).reshape(-1, 3)
     fb = np.asarray(fb, np.int32).reshape(-1, 3)
     if len(fa) == 0 or len(fb) == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    tri_b = pb[fb]
-    pad = 1e-6
-    bvh = wp.Bvh(wp.array((tri_b.min(axis=1) - pad).astype(np.float32), dtype=wp.vec3, device=device),
-                 wp.array((tri_b.max(axis=1) + pad).astype(np.float32), dtype=wp.vec3, device=device))
+    if static is None:
+        static = StaticMesh(pb, fb, device=device)
+        static.tg = wp.array(np.asarray(gb, np.int32), dtype=wp.int32, device=device)
+    bvh = static.bvh
     arrays = dict(
         qp=wp.array(pa, dtype=wp.vec3d, device=device), qt=wp.array(fa, dtype=wp.vec3i, device=device),
         qg=wp.array(np.asarray(ga, np.int32), dtype=wp.int32, device=device),
-        tp=wp.array(pb, dtype=wp.vec3d, device=device), tt=wp.array(fb, dtype=wp.vec3i, device=device),
-        tg=wp.array(np.asarray(gb, np.int32), dtype=wp.int32, device=device),
+        tp=static.tp, tt=static.tt, tg=static.tg,
     )
     capacity = max(1024, len(fa))
     while True:

@@ -101,10 +101,11 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     girths = check_wearable(placed, body)  # a pattern too small for the body costs no simulation
     field = CollisionField([(body.vertices, body.faces)] + ([floor_slab(body.vertices)] if floor else []),
                            device=device)
-    obstacles = None
+    obstacles, fixed = None, []
     if body_obstacles:
         obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
-    result = sew(placed, field, config or SewConfig(), obstacles=obstacles, device=device)
+        fixed = [(body.vertices, body.faces)]
+    result = sew(placed, field, config or SewConfig(), obstacles=obstacles, fixed=fixed, device=device)
     report = garment_report(result.garment, body, device=device)
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
