@@ -278,9 +278,11 @@ def sew(
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
     settle_cfg = config.cloth
     rounds = []
-    # the meshes the closing pulled the cloth through (checking every untangling step against a
-    # body that no face crosses only costs time)
-    fixed = [(v, f) for v, f in fixed if len(mesh_intersections(sewn.vertices, sewn.triangles, v, f, device=device))]
+    if config.cloth.self_collision:
+        # the meshes the closing pulled the cloth through (checking every untangling step against a
+        # body that no face crosses only costs time)
+        fixed = [(v, f) for v, f in fixed
+                 if len(mesh_intersections(sewn.vertices, sewn.triangles, v, f, device=device))]
     if config.cloth.self_collision and config.untangle.rounds:
         # what the closing phase passed through the cloth, before contact can hold it there
         first = untangle(sewn, collider=collider, clearance=contact_clearance(sewn, config.cloth), fixed=fixed,

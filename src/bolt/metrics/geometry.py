@@ -63,7 +63,7 @@ class StaticMesh:
     """A mesh that does not move (a body, a lower layer) with its BVH built once, for many
     intersection queries against moving meshes (:meth:`intersections`)."""
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, device=None):
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, group: np.ndarray | None = None, device=None):
         self.device = _device(device)
         self.vertices = np.asarray(vertices, np.float64)
         self.faces = np.asarray(faces, np.int32).reshape(-1, 3)
@@ -75,24 +75,20 @@ class StaticMesh:
             if len(self.faces) else None
         self.tp = wp.array(self.vertices, dtype=wp.vec3d, device=d)
         self.tt = wp.array(self.faces, dtype=wp.vec3i, device=d)
-        self.tg = wp.array(np.zeros(len(self.vertices), np.int32), dtype=wp.int32, device=d)
+        group = np.zeros(len(self.vertices)) if group is None else group  # seam group per vertex
+        self.tg = wp.array(np.asarray(group, np.int32), dtype=wp.int32, device=d)
 
     def intersections(self, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         """Intersecting triangle pairs (face of the given mesh, face of this one), shape [n, 2]."""
-        return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), None, self.faces, None, False,
-                               self.device, static=self)
+        return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, False)
 
 
-def _triangle_pairs(pa, fa, ga, pb, fb, gb, same: bool, device, *, static: StaticMesh | None = None) -> np.ndarray:
-    device = _device(device)
+def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: bool) -> np.ndarray:
+    device = static.device
     pa = np.asarray(pa, np.float64)
     fa = np.asarray(fa, np.int32).reshape(-1, 3)
-    fb = np.asarray(fb, np.int32).reshape(-1, 3)
-    if len(fa) == 0 or len(fb) == 0:
+    if len(fa) == 0 or len(static.faces) == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    if static is None:
-        static = StaticMesh(pb, fb, device=device)
-        static.tg = wp.array(np.asarray(gb, np.int32), dtype=wp.int32, device=device)
     bvh = static.bvh
     arrays = dict(
         qp=wp.array(pa, dtype=wp.vec3d, device=device), qt=wp.array(fa, dtype=wp.vec3i, device=device),
@@ -123,10 +119,9 @@ def self_intersections(vertices: np.ndarray, faces: np.ndarray, *, vertex_group:
     Coplanar overlapping pairs are not reported (cloth triangles are never exactly coplanar).
     """
     group = np.arange(len(vertices)) if vertex_group is None else np.asarray(vertex_group)
-    return _triangle_pairs(vertices, faces, group, vertices, faces, group, True, device)
+    return _triangle_pairs(vertices, faces, group, StaticMesh(vertices, faces, group=group, device=device), True)
 
 
 def mesh_intersections(vertices_a, faces_a, vertices_b, faces_b, *, device=None) -> np.ndarray:
     """Intersecting triangle pairs (face of a, face of b) between two meshes, shape [n, 2]."""
-    return _triangle_pairs(vertices_a, faces_a, np.zeros(len(vertices_a)), vertices_b, faces_b,
-                           np.zeros(len(vertices_b)), False, device)
+    return StaticMesh(vertices_b, faces_b, device=device).intersections(vertices_a, faces_a)
