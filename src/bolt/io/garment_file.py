@@ -19,6 +19,12 @@ FORMAT = "bolt-garment"
 VERSION = 1
 
 
+def fabric_params(fabric: Fabric) -> dict:
+    """A fabric's fields as the garment and pattern files store them: all but its name (the
+    key), its colour only when it has one."""
+    return {k: v for k, v in vars(fabric).items() if k != "name" and v is not None}
+
+
 def garment_metadata(garment: Garment) -> dict:
     """What a garment is besides its mesh: ``name``, ``layer``, ``fabrics``, ``panels`` and
     ``seams``, as the native file holds them (also the OBJ sidecar's content)."""
@@ -27,7 +33,7 @@ def garment_metadata(garment: Garment) -> dict:
         "name": garment.name,
         "layer": int(garment.layer),
         "fabrics": {
-            name: {k: v for k, v in vars(f).items() if k != "name" and v is not None} for name, f in fabrics.items()
+            name: fabric_params(f) for name, f in fabrics.items()
         },
         "panels": [
             {"name": p.name, "label": p.label, "fabric": p.fabric.name, "grain_angle": p.grain_angle}

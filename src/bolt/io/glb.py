@@ -209,11 +209,17 @@ def _named(name: str, exported: str) -> dict:
     return {"name": exported} if exported == name else {"name": exported, "extras": {"boltName": name}}
 
 
+def _extra(item: dict, key: str, kind: type):
+    """``item["extras"][key]`` when Bolt wrote it (of type ``kind``), else None."""
+    extras = item.get("extras")
+    value = extras.get(key) if isinstance(extras, dict) else None
+    return value if isinstance(value, kind) else None
+
+
 def _bolt_name(item: dict, default: str) -> str:
     """The name Bolt wrote an item under: ``extras.boltName``, else ``name``."""
-    extras = item.get("extras")
-    kept = extras.get("boltName") if isinstance(extras, dict) else None
-    return kept if isinstance(kept, str) else item.get("name", default)
+    kept = _extra(item, "boltName", str)
+    return kept if kept is not None else item.get("name", default)
 
 
 def glb_bytes(skeleton: Skeleton, meshes: list[SkinnedMesh], *, max_influences: int = 4) -> bytes:
@@ -525,10 +531,9 @@ def read_glb(path: str | Path) -> GlbScene:
             material = doc.get("materials", [{}])[prim["material"]] if "material" in prim else {}
             factor = material.get("pbrMetallicRoughness", {}).get("baseColorFactor", [0.6, 0.6, 0.6, 1.0])
             color = (*linear_to_srgb(factor[:3]), float(factor[3]))
-            layer = node.get("extras", {}).get("boltLayer") if isinstance(node.get("extras"), dict) else None
             meshes.append(SkinnedMesh(_bolt_name(node, gmesh.get("name", "mesh")), pos, faces, joints, weights, uv,
                                       color, group_names=(_bolt_name(material, ""),),
-                                      layer=layer if isinstance(layer, int) else None))
+                                      layer=_extra(node, "boltLayer", int)))
         prims = gmesh["primitives"]
         if len(prims) > 1 and all(p["attributes"] == prims[0]["attributes"] for p in prims):
             meshes[first:] = [_merge_primitives(meshes[first:])]

@@ -15,6 +15,7 @@ Colours are sRGB in [0, 1] here; glTF and USD store linear values (:func:`srgb_t
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,14 +72,11 @@ def linear_to_srgb(rgb) -> tuple[float, ...]:
 def garment_materials(garment: Garment) -> tuple[list[Material], np.ndarray]:
     """The garment's materials (see the module docstring) and each triangle's material index [F]."""
     panels = garment.panels
-    main = [k for k, p in enumerate(panels) if not p.is_decorative]
-    main_fabrics = {panels[k].fabric.name for k in main}
+    main_fabrics = {p.fabric.name for p in panels if not p.is_decorative}
     groups: dict[tuple[str, str], list[int]] = {}
     for k, p in enumerate(panels):
         groups.setdefault(("", p.fabric.name) if not p.is_decorative else (p.label, p.fabric.name), []).append(k)
-    label_fabrics: dict[str, int] = {}
-    for label, _ in groups:
-        label_fabrics[label] = label_fabrics.get(label, 0) + 1
+    label_fabrics = Counter(label for label, _ in groups)  # fabrics per decorative label
     materials = []
     panel_material = np.empty(len(panels), np.int64)
     for (label, fabric_name), members in groups.items():

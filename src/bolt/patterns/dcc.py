@@ -821,12 +821,13 @@ def _restore(raw: _Corners, *, file: str, name, layer, fabric) -> DccImport:
     from ..io.obj import check_sidecar_header
 
     meta, where = raw.sidecar, raw.sidecar_file
+    shown = Path(where.split(" (")[0]).name  # the sidecar file, or the USD file that holds it
     check_sidecar_header(meta, where, DCC_SIDECAR, DCC_SIDECAR_VERSION)
     if raw.corner_uv_index is None or meta.get("topology_sha256") != _corner_digest(raw.corner_uv_index, raw.group):
         raise FileFormatError(
             f"the file's faces, UV indices or groups are not those its sidecar was written for (file: "
             f"{len(raw.corner_vertex)} faces; sidecar: {meta.get('triangle_count')} triangles): its seams would join "
-            "the wrong vertices", file=file, element=f"sidecar {Path(where.split(' (')[0]).name}",
+            "the wrong vertices", file=file, element=f"sidecar {shown}",
             fix="keep faces, UVs and groups when editing (move points only), or remove the sidecar to import "
                 "the mesh as a plain DCC export")
     try:
@@ -873,5 +874,5 @@ def _restore(raw: _Corners, *, file: str, name, layer, fabric) -> DccImport:
                                                              for p in garment.panels))
     return DccImport(garment=dataclasses.replace(garment, file=file), metres_per_unit=scale,
                      pattern_metres_per_unit=scale,
-                     notes=[f"restored from its sidecar ({Path(where.split(' (')[0]).name}): name, layer, fabrics, "
+                     notes=[f"restored from its sidecar ({shown}): name, layer, fabrics, "
                             "panel labels and grain, the seams as sewn; points welded at seams by the DCC form"])

@@ -113,7 +113,7 @@ def garment_to_garmentcode(garment: Garment, *, pattern: np.ndarray | None = Non
             run = np.arange(start, start + (end - start) % n + 1) % n
             points = uv[loop[run]]
             if seam_runs.get(start) == end:
-                pieces = [_fit(points, tolerance)]
+                pieces = [(0, *_fit(points, tolerance))]
                 worst_seam = max(worst_seam, pieces[0][2])
                 edge_of[(k, start)] = len(edges)
             else:
@@ -197,11 +197,11 @@ def _distance_to_curve(points: np.ndarray, curve: np.ndarray) -> float:
 
 
 def _fit(points: np.ndarray, tolerance: float):
-    """One edge through ``points`` (ends held): (0, None, deviation) for a straight one within
-    ``tolerance``, else (0, [c1, c2], deviation) for the least-squares cubic Bézier."""
+    """One edge through ``points`` (ends held): (None, deviation) for a straight one within
+    ``tolerance``, else ([c1, c2], deviation) for the least-squares cubic Bézier."""
     line = _distance_to_curve(points, points[[0, -1]])
     if line <= tolerance or len(points) < 4:
-        return 0, None, line
+        return None, line
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     t = s / s[-1]  # chord-length parameters, then improved by projecting the points on the curve
     for _ in range(FIT_ROUNDS):
@@ -220,7 +220,7 @@ def _fit(points: np.ndarray, tolerance: float):
         t[0], t[-1] = 0.0, 1.0
     curve = _bernstein(np.linspace(0.0, 1.0, 400)) @ ctrl
     deviation = _distance_to_curve(points, curve)
-    return (0, None, line) if line <= deviation else (0, controls, deviation)
+    return (None, line) if line <= deviation else (controls, deviation)
 
 
 def _bernstein(t: np.ndarray, degree: int = 3) -> np.ndarray:
@@ -235,7 +235,7 @@ def _bernstein(t: np.ndarray, degree: int = 3) -> np.ndarray:
 def _fit_free(points: np.ndarray, tolerance: float) -> list:
     """Edges through an outline part no seam runs along: as few as keep within ``tolerance``,
     split at the point farthest from the chord; (start index in ``points``, controls, deviation)."""
-    a, controls, deviation = _fit(points, tolerance)
+    controls, deviation = _fit(points, tolerance)
     if deviation <= tolerance or len(points) <= 3:
         return [(0, controls, deviation)]
     chord = points[-1] - points[0]

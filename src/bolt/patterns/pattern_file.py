@@ -12,16 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import write_text_atomic
+from ..io.garment_file import fabric_params
 from ..model import FABRICS, BoltInputError, Fabric, FileFormatError
 from .pattern import Edge, Pattern, PatternPanel, PatternSeam, Placement, SeamSide
 from .units import check_pattern_size, metres_fix
 
 FORMAT = "bolt-pattern"
 VERSION = 1
-
-
-def _fabric_dict(f: Fabric) -> dict:
-    return {k: v for k, v in vars(f).items() if k != "name" and v is not None}
 
 
 def _edge_dict(e: Edge) -> dict:
@@ -65,7 +62,7 @@ def pattern_to_dict(pattern: Pattern) -> dict:
         "description": pattern.description,
         "layer": int(pattern.layer),
         "fabric": pattern.fabric.name,
-        "fabrics": {k: _fabric_dict(f) for k, f in fabrics.items()},
+        "fabrics": {k: fabric_params(f) for k, f in fabrics.items()},
         "panels": [
             {
                 "name": p.name, "label": p.label, "grain_angle": p.grain_angle,
