@@ -30,12 +30,26 @@ def test_sewn_garment_is_closed_outside_the_body_and_untangled(name, female_body
     assert 0.85 < rep["strain"]["warp_mean"] < 1.2 and 0.85 < rep["strain"]["weft_mean"] < 1.2
 
 
-@pytest.mark.parametrize("body_name", ["female-average", "male-average"])
-@pytest.mark.parametrize("name", ["t-shirt", "shirt", "trousers", "skirt", "dress", "jacket", "hi-vis-vest"])
+# Each library garment on one of the two average bodies (both bodies covered), so that the suite
+# stays within its time: the whole garment x body matrix, at any edge length, is
+# ``benchmarks/sew.py``.  The harder body for each garment where one is known: the shirts and the
+# female jacket need the untangling rounds (folds the closing phase leaves through the cloth).
+LIBRARY_ON_BODIES = [("t-shirt", "male-average"), ("shirt", "female-average"), ("trousers", "female-average"),
+                     ("skirt", "male-average"), ("dress", "male-average"), ("jacket", "female-average"),
+                     ("hi-vis-vest", "female-average")]
+
+
+def test_the_library_sewing_test_covers_every_garment_and_both_bodies():
+    from bolt.patterns import list_garments
+
+    assert sorted(name for name, _ in LIBRARY_ON_BODIES) == sorted(name for name, _ in list_garments())
+    assert {body for _, body in LIBRARY_ON_BODIES} == {"female-average", "male-average"}
+
+
+@pytest.mark.parametrize(("name", "body_name"), LIBRARY_ON_BODIES)
 def test_library_garment_sews_onto_the_average_bodies(name, body_name, request):
-    """Part 9: every library garment, at the default edge length, on the average female and male
-    bodies: nothing inside the body, no intersections, seams closed, settled.  The shirts and the
-    female jacket need the untangling rounds (folds the closing phase leaves through the cloth)."""
+    """Part 9: every library garment, at the default edge length, on an average body: nothing
+    inside the body, no intersections, seams closed, settled."""
     body = request.getfixturevalue("female_body" if body_name.startswith("female") else "male_body")
     sewn = sew_pattern(build_pattern(name, body), body)
     rep = sewn.report
