@@ -3,6 +3,8 @@ exports (overlapping islands, no seams, no UVs, ...) are refused with typed erro
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -490,6 +492,14 @@ def test_stale_or_broken_dcc_sidecar_is_refused(tmp_path):
     sidecar_path(path).write_text('{"format": "something-else"}')
     with pytest.raises(FileFormatError, match="not a bolt-garment-dcc-sidecar"):
         read_dcc_garment(path)
+    # a panel offset lost: the UVs cannot be put back at their pattern coordinates
+    write_dcc_obj(path, original, layout=True)
+    meta = json.loads(sidecar_path(path).read_text())
+    meta["panel_offsets"] = meta["panel_offsets"][:-1]
+    sidecar_path(path).write_text(json.dumps(meta))
+    with pytest.raises(FileFormatError, match="panel offsets for") as err:
+        read_dcc_garment(path)
+    assert err.value.element == "panel_offsets"
     # the native OBJ reader points at the DCC importer instead of guessing
     write_dcc_obj(tmp_path / "s.obj", tube_garment(), layout=True)
     with pytest.raises((FileFormatError, PatternError), match="DCC"):

@@ -856,10 +856,13 @@ def _restore(raw: _Corners, *, file: str, name, layer, fabric) -> DccImport:
     except KeyError as err:
         raise FileFormatError(f"face group {err} is not a panel of the sidecar", file=file,
                               fix="keep the panel groups when editing, or remove the sidecar") from None
-    if len(offsets) == len(names):
-        vertex_panel = np.empty(count, np.int64)
-        vertex_panel[triangles.reshape(-1)] = np.repeat(triangle_panel, 3)
-        pattern -= offsets[vertex_panel]
+    if len(offsets) != len(names):
+        raise FileFormatError(f"the sidecar has {len(offsets)} panel offsets for {len(names)} panels: the UVs "
+                              "cannot be put back at their pattern coordinates", file=where,
+                              element="panel_offsets", fix="write the garment again with Bolt")
+    vertex_panel = np.empty(count, np.int64)
+    vertex_panel[triangles.reshape(-1)] = np.repeat(triangle_panel, 3)
+    pattern -= offsets[vertex_panel]
     d = {key: meta[key] for key in ("name", "layer", "fabrics", "panels", "seams") if key in meta}
     d.update(format=FORMAT, version=VERSION, units="m", vertices=vertices.tolist(), pattern=pattern.tolist(),
              triangles=triangles.tolist(), triangle_panel=triangle_panel.tolist())
