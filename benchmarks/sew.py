@@ -8,7 +8,8 @@ sewing time and, from the last run, the phases (meshing and placement, closing s
 untangling: triangle pairs it started from, iterations and time, the settling steps) and the
 result: vertices inside the body, cloth triangles crossed by the body, self-intersecting triangle
 pairs, the largest seam gap and the mean warp / weft strain.  Untangling off (``--no-untangle``)
-gives the same table without it, for the ratio.
+gives the same table without it, for the ratio; ``--sew key=value,...`` changes other sewing
+settings (``bolt.drape.sewing.SewConfig``) the same way.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from timing import median_time  # noqa: E402  (benchmarks/ is the script folder)
+from corpus import sew_config  # noqa: E402  (benchmarks/ is the script folder)
+from timing import median_time  # noqa: E402
 
 GARMENTCODE = ROOT / "tests" / "data" / "garmentcode"
 
@@ -44,19 +46,19 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--no-untangle", action="store_true", help="sew without the untangling rounds")
     ap.add_argument("--only", default="", help="comma-separated garment names (GarmentCode: 'GC shirt_mean')")
+    ap.add_argument("--sew", default="", help="SewConfig overrides, key=value,... (e.g. sew_self_collision=all)")
     args = ap.parse_args()
 
     from bolt.bodies import make_preset
-    from bolt.drape.sewing import SewConfig
     from bolt.drape.untangle import UntangleConfig
     from bolt.patterns.sew import sew_pattern
 
-    config = SewConfig()
+    config = sew_config(args.sew)
     if args.no_untangle:
         config = dataclasses.replace(config, untangle=UntangleConfig(rounds=0))
     only = {s.strip() for s in args.only.split(",") if s.strip()}
     print(f"edge {args.edge * 100:.1f} cm, untangling {'off' if args.no_untangle else 'on'}, "
-          f"median of {args.repeat} run(s)")
+          f"median of {args.repeat} run(s){', sewing ' + args.sew if args.sew else ''}")
     header = ("body", "garment", "V", "sew s", "mesh s", "closing", "untangle pairs/iter/s", "settle",
               "inside", "body-x", "self-x", "gap mm", "warp", "weft")
     print(" | ".join(header))
