@@ -11,6 +11,7 @@ import pytest
 from bolt.model import FileFormatError, PatternError, SeamError
 from bolt.patterns import (
     Edge,
+    Hold,
     Pattern,
     PatternPanel,
     PatternSeam,
@@ -178,6 +179,34 @@ def test_native_file_round_trips_exactly(tmp_path):
     back = read_pattern(path)
     assert pattern_to_dict(back) == pattern_to_dict(p)
     assert back.panel("round").edge("arc").length == pytest.approx(np.pi * 0.2)
+
+
+def test_holds_are_checked_and_round_trip_through_the_native_file(tmp_path):
+    import dataclasses
+
+    p = dataclasses.replace(sample_pattern(), holds=(Hold("waist", "host", "top"), Hold("neck.L", "round", "flat")))
+    path = tmp_path / "p.pattern.json"
+    write_pattern(path, p)
+    back = read_pattern(path)
+    assert back.holds == p.holds
+    assert "holds" not in pattern_to_dict(sample_pattern())  # a pattern that holds nothing writes none
+    with pytest.raises(PatternError, match="hold kind 'hem' is not known"):
+        Hold("hem", "host", "top")
+    with pytest.raises(PatternError, match="names no panel") as err:
+        dataclasses.replace(p, holds=(Hold("waist", "skirt", "top"),))
+    assert "host" in err.value.fix
+    with pytest.raises(SeamError, match="has no edge 'waistband'"):
+        dataclasses.replace(p, holds=(Hold("waist", "host", "waistband"),))
+    d = pattern_to_dict(p)
+    d["holds"][0]["edge"] = "waistband"
+    path.write_text(json.dumps(d))
+    with pytest.raises(SeamError, match="has no edge 'waistband'") as err:
+        read_pattern(path)
+    assert str(path) in str(err.value)
+    d["holds"] = [{"kind": "waist", "panel": "host"}]
+    path.write_text(json.dumps(d))
+    with pytest.raises(FileFormatError, match="missing field 'edge'"):
+        read_pattern(path)
 
 
 def test_native_file_errors_name_the_file(tmp_path):

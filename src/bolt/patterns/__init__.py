@@ -21,6 +21,7 @@ from .library import GARMENTS, build_pattern, garment_names, list_garments
 from .meshing import MeshInfo, mesh_pattern
 from .pattern import (
     Edge,
+    Hold,
     Pattern,
     PatternPanel,
     PatternSeam,
@@ -52,6 +53,7 @@ __all__ = [
     "GARMENTS",
     "Edge",
     "GarmentCodeImport",
+    "Hold",
     "MeshInfo",
     "Pattern",
     "PatternPanel",

@@ -31,7 +31,11 @@ centimetres (``properties.units_in_meter: 100``), edges over vertex indices with
   ratio: a stitch whose sides differ by more than 1 % gets the ratio of their lengths, and
   the import reports it.  A third entry ``"right_wrong"`` (right side sewn to wrong side) is
   sewn as a plain seam and reported.  A spec without ``stitches`` is refused; an empty list
-  only with ``allow_no_stitches=True``.
+  only with ``allow_no_stitches=True``;
+- edge labels: GarmentCode's simulator holds the edges labelled ``lower_interface`` (a
+  waistband), ``strapless_top`` and ``left_collar`` / ``right_collar`` at body landmarks while
+  the garment is sewn (its attachment constraints); they become the pattern's
+  :class:`~bolt.patterns.pattern.Hold` s (:data:`GC_HOLD_LABELS`).  Other labels are ignored.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ from .pattern import (
     CLOSE_TOL,
     SEAM_LENGTH_REL,
     Edge,
+    Hold,
     Pattern,
     PatternPanel,
     PatternSeam,
@@ -618,16 +623,33 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                          "sewn as a plain seam")
         seams.append(PatternSeam(SeamSide(pa, f"e{ea}"), SeamSide(pb, f"e{eb}", reverse=reverse), gathering,
                                  name=f"stitch-{s}"))
+    holds = _holds(panels_spec, order)
+    if holds:
+        kinds = sorted({h.kind for h in holds})
+        notes.append(f"{len(holds)} edges held while sewing, by GarmentCode's edge labels: {', '.join(kinds)}")
     layer, fabric = 0, FABRICS["cotton-jersey"]
     if extras is not None:
         name, layer, fabric = extras["name"], extras["layer"], result_panels[0].fabric
         notes.append(f"Bolt's extras restored: name {name!r}, layer {layer}, labels, fabrics, grain and seams")
     try:
         out = Pattern(name, tuple(result_panels), tuple(seams), layer=layer, fabric=fabric,
-                      description=f"GarmentCode pattern {name}")
+                      description=f"GarmentCode pattern {name}", holds=holds)
     except BoltInputError as err:
         raise err.with_file(f) from None
     return GarmentCodeImport(out, mirrored, notes)
+
+
+GC_HOLD_LABELS = {"lower_interface": "waist", "strapless_top": "underarm", "left_collar": "neck.L",
+                  "right_collar": "neck.R"}
+"""GarmentCode's edge labels that its simulator attaches to the body while a garment is sewn
+(``attachment_label_names`` of its default simulation settings) → Bolt's :class:`Hold` kinds."""
+
+
+def _holds(panels_spec: dict, order) -> tuple[Hold, ...]:
+    """The :class:`Hold` of every edge GarmentCode labels as attached to the body."""
+    return tuple(Hold(GC_HOLD_LABELS[e["label"]], pname, f"e{k}") for pname in order
+                 for k, e in enumerate(panels_spec[pname]["edges"])
+                 if isinstance(e, dict) and e.get("label") in GC_HOLD_LABELS)
 
 
 def read_garmentcode(path, *, body: Body | None = None, wrap: bool = True,

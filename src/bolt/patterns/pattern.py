@@ -451,6 +451,42 @@ def path_length(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
 
 
+HOLD_KINDS = ("waist", "underarm", "neck.L", "neck.R")
+
+
+@dataclass(frozen=True)
+class Hold:
+    """An outline edge held at a body landmark while the garment is sewn and first settles, then
+    let go (GarmentCode's *attachment constraints*, which its designs mark by edge labels):
+
+    - ``"waist"``: the edge is held at the height of the body's waist (a skirt's or trousers'
+      waistband, a dress's waist seam: GarmentCode's ``lower_interface``);
+    - ``"underarm"``: at the height of the underarm (the top of a strapless bodice,
+      ``strapless_top``);
+    - ``"neck.L"`` / ``"neck.R"``: kept from going farther out than the side of the neck, on the
+      body's left / right (a neckline or a lapel's edge, ``left_collar`` / ``right_collar``);
+
+    a vertex the placement put lower than its landmark (or farther in than the side of the neck)
+    is held where it was placed instead.  Only the one coordinate is held, so the cloth still
+    closes round the body.  Without it the closing (no friction, so that seams can slide into
+    place) lets a loose waistband or a strapless top slip down, a tight waistband ride up, or a
+    wide neckline slide off the shoulders, before friction holds it.
+
+    Attributes:
+        kind: one of :data:`HOLD_KINDS`.
+        panel, edge: the held outline edge.
+    """
+
+    kind: str
+    panel: str
+    edge: str
+
+    def __post_init__(self) -> None:
+        if self.kind not in HOLD_KINDS:
+            raise PatternError(f"hold kind {self.kind!r} is not known", element=f"hold on {self.panel!r}",
+                               fix=f"use one of {', '.join(HOLD_KINDS)}")
+
+
 @dataclass(frozen=True, eq=False)
 class Pattern:
     """A sewing pattern: panels and seams, a default fabric and a layer.
@@ -462,6 +498,7 @@ class Pattern:
         layer: 0 is worn closest to the skin.
         fabric: default fabric of panels that do not name one.
         description: one line for listings.
+        holds: outline edges held at body landmarks while sewing (:class:`Hold`).
     """
 
     name: str
@@ -470,10 +507,12 @@ class Pattern:
     layer: int = 0
     fabric: Fabric = FABRICS["cotton-jersey"]
     description: str = ""
+    holds: tuple[Hold, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "panels", tuple(self.panels))
         object.__setattr__(self, "seams", tuple(self.seams))
+        object.__setattr__(self, "holds", tuple(self.holds))
         element = f"pattern {self.name!r}"
         if not self.panels:
             raise PatternError("pattern has no panels", element=element, fix="give at least one panel")
@@ -520,6 +559,12 @@ class Pattern:
                     f"gathering ratio {s.gathering:g}, tolerance {SEAM_LENGTH_REL:.0%})", element=s.label,
                     fix="make the sewn edges the same length, or set the seam's gathering ratio",
                 )
+
+        for h in self.holds:
+            if h.panel not in names:
+                raise PatternError(f"hold {h.kind!r} names no panel of the pattern ({h.panel!r})",
+                                   element=f"hold on {h.panel!r}", fix=f"use one of {', '.join(names)}")
+            self.panel(h.panel).edge(h.edge)
 
     def panel(self, name: str) -> PatternPanel:
         for p in self.panels:

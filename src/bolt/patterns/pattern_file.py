@@ -14,7 +14,7 @@ import numpy as np
 from ..io.atomic import write_text_atomic
 from ..io.garment_file import fabric_params
 from ..model import FABRICS, BoltInputError, Fabric, FileFormatError
-from .pattern import Edge, Pattern, PatternPanel, PatternSeam, Placement, SeamSide
+from .pattern import Edge, Hold, Pattern, PatternPanel, PatternSeam, Placement, SeamSide
 from .units import check_pattern_size, metres_fix
 
 FORMAT = "bolt-pattern"
@@ -76,6 +76,8 @@ def pattern_to_dict(pattern: Pattern) -> dict:
             {"name": s.name, "a": _side_dict(s.a), "b": _side_dict(s.b), "gathering": s.gathering}
             for s in pattern.seams
         ],
+        **({"holds": [{"kind": h.kind, "panel": h.panel, "edge": h.edge} for h in pattern.holds]}
+           if pattern.holds else {}),
     }
 
 
@@ -169,10 +171,13 @@ def pattern_from_dict(d: dict, *, file: str | None = None) -> Pattern:
                                       np.array(side["path"], float) if "path" in side else None,
                                       bool(side.get("reverse", False))))
             seams.append(PatternSeam(sides[0], sides[1], float(s.get("gathering", 1.0)), str(s.get("name", ""))))
+        holds = []
+        for i, h in enumerate(d.get("holds", [])):
+            holds.append(Hold(*(str(_need(h, key, str, f, f"hold {i}")) for key in ("kind", "panel", "edge"))))
         return Pattern(
             name=str(_need(d, "name", str, f, "pattern")), panels=tuple(panels), seams=tuple(seams),
             layer=int(d.get("layer", 0)), fabric=fabric(d.get("fabric", "cotton-jersey"), "pattern"),
-            description=str(d.get("description", "")),
+            description=str(d.get("description", "")), holds=tuple(holds),
         )
     except BoltInputError as err:
         raise err.with_file(f) from None
