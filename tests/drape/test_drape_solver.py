@@ -298,6 +298,51 @@ def test_seams_close_without_gravity_so_the_garment_stays_where_it_was_placed():
     assert drop(held) < drop(default) < drop(falling)
 
 
+def test_a_held_waist_stays_at_its_height_while_the_seams_close_then_is_let_go():
+    """Closing under full gravity, the skirt's top edge held above the plane of its placed
+    height stays there (within 3 mm) while the unheld skirt falls down the pole; the held
+    vertices are free within the plane (the seam still shuts round the pole), and the sewn
+    garment is settled again after the hold lets go."""
+    from bolt.drape.solver import PlaneHolds
+
+    g, field = _skirt_on_a_pole()
+    cfg = SewConfig(cloth=dataclasses.replace(FAST, self_collision=False), closing_gravity=1.0)
+    top = np.flatnonzero(g.pattern[:, 1] > g.pattern[:, 1].max() - 1e-9)
+    height = float(g.vertices[top, 1].mean())
+    holds = PlaneHolds(top, np.tile([0.0, 1.0, 0.0], (len(top), 1)), np.full(len(top), height),
+                       np.full(len(top), 300.0))
+    held = sew(g, field, cfg, holds=holds)
+    free = sew(g, field, cfg)
+    assert held.gap_before_snap_m <= 1e-3
+    assert holds.distances(held.closing.positions).min() > -0.003
+    fell = height - float(free.closing.positions[top, 1].mean())
+    assert fell > 0.01, fell
+    assert any("let go" in n for n in held.notes) and not any("let go" in n for n in free.notes)
+    assert held.settling.settled
+    # held from both sides, 1 cm above where it was placed: pulled up into the plane
+    up = PlaneHolds(top, holds.normals, holds.offsets + 0.01, holds.stiffness, two_sided=np.ones(len(top), bool))
+    lifted = sew(g, field, cfg, holds=up)
+    assert np.abs(up.distances(lifted.closing.positions)).max() < 0.003
+
+
+def test_plane_holds_are_checked_and_renumbered():
+    from bolt.drape.solver import PlaneHolds
+
+    with pytest.raises(BoltInputError, match="one finite normal"):
+        PlaneHolds(np.array([0, 1]), np.zeros((1, 3)), np.zeros(2), np.ones(2))
+    with pytest.raises(BoltInputError, match="two_sided flag"):
+        PlaneHolds(np.array([0]), np.array([[0.0, 1.0, 0.0]]), np.zeros(1), np.ones(1), two_sided=np.ones(2, bool))
+    with pytest.raises(BoltInputError, match="non-negative"):
+        PlaneHolds(np.array([0]), np.array([[0.0, 1.0, 0.0]]), np.array([np.nan]), np.ones(1))
+    h = PlaneHolds(np.array([2, 5]), np.array([[0.0, 1.0, 0.0]] * 2), np.array([1.0, 2.0]), np.array([3.0, 4.0]))
+    sub = h.select(np.array([5, 0, 1]))  # new vertex 0 is old 5; old 2 is not kept
+    assert sub.vertices.tolist() == [0] and sub.offsets.tolist() == [2.0] and sub.stiffness.tolist() == [4.0]
+    g = tube_garment()
+    with pytest.raises(BoltInputError, match="not one of the garment"):
+        ClothSolver(g, None, FAST, holds=PlaneHolds(np.array([g.vertex_count]), np.array([[0.0, 1.0, 0.0]]),
+                                                    np.zeros(1), np.ones(1)))
+
+
 def test_closing_keeps_a_thin_limb_from_cutting_between_the_cloth_vertices():
     """A coarse sleeve (7 vertices round) closing on a 2 cm bar: the collision field keeps the
     cloth's vertices out of the bar, but the seam springs pull its faces across it (the bar cuts

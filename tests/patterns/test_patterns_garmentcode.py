@@ -135,9 +135,10 @@ def test_dress_darts_and_gathered_stitches_are_reported():
     result = read_garmentcode(DATA / "dress_pencil_specification.json")
     darts = [s for s in result.pattern.seams if s.a.panel == s.b.panel]
     assert len(darts) == 4 and all(s.b.reverse for s in darts)
-    assert result.notes and all("gathering ratio" in n for n in result.notes)
+    gathering = [n for n in result.notes if "held while sewing" not in n]
+    assert gathering and all("gathering ratio" in n for n in gathering)
     gathered = [s for s in result.pattern.seams if s.gathering != 1.0]
-    assert len(gathered) == len(result.notes)
+    assert len(gathered) == len(gathering)
     for s in gathered:
         la, lb = result.pattern.side_length(s.a), result.pattern.side_length(s.b)
         assert la == pytest.approx(s.gathering * lb, rel=1e-12)
@@ -357,3 +358,63 @@ def test_sewn_torso_pieces_are_placed_where_they_meet(female_body):
     assert placed.vertices[wb, 1].max() == pytest.approx(placed.vertices[:, 1].max())
     # the waistband, at the top, kept its place: its top edge at the body's waist
     assert placed.vertices[wb, 1].max() == pytest.approx(female_body.landmarks["waist"][1], abs=0.01)
+
+
+@pytest.mark.parametrize("design", ["rand_s01068", "rand_s01001"])
+def test_garmentcodes_attached_edges_are_held_at_the_body_landmarks(design, female_body):
+    """GarmentCode's simulator holds the edges it labels ``lower_interface``, ``strapless_top``
+    and ``left_collar`` / ``right_collar`` at the body while sewing: each becomes a hold, and on
+    the body a plane at the landmark, with a stiffness in proportion to the held length."""
+    from collections import Counter
+
+    from bolt.patterns.garmentcode import GC_HOLD_LABELS
+    from bolt.patterns.sew import HOLD_STIFFNESS, NECK_HALF_WIDTH, UNDERARM_FRACTION, body_holds
+
+    path = DATA / "corpus" / design / f"{design}_specification.json"
+    spec = json.loads(path.read_text())
+    labelled = Counter(GC_HOLD_LABELS[e["label"]] for p in spec["pattern"]["panels"].values() for e in p["edges"]
+                       if e.get("label") in GC_HOLD_LABELS)
+    imported = read_garmentcode(path, body=female_body)
+    assert Counter(h.kind for h in imported.pattern.holds) == labelled and labelled
+    assert any("held while sewing" in n for n in imported.notes)
+    garment, info = mesh_pattern(imported.pattern, edge_length=0.03, body=female_body)
+    holds = body_holds(imported.pattern, garment, info, female_body)
+    lm = female_body.landmarks
+    level = {"waist": lm["waist"][1], "underarm": lm["neck"][1] - UNDERARM_FRACTION * (lm["neck"][1] - lm["bust"][1])}
+    at = {int(v): (n, d) for v, n, d in zip(holds.vertices, holds.normals, holds.offsets)}
+    for h in imported.pattern.holds:
+        ids = info.edge_vertices[(h.panel, h.edge)]
+        normals = np.array([at[int(v)][0] for v in ids])
+        offsets = np.array([at[int(v)][1] for v in ids])
+        placed = garment.vertices[ids]
+        if h.kind in level:  # not below the landmark's height, nor below where it is placed
+            assert np.allclose(normals, [0.0, 1.0, 0.0])
+            assert np.allclose(offsets, np.minimum(level[h.kind], placed[:, 1]))
+        else:  # a neckline not farther out than the side of the neck, nor than where it is placed
+            side = 1.0 if h.kind == "neck.L" else -1.0
+            assert np.allclose(normals, [-side, 0.0, 0.0])
+            limit = -side * offsets  # x <= limit on the left, x >= limit on the right
+            neck = lm["neck"][0] + side * NECK_HALF_WIDTH * female_body.measurements["shoulder_width"]
+            assert np.allclose(side * limit, np.maximum(side * neck, side * placed[:, 0]))
+    assert holds.distances(garment.vertices).min() >= -1e-9  # the placed garment is not pulled
+    # heights are held both ways (a tight waistband rides up while the seams close), necklines one way
+    assert (holds.two_sided == (holds.normals[:, 1] > 0)).all()
+    # this dress hangs from its shoulders: its waist seam is placed below this shorter body's waist
+    if design == "rand_s01001":
+        assert holds.offsets[holds.normals[:, 1] > 0].max() < lm["waist"][1] - 0.03
+    held_length = sum(imported.pattern.panel(h.panel).edge(h.edge).length for h in imported.pattern.holds)
+    assert holds.stiffness.sum() == pytest.approx(HOLD_STIFFNESS * held_length, rel=0.03)
+    assert lm["bust"][1] < level["underarm"] < lm["neck"][1]
+
+
+def test_holds_need_the_landmarks_they_hold_at(female_body):
+    import dataclasses
+
+    from bolt.patterns.sew import body_holds
+
+    path = DATA / "corpus" / "rand_s01068" / "rand_s01068_specification.json"
+    imported = read_garmentcode(path, body=female_body)
+    garment, info = mesh_pattern(imported.pattern, edge_length=0.03, body=female_body)
+    bare = dataclasses.replace(female_body, landmarks={k: v for k, v in female_body.landmarks.items() if k != "waist"})
+    with pytest.raises(BoltInputError, match="no landmark 'waist'"):
+        body_holds(imported.pattern, garment, info, bare)

@@ -2,6 +2,7 @@
 progressive layered draper (Algorithm 1)."""
 
 from .field import CollisionField, FieldConfig
-from .solver import ClothConfig, ClothSolver, SimulationResult, simulate
+from .solver import ClothConfig, ClothSolver, PlaneHolds, SimulationResult, simulate
 
-__all__ = ["ClothConfig", "ClothSolver", "CollisionField", "FieldConfig", "SimulationResult", "simulate"]
+__all__ = ["ClothConfig", "ClothSolver", "CollisionField", "FieldConfig", "PlaneHolds", "SimulationResult",
+           "simulate"]

@@ -142,6 +142,10 @@ class Cloth:
     friction: wp.array(dtype=float)
     radius: wp.array(dtype=float)
     pinned: wp.array(dtype=int)
+    hold_normal: wp.array(dtype=wp.vec3)  # per vertex: the side n·x ≥ d it is held on (k = 0: free)
+    hold_offset: wp.array(dtype=float)
+    hold_k: wp.array(dtype=float)
+    hold_two_sided: wp.array(dtype=int)  # 1: held in the plane n·x = d from both sides
 
 
 @wp.struct
@@ -403,8 +407,9 @@ def vertex_kernel(
     y: wp.array(dtype=wp.vec3), inertia: int, assemble: int,
     values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
 ):
-    """Inertia and gravity of one vertex, and its contact with the union field: penalty, normal
-    damping and (lagged, regularized) Coulomb friction."""
+    """Inertia and gravity of one vertex, its contact with the union field (penalty, normal
+    damping and lagged, regularized Coulomb friction) and the spring holding it on one side of
+    a plane."""
     v = wp.tid()
     xv = x[v]
     m = cl.mass[v]
@@ -456,6 +461,15 @@ def vertex_kernel(
                 e += mu * 0.5 * lu * lu / eps
                 g += u * (mu / eps)
             H += (eye - nn) * (mu / wp.max(lu, eps))
+    kh = cl.hold_k[v]
+    if kh > 0.0:
+        # held on the side n·x ≥ d of a plane (a waistband not below the waist): ½·k·min(n·x − d, 0)²
+        nh = cl.hold_normal[v]
+        rh = wp.dot(nh, xv) - cl.hold_offset[v]
+        if rh < 0.0 or cl.hold_two_sided[v] == 1:
+            e += 0.5 * kh * rh * rh
+            g += nh * (kh * rh)
+            H += wp.outer(nh, nh) * kh
     wp.atomic_add(energy, 0, wp.float64(e))
     if assemble == 1:
         wp.atomic_add(grad, cl.node_of[v], g)

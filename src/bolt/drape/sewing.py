@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spl
 from ..metrics import mesh_intersections
 from ..model import Garment
 from .field import CollisionField
-from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
+from .solver import ClothConfig, ClothSolver, PlaneHolds, SimulationResult, contact_clearance
 from .untangle import UntangleConfig, untangle, untangle_and_settle
 
 
@@ -228,6 +228,7 @@ def sew(
     offsets: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
     fixed: list[tuple[np.ndarray, np.ndarray]] = (),
+    holds: PlaneHolds | None = None,
     device=None,
 ) -> SewResult:
     """Close the seams of ``garment`` (placed around the body, seams open) and settle it.
@@ -250,6 +251,10 @@ def sew(
             garment crosses one (a seam the body's vertices held open was closed without them and
             pulled the cloth through the body), the untangling moves the cloth back out with its
             own folds, and keeps it out while it settles.
+        holds: vertices held to planes while the seams close and the garment first settles (a
+            waistband at the waist's height: :class:`~bolt.drape.solver.PlaneHolds`); then
+            let go, and the garment settles again on the body alone, so that what is returned
+            hangs by itself.
 
     Returns:
         The sewn garment (seam groups coincide, or sit at their offsets) and both phases' stats.
@@ -262,14 +267,14 @@ def sew(
 
         proxy = make_proxy(garment, frame="local", device=device)
         closing, x, _, gap, released = _close(proxy.garment, collider, config, attachment_offsets(proxy.garment),
-                                              obstacles, device)
+                                              obstacles, device, None if holds is None else holds.select(proxy.kept))
         x = proxy.restore(x, device=device)
         offsets = attachment_offsets(garment.with_vertices(x))
         gap = max(gap, float(seam_pair_gaps(garment, x, offsets).max(initial=0.0)))
         notes.append(f"{', '.join(proxy.removed_panels)} carried by their host panels while the seams closed")
     else:
         offsets = attachment_offsets(garment) if offsets is None else np.array(offsets, dtype=np.float64)
-        closing, x, offsets, gap, released = _close(garment, collider, config, offsets, obstacles, device)
+        closing, x, offsets, gap, released = _close(garment, collider, config, offsets, obstacles, device, holds)
     if released is not None:
         notes.append(f"the body's vertices held a seam {released[1] * 1000:.0f} mm open after {released[0]} "
                      "closing steps; closed without them")
@@ -291,8 +296,15 @@ def sew(
             rounds.append({"sewn": True, **first.summary()})
             sewn = sewn.with_vertices(first.positions)
             settle_cfg = dataclasses.replace(settle_cfg, edge_contact=config.untangle.edge_contact)
-    settling = ClothSolver(sewn, collider, settle_cfg, obstacles=obstacles, device=device).run()
+    settling = ClothSolver(sewn, collider, settle_cfg, obstacles=obstacles, holds=holds, device=device).run()
     positions = settling.positions
+    if holds is not None and len(holds.vertices):
+        # let go: what is returned hangs on the body by itself
+        settling.append(ClothSolver(sewn.with_vertices(positions), collider, settle_cfg, obstacles=obstacles,
+                                    device=device).run())
+        positions = settling.positions
+        notes.append(f"{len(holds.vertices)} vertices held while the seams closed and the garment settled, "
+                     "then let go")
     if config.cloth.self_collision:
         settling, more, positions = untangle_and_settle(sewn, settling, collider, config.cloth, config.untangle,
                                                         obstacles=obstacles, fixed=fixed, device=device)
@@ -317,7 +329,7 @@ def _carried_pieces(garment: Garment) -> bool:
                for seam, onto in zip(garment.seams, _attachment_seams(garment)))
 
 
-def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
+def _close(garment, collider, config: SewConfig, offsets, obstacles, device, holds=None):
     """Phase 1: the seam springs pull the seams shut.  Returns the run, the positions, the
     offsets at those positions (attachments follow their host), the largest remaining gap [m]
     and, when the body's vertices were let go, (steps until then, gap then [m]) (else None).
@@ -331,21 +343,23 @@ def _close(garment, collider, config: SewConfig, offsets, obstacles, device):
     may_release = guarded and mode != "all"
     closing, x, now, gap = _closing_run(garment, garment.vertices, collider, config, offsets,
                                         obstacles if guarded else None, device, config.sew_steps,
-                                        give_up=may_release)
+                                        give_up=may_release, holds=holds)
     left = config.sew_steps - closing.steps
     if not may_release or gap < config.gap_tolerance or left <= 0:
         return closing, x, now, gap, None
     released = (closing.steps, gap)
-    more, x, now, gap = _closing_run(garment, x, collider, config, offsets, None, device, left, give_up=False)
+    more, x, now, gap = _closing_run(garment, x, collider, config, offsets, None, device, left, give_up=False,
+                                     holds=holds)
     closing.append(more)
     return closing, x, now, gap, released
 
 
 def _closing_run(garment, start, collider, config: SewConfig, offsets, obstacles, device, steps: int, *,
-                 give_up: bool):
+                 give_up: bool, holds=None):
     """One closing simulation of the placed ``garment`` from positions ``start`` for at most
-    ``steps`` steps; with ``give_up`` it stops when the springs are at their stiffest and a gap
-    over ``config.release_gap`` has not shrunk for 2 × ``stall_steps`` steps."""
+    ``steps`` steps (``holds``: :class:`~bolt.drape.solver.PlaneHolds` while it runs); with
+    ``give_up`` it stops when the springs are at their stiffest and a gap over
+    ``config.release_gap`` has not shrunk for 2 × ``stall_steps`` steps."""
     cloth = config.cloth
     mode = config.sew_self_collision
     closing_cfg = dataclasses.replace(cloth, damping=config.sew_damping, max_steps=steps, min_steps=1,
@@ -354,7 +368,7 @@ def _closing_run(garment, start, collider, config: SewConfig, offsets, obstacles
                                       self_collision=cloth.self_collision and mode != "off",
                                       self_collision_scope="panel" if mode == "panel" else cloth.self_collision_scope)
     solver = ClothSolver(garment.with_vertices(start), collider, closing_cfg, sew=True, sew_offsets=offsets,
-                         obstacles=obstacles, device=device)
+                         obstacles=obstacles, holds=holds, device=device)
     tol = config.gap_tolerance
     state = {"best": np.inf, "since": 0}
     # attachments follow their host from where the garment was placed

@@ -162,6 +162,60 @@ class ClothConfig:
                                  fix="0.9 removes 90 % of the velocity per step (the paper's value)")
 
 
+@dataclass(frozen=True)
+class PlaneHolds:
+    """Vertices held on one side of planes by springs: vertex ``vertices[i]`` is pulled back to
+    the plane n·x = d (``normals[i]``, ``offsets[i]``) with stiffness ``stiffness[i]`` [N/m]
+    where it is behind it (n·x < d), and free on the side n·x ≥ d and within the plane (a
+    waistband kept from slipping below the waist still closes round the body, and may rise).
+
+    Attributes:
+        vertices: held vertex indices [n].
+        normals: unit plane normals [n, 3].
+        offsets: plane offsets d [m], [n].
+        stiffness: spring stiffness per vertex [N/m], [n].
+        two_sided: per vertex, held in the plane from both sides (n·x = d) rather than kept on
+            its side n·x ≥ d [n] (default: one-sided).
+    """
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+    stiffness: np.ndarray
+    two_sided: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.vertices)
+        if self.two_sided is None:
+            object.__setattr__(self, "two_sided", np.zeros(n, bool))
+        object.__setattr__(self, "two_sided", np.asarray(self.two_sided, bool))
+        if self.two_sided.shape != (n,):
+            raise BoltInputError("plane holds need one two_sided flag per vertex", element="PlaneHolds",
+                                 fix="give a boolean array of shape [n]")
+        shapes = (np.shape(self.normals) == (n, 3) and np.shape(self.offsets) == (n,)
+                  and np.shape(self.stiffness) == (n,))
+        finite = all(np.isfinite(np.asarray(a, dtype=np.float64)).all()
+                     for a in (self.normals, self.offsets, self.stiffness))
+        if not shapes or not finite or (np.asarray(self.stiffness) < 0).any():
+            raise BoltInputError("plane holds need one finite normal, offset and non-negative stiffness per vertex",
+                                 element="PlaneHolds", fix="give arrays of shapes [n, 3], [n] and [n]")
+
+    def select(self, kept: np.ndarray) -> "PlaneHolds":
+        """The holds on a garment made of vertices ``kept`` (new vertex i = old ``kept[i]``),
+        renumbered; holds on vertices not kept are left out."""
+        new = -np.ones(int(max(np.max(kept, initial=-1), np.max(self.vertices, initial=-1))) + 1, np.int64)
+        new[np.asarray(kept, np.int64)] = np.arange(len(kept))
+        to = new[np.asarray(self.vertices, np.int64)]
+        on = to >= 0
+        return PlaneHolds(to[on], np.asarray(self.normals)[on], np.asarray(self.offsets)[on],
+                          np.asarray(self.stiffness)[on], self.two_sided[on])
+
+    def distances(self, positions: np.ndarray) -> np.ndarray:
+        """Signed distance [m] of each held vertex from its plane (negative: behind it)."""
+        x = np.asarray(positions, np.float64)[np.asarray(self.vertices, np.int64)]
+        return np.einsum("ij,ij->i", x, np.asarray(self.normals, np.float64)) - np.asarray(self.offsets)
+
+
 @dataclass
 class SimulationResult:
     """What a simulation did.
@@ -286,6 +340,8 @@ class ClothSolver:
             ``sew_offsets``; otherwise each seam group moves as one (its current offsets kept).
         sew_offsets: target x_a − x_b per seam pair [n,3] (default zeros) in sewing mode.
         pinned: vertex indices held in place.
+        holds: :class:`PlaneHolds`, vertices kept on one side of planes (a waistband not below the
+            waist).
         obstacles: (points [M,3], outward normals [M,3][, edges [K,2]]) the cloth's faces must
             not pass through: the body's and the lower layers' vertices; with edges (index pairs
             into the points, e.g. the body's mesh edges) also those edges must not cut the
@@ -303,6 +359,7 @@ class ClothSolver:
         sew: bool = False,
         sew_offsets: np.ndarray | None = None,
         pinned: np.ndarray | None = None,
+        holds: PlaneHolds | None = None,
         obstacles: np.ndarray | None = None,
         device=None,
     ) -> None:
@@ -405,6 +462,19 @@ class ClothSolver:
         cl.friction = arr((c.friction_scale * friction).astype(np.float32), float)
         cl.radius = arr(contact_clearance(g, c).astype(np.float32), float)
         cl.pinned = arr(pinned_v, int)
+        hold_n, hold_d, hold_k = np.zeros((V, 3), np.float32), np.zeros(V, np.float32), np.zeros(V, np.float32)
+        hold_two = np.zeros(V, np.int32)
+        if holds is not None and len(holds.vertices):
+            hv = np.asarray(holds.vertices, np.int64)
+            if hv.min() < 0 or hv.max() >= V:
+                raise BoltInputError(f"a held vertex is not one of the garment's {V}", element="holds",
+                                     fix="hold vertices of this garment")
+            hold_n[hv], hold_d[hv], hold_k[hv] = holds.normals, holds.offsets, holds.stiffness
+            hold_two[hv] = holds.two_sided
+        cl.hold_normal = arr(hold_n, wp.vec3)
+        cl.hold_offset = arr(hold_d, float)
+        cl.hold_k = arr(hold_k, float)
+        cl.hold_two_sided = arr(hold_two, int)
         self._cl = cl
         self._pin_block = arr(pin_block, int)
         self._pinned_node = arr(pinned_node, int)

@@ -74,8 +74,85 @@ def load_pattern(spec: str, body: Body, **options):
     return prepare_pattern(spec, **options)(body)
 
 
+HOLD_STIFFNESS = 1.0e4
+"""Stiffness of a :class:`~bolt.patterns.pattern.Hold` per metre of held edge [N/m per m]: an
+80 cm waistband is held by 8,000 N/m in all, so that a skirt's weight moves it < 1 mm."""
+
+UNDERARM_FRACTION = 0.128679 / 0.256947
+"""The underarm's height between the neck joint (0) and the bust line (1): GarmentCode's mean body's
+armscye depth over its bust line (12.9 and 25.7 cm below the neck)."""
+
+NECK_HALF_WIDTH = (0.189328 - 0.02) / 2 / 0.364568
+"""How far out from the neck joint a neckline or collar edge may go, as a fraction of the shoulder
+width: GarmentCode keeps it 1 cm inside the side of the neck (neck width 18.9 cm, shoulders
+36.5 cm)."""
+
+
+def body_holds(pattern, garment: Garment, info, body: Body, *, stiffness: float = HOLD_STIFFNESS):
+    """The pattern's :class:`~bolt.patterns.pattern.Hold` s on ``body`` as
+    :class:`~bolt.drape.solver.PlaneHolds` on the meshed ``garment`` (``info``: its
+    :class:`~bolt.patterns.meshing.MeshInfo`), or None when the pattern holds nothing: a
+    ``waist`` edge is held at the waist's height and an ``underarm`` edge at the underarm's, both
+    ways, a ``neck.L`` / ``neck.R`` edge kept from going farther out than the side of the neck; a
+    vertex placed lower than its landmark (farther in than the neck's side) is held where it is
+    placed instead.  Each vertex of a held edge is held by ``stiffness`` × its share of the
+    edge's length.
+
+    Raises:
+        BoltInputError: the body lacks a landmark a hold needs.
+    """
+    import numpy as np
+
+    from ..drape.solver import PlaneHolds
+    from ..model import BoltInputError
+
+    if not pattern.holds:
+        return None
+    lm, m = body.landmarks or {}, body.measurements or {}
+
+    def need(name):
+        if name not in lm:
+            raise BoltInputError(f"body has no landmark {name!r}, which the pattern's holds need",
+                                 element=f"body {body.name!r}", fix="use an Anny body or a body with landmarks")
+        return np.asarray(lm[name], np.float64)
+
+    planes = {}
+    for kind in {h.kind for h in pattern.holds}:
+        if kind == "waist":
+            planes[kind] = ((0.0, 1.0, 0.0), need("waist")[1])
+        elif kind == "underarm":
+            neck, bust = need("neck")[1], need("bust")[1]
+            planes[kind] = ((0.0, 1.0, 0.0), neck - UNDERARM_FRACTION * (neck - bust))
+        else:  # neck.L / neck.R: not farther out than the side of the neck (the body's left is +x)
+            half = NECK_HALF_WIDTH * float(m.get("shoulder_width", 0.364568))
+            side = 1.0 if kind == "neck.L" else -1.0
+            planes[kind] = ((-side, 0.0, 0.0), -side * (need("neck")[0] + side * half))
+    share: dict[int, float] = {}
+    kind_of: dict[int, str] = {}
+    for h in pattern.holds:
+        ids = info.edge_vertices[(h.panel, h.edge)]
+        seg = np.linalg.norm(np.diff(garment.pattern[ids], axis=0), axis=1)
+        w = np.zeros(len(ids))
+        w[:-1] += 0.5 * seg
+        w[1:] += 0.5 * seg
+        for v, wv in zip(ids.tolist(), w):
+            share[v] = share.get(v, 0.0) + wv
+            kind_of.setdefault(v, h.kind)
+    vertices = np.array(sorted(share), np.int64)
+    normals = np.array([planes[kind_of[v]][0] for v in vertices], np.float64)
+    offsets = np.array([planes[kind_of[v]][1] for v in vertices], np.float64)
+    # a vertex placed below its landmark is held where it is: a dress placed from its shoulders,
+    # its waist seam below a shorter body's waist, is not pushed up to the waist
+    placed = np.einsum("ij,ij->i", normals, garment.vertices[vertices])
+    # a waist or underarm edge stays at its height both ways: the closing has no friction, and a
+    # tight waistband rides up the body as a loose one slips down
+    level = np.array([kind_of[v] in ("waist", "underarm") for v in vertices])
+    return PlaneHolds(vertices, normals, np.minimum(offsets, placed),
+                      stiffness * np.array([share[v] for v in vertices]), two_sided=level)
+
+
 def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
-                floor: bool = True, device=None) -> SewnGarment:
+                floor: bool = True, holds: bool = True, device=None) -> SewnGarment:
     """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
 
     A pattern too small for the body is refused before the simulation
@@ -86,7 +163,10 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     :class:`bolt.drape.draper.DrapeConfig`); on by default, by measurement: over the library on the
     average bodies it cut cloth triangles crossed by body triangles from 284 to 78 at no extra time.
     The report's ``body_intersections`` counts those crossings.  ``floor`` adds the ground the body
-    stands on to the colliders (:func:`bolt.drape.field.floor_slab`), as a drape has it."""
+    stands on to the colliders (:func:`bolt.drape.field.floor_slab`), as a drape has it.  ``holds``
+    holds the pattern's held edges (:class:`~bolt.patterns.pattern.Hold`, e.g. a GarmentCode
+    waistband) at their landmarks while the seams close and the garment first settles
+    (:func:`body_holds`), then lets go."""
     from ..drape import CollisionField
     from ..drape.field import floor_slab
     from ..drape.sewing import SewConfig, sew
@@ -96,7 +176,7 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     from .wearable import check_wearable
 
     t0 = time.perf_counter()
-    placed, _info = mesh_pattern(pattern, edge_length=edge_length, body=body)
+    placed, info = mesh_pattern(pattern, edge_length=edge_length, body=body)
     mesh_s = time.perf_counter() - t0
     girths = check_wearable(placed, body)  # a pattern too small for the body costs no simulation
     field = CollisionField([(body.vertices, body.faces)] + ([floor_slab(body.vertices)] if floor else []),
@@ -105,7 +185,8 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     if body_obstacles:
         obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
         fixed = [(body.vertices, body.faces)]
-    result = sew(placed, field, config or SewConfig(), obstacles=obstacles, fixed=fixed, device=device)
+    result = sew(placed, field, config or SewConfig(), obstacles=obstacles, fixed=fixed,
+                 holds=body_holds(pattern, placed, info, body) if holds else None, device=device)
     report = garment_report(result.garment, body, device=device)
     report["sewing"] = result.summary()
     report["mesh_seconds"] = round(mesh_s, 3)
