@@ -418,3 +418,11 @@ def test_holds_need_the_landmarks_they_hold_at(female_body):
     bare = dataclasses.replace(female_body, landmarks={k: v for k, v in female_body.landmarks.items() if k != "waist"})
     with pytest.raises(BoltInputError, match="no landmark 'waist'"):
         body_holds(imported.pattern, garment, info, bare)
+    # a neckline is held by the shoulder width: a body without that measurement is refused, not guessed
+    path = DATA / "corpus" / "rand_s01001" / "rand_s01001_specification.json"
+    imported = read_garmentcode(path, body=female_body)
+    garment, info = mesh_pattern(imported.pattern, edge_length=0.03, body=female_body)
+    narrow = dataclasses.replace(female_body, measurements={k: v for k, v in female_body.measurements.items()
+                                                            if k != "shoulder_width"})
+    with pytest.raises(BoltInputError, match="no measurement 'shoulder_width'"):
+        body_holds(imported.pattern, garment, info, narrow)

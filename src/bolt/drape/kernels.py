@@ -408,8 +408,7 @@ def vertex_kernel(
     values: wp.array(dtype=wp.mat33), grad: wp.array(dtype=wp.vec3), energy: wp.array(dtype=wp.float64),
 ):
     """Inertia and gravity of one vertex, its contact with the union field (penalty, normal
-    damping and lagged, regularized Coulomb friction) and the spring holding it on one side of
-    a plane."""
+    damping and lagged, regularized Coulomb friction) and the spring holding it to a plane."""
     v = wp.tid()
     xv = x[v]
     m = cl.mass[v]
@@ -463,7 +462,8 @@ def vertex_kernel(
             H += (eye - nn) * (mu / wp.max(lu, eps))
     kh = cl.hold_k[v]
     if kh > 0.0:
-        # held on the side n·x ≥ d of a plane (a waistband not below the waist): ½·k·min(n·x − d, 0)²
+        # held to a plane (a waistband at the waist's height): ½·k·min(n·x − d, 0)², or ½·k·(n·x − d)²
+        # from both sides
         nh = cl.hold_normal[v]
         rh = wp.dot(nh, xv) - cl.hold_offset[v]
         if rh < 0.0 or cl.hold_two_sided[v] == 1:

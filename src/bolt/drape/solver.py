@@ -164,10 +164,10 @@ class ClothConfig:
 
 @dataclass(frozen=True)
 class PlaneHolds:
-    """Vertices held on one side of planes by springs: vertex ``vertices[i]`` is pulled back to
-    the plane n·x = d (``normals[i]``, ``offsets[i]``) with stiffness ``stiffness[i]`` [N/m]
-    where it is behind it (n·x < d), and free on the side n·x ≥ d and within the plane (a
-    waistband kept from slipping below the waist still closes round the body, and may rise).
+    """Vertices held to planes by springs: vertex ``vertices[i]`` is pulled back to the plane
+    n·x = d (``normals[i]``, ``offsets[i]``) with stiffness ``stiffness[i]`` [N/m] where it is
+    behind it (n·x < d), and, where ``two_sided[i]``, where it is in front of it too; it is free
+    within the plane (a waistband held at the waist's height still closes round the body).
 
     Attributes:
         vertices: held vertex indices [n].
@@ -340,8 +340,7 @@ class ClothSolver:
             ``sew_offsets``; otherwise each seam group moves as one (its current offsets kept).
         sew_offsets: target x_a − x_b per seam pair [n,3] (default zeros) in sewing mode.
         pinned: vertex indices held in place.
-        holds: :class:`PlaneHolds`, vertices kept on one side of planes (a waistband not below the
-            waist).
+        holds: :class:`PlaneHolds`, vertices held to planes (a waistband at the waist's height).
         obstacles: (points [M,3], outward normals [M,3][, edges [K,2]]) the cloth's faces must
             not pass through: the body's and the lower layers' vertices; with edges (index pairs
             into the points, e.g. the body's mesh edges) also those edges must not cut the

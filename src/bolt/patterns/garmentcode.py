@@ -70,6 +70,10 @@ GC_BODY_BUST = 0.998407
 GC_NECK_HEIGHT = GC_BODY_HEIGHT - 0.263262
 GC_BUST_HEIGHT = GC_NECK_HEIGHT - 0.256947
 GC_WAIST_HEIGHT = GC_NECK_HEIGHT - 0.368913
+#: Its armscye depth (the underarm below the neck), neck width and shoulder width [m].
+GC_ARMSCYE_DEPTH = 0.128679
+GC_NECK_WIDTH = 0.189328
+GC_SHOULDER_WIDTH = 0.364568
 #: Where GarmentCode's bodices put the neck ends of their shoulder seams [m]: 141.4 cm, the
 #: median over the corpus's tops (28 of 30 within 140-143 cm).  Sewn on Anny bodies, that
 #: point rests at the height of the body's neck joint (female-average and male-average: within

@@ -19,6 +19,7 @@ import click
 
 from ..cli_args import run_reporting_errors
 from ..model import Body, Garment
+from .garmentcode import GC_ARMSCYE_DEPTH, GC_BUST_HEIGHT, GC_NECK_HEIGHT, GC_NECK_WIDTH, GC_SHOULDER_WIDTH
 
 
 @dataclass
@@ -78,11 +79,11 @@ HOLD_STIFFNESS = 1.0e4
 """Stiffness of a :class:`~bolt.patterns.pattern.Hold` per metre of held edge [N/m per m]: an
 80 cm waistband is held by 8,000 N/m in all, so that a skirt's weight moves it < 1 mm."""
 
-UNDERARM_FRACTION = 0.128679 / 0.256947
+UNDERARM_FRACTION = GC_ARMSCYE_DEPTH / (GC_NECK_HEIGHT - GC_BUST_HEIGHT)
 """The underarm's height between the neck joint (0) and the bust line (1): GarmentCode's mean body's
 armscye depth over its bust line (12.9 and 25.7 cm below the neck)."""
 
-NECK_HALF_WIDTH = (0.189328 - 0.02) / 2 / 0.364568
+NECK_HALF_WIDTH = (GC_NECK_WIDTH - 0.02) / 2 / GC_SHOULDER_WIDTH
 """How far out from the neck joint a neckline or collar edge may go, as a fraction of the shoulder
 width: GarmentCode keeps it 1 cm inside the side of the neck (neck width 18.9 cm, shoulders
 36.5 cm)."""
@@ -110,11 +111,11 @@ def body_holds(pattern, garment: Garment, info, body: Body, *, stiffness: float 
         return None
     lm, m = body.landmarks or {}, body.measurements or {}
 
-    def need(name):
-        if name not in lm:
-            raise BoltInputError(f"body has no landmark {name!r}, which the pattern's holds need",
+    def need(name, where=lm, what="landmark"):
+        if name not in where:
+            raise BoltInputError(f"body has no {what} {name!r}, which the pattern's holds need",
                                  element=f"body {body.name!r}", fix="use an Anny body or a body with landmarks")
-        return np.asarray(lm[name], np.float64)
+        return np.asarray(where[name], np.float64)
 
     planes = {}
     for kind in {h.kind for h in pattern.holds}:
@@ -124,7 +125,7 @@ def body_holds(pattern, garment: Garment, info, body: Body, *, stiffness: float 
             neck, bust = need("neck")[1], need("bust")[1]
             planes[kind] = ((0.0, 1.0, 0.0), neck - UNDERARM_FRACTION * (neck - bust))
         else:  # neck.L / neck.R: not farther out than the side of the neck (the body's left is +x)
-            half = NECK_HALF_WIDTH * float(m.get("shoulder_width", 0.364568))
+            half = NECK_HALF_WIDTH * float(need("shoulder_width", m, "measurement"))
             side = 1.0 if kind == "neck.L" else -1.0
             planes[kind] = ((-side, 0.0, 0.0), -side * (need("neck")[0] + side * half))
     share: dict[int, float] = {}
