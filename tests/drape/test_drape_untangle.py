@@ -203,3 +203,22 @@ def test_rounds_that_gain_nothing_stop_the_untangling():
     assert len(rounds) == 2 and rounds[-1]["settled"] is False, rounds
     assert rounds[0]["pairs_after_settling"] >= rounds[0]["pairs_before"] > 0
     assert len(mesh_intersections(x, g.triangles, *wall)) > 0  # honestly left, not hidden
+
+
+@pytest.mark.parametrize("seed", [0, 2, 3])
+def test_a_crumpled_sheet_comes_out_clean_by_libigl_corner_folds_included(seed):
+    """Folds between triangles that share one corner are intersections too (libigl's count):
+    untangling sees them and clears them, with libigl's exact predicates as the judge."""
+    import igl.predicates
+
+    uv, tris, _ = grid_panel(0.3, 0.3, 13, 13)
+    v = np.stack([uv[:, 0], 0 * uv[:, 0], uv[:, 1]], 1) + np.random.default_rng(seed).normal(0, 0.02, (len(uv), 3))
+    g = Garment(name="crumpled", vertices=v, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                panels=(Panel("sheet", "body", FABRICS["cotton-jersey"]),))
+    pairs = self_intersections(v, tris)
+    corner = sum(len(set(tris[a]) & set(tris[b])) == 1 for a, b in pairs)
+    assert corner > 30 and len(pairs) > 150
+    r = untangle(g)
+    assert r.pairs_before == len(pairs) and r.pairs_after == 0
+    _, left, _ = igl.predicates.find_self_intersections(r.positions, tris.astype(np.int64))
+    assert len(left) == 0

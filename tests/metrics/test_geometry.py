@@ -52,30 +52,56 @@ def test_constructed_crossing_touching_and_separate_pairs():
     f = np.array([[0, 1, 2]])
     assert len(mesh_intersections(a, f, crossing, f)) == 1
     assert len(mesh_intersections(a, f, above, f)) == 0
-    # sharing a vertex is not an intersection within one mesh
-    fan = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 1.0], [0.3, 0.3, -1.0]])
+    # within one mesh, two triangles that share a vertex touch there: that is no intersection ...
+    fan = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 1.0], [0.3, 0.3, 0.5]])
     assert len(self_intersections(fan, np.array([[0, 1, 2], [0, 3, 4]]))) == 0
+    # ... but the edge opposite it passing through the other triangle is
+    fan[4, 2] = -1.0
+    assert self_intersections(fan, np.array([[0, 1, 2], [0, 3, 4]])).tolist() == [[0, 1]]
+    # and triangles sharing an edge do not intersect (unless coplanar, which is not reported)
+    assert len(self_intersections(fan, np.array([[0, 1, 3], [0, 1, 4]]))) == 0
     # ... but two disjoint-index triangles that pierce each other are
     v = np.vstack([a, crossing])
     assert self_intersections(v, np.array([[0, 1, 2], [3, 4, 5]])).tolist() == [[0, 1]]
 
 
-def test_triangles_joined_by_a_seam_are_not_counted_but_others_are():
+def grid_sheet(n):
+    u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n))
+    a = (np.arange(n - 1)[None, :] + n * np.arange(n - 1)[:, None]).ravel()
+    faces = np.concatenate([np.stack([a, a + 1, a + n + 1], 1), np.stack([a, a + n + 1, a + n], 1)])
+    return np.stack([u.ravel(), v.ravel(), np.zeros(n * n)], 1), faces
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_self_intersections_of_a_crumpled_sheet_match_libigl(seed):
+    """Neighbouring triangles (a shared vertex or edge) are tested the way libigl tests them."""
+    v, f = grid_sheet(12)
+    v = v + np.random.default_rng(seed).normal(0, 0.06, v.shape)
+    ours = self_intersections(v, f)
+    ref = np.sort(igl_pairs(igl.predicates.find_self_intersections(v, f)), axis=1)
+    assert len(ours) > 50
+    assert np.array_equal(ours, ref[np.lexsort((ref[:, 1], ref[:, 0]))])
+
+
+def test_triangles_joined_by_a_seam_count_as_the_welded_mesh():
     tube = tube_garment()
-    assert len(self_intersections(tube.vertices, tube.triangles, vertex_group=tube.seam_group_of)) == 0
-    # fold the back panel forward and shift it sideways so that it cuts through the front one
+    group = tube.seam_group_of
+    assert len(self_intersections(tube.vertices, tube.triangles, vertex_group=group)) == 0
+    # fold the back panel forward and shift it sideways so that it cuts through the front one,
+    # the sewn vertices kept together
     squashed = tube.vertices.copy()
     back = tube.vertex_panel == 1
     squashed[back, 2] *= -0.7
     squashed[back, 0] += 0.06
-    hits = self_intersections(squashed, tube.triangles, vertex_group=tube.seam_group_of)
+    _, node = np.unique(group, return_inverse=True)
+    welded = np.zeros((node.max() + 1, 3))
+    np.add.at(welded, node, squashed)
+    welded /= np.bincount(node)[:, None]
+    hits = self_intersections(welded[node], tube.triangles, vertex_group=group)
     assert len(hits) > 0
-    ref = igl_pairs(igl.predicates.find_self_intersections(squashed, tube.triangles), coplanar_ok=True)
-    # libigl does not know the seams: our set is its set minus the seam-adjacent pairs
-    group = tube.seam_group_of
-    tri_groups = [set(group[t]) for t in tube.triangles]
-    expected = [tuple(p) for p in ref if not (tri_groups[p[0]] & tri_groups[p[1]])]
-    assert sorted(map(tuple, hits)) == sorted(expected)
+    # libigl does not know the seams: it gets the mesh with every seam group welded to one vertex
+    ref = np.sort(igl_pairs(igl.predicates.find_self_intersections(welded, node[tube.triangles])), axis=1)
+    assert np.array_equal(hits, ref[np.lexsort((ref[:, 1], ref[:, 0]))])
 
 
 def test_penetration_matches_the_winding_number_oracle():
@@ -123,9 +149,20 @@ def test_a_wavy_shell_crossing_the_body_matches_libigl_pair_for_pair(obese_body)
     ref = igl_pairs(igl.predicates.find_intersections(shell, b.faces, b.vertices, b.faces))
     assert len(ours) > 1000
     assert np.array_equal(ours, ref)
-    # within the body, libigl also reports folds between triangles that share a vertex; Bolt skips
-    # every vertex-sharing pair by definition, so its set must be libigl's minus those
+    # within the body, folds between triangles that share a vertex count too, as in libigl
     mine = set(map(tuple, self_intersections(b.vertices, b.faces)))
-    _, pairs, _ = igl.predicates.find_self_intersections(b.vertices, b.faces)
-    theirs = {tuple(sorted(p)) for p in pairs if not set(b.faces[p[0]]) & set(b.faces[p[1]])}
+    _, pairs, coplanar = igl.predicates.find_self_intersections(b.vertices, b.faces)
+    theirs = {tuple(sorted(p)) for p, c in zip(pairs, coplanar.ravel()) if not c}
     assert mine == theirs
+
+
+def test_a_garment_with_open_seams_skips_every_pair_that_shares_a_seam_group():
+    """Placed but not sewn, a seam group's vertices are apart: a pair meeting there is two ends
+    the sewing will join, so ``sewn=False`` leaves it out, and only it."""
+    v, f = grid_sheet(12)
+    v = v + np.random.default_rng(0).normal(0, 0.06, v.shape)
+    welded = self_intersections(v, f)
+    open_ = self_intersections(v, f, sewn=False)
+    assert len(open_) > 50
+    assert sorted(map(tuple, open_)) == [tuple(p) for p in welded if not set(f[p[0]]) & set(f[p[1]])]
+    assert len(open_) < len(welded)

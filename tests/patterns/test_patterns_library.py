@@ -48,7 +48,8 @@ def test_every_garment_is_placed_clear_of_the_body(bodies, body_name):
         hits = mesh_intersections(garment.vertices, garment.triangles, body.vertices, body.faces)
         assert len(hits) == 0, f"{name} on {body_name}: {len(hits)} triangles cut the body"
         # panels are laid over each other where their wraps meet: sewing starts untangled
-        crossed = self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of)
+        crossed = self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of,
+                                     sewn=False)
         assert len(crossed) == 0, f"{name} on {body_name}: {len(crossed)} triangle pairs of the garment cross"
         # seams start open but bounded: each side faces its partner across the body at most
         for seam in garment.seams:
@@ -63,7 +64,8 @@ def test_sleeves_are_laid_over_the_torso_panels_at_the_armpit(bodies, body_name,
     the panels' shape and the seams' sides facing each other."""
     body = bodies[body_name]
     garment, info = mesh_pattern(build_pattern(name, body), edge_length=0.015, body=body)
-    assert len(self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of)) == 0
+    assert len(self_intersections(garment.vertices, garment.triangles, vertex_group=garment.seam_group_of,
+                                  sewn=False)) == 0
     assert body_penetration(body.vertices, body.faces, garment.vertices).count == 0
     # laying a panel over another shifts it, it does not crumple it: all but a handful of
     # edges (at the underarm, where the sleeve is moved off the torso panel's side) keep at

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import warp as wp
 
+from bolt.metrics.kernels import shared_corner
+
 wp.set_module_options({"enable_backward": False})
 
 BIG = 1.0e6
@@ -1067,15 +1069,27 @@ def edge_crossing(p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3
     return wp.vec4d(s[0], s[1], s[2], wp.float64(1.0))
 
 
+@wp.func
+def pair_corner(A: wp.vec3i, B: wp.vec3i, ga: wp.array(dtype=int), gb: wp.array(dtype=int), same: int):
+    """The corners (of A, of B) where two triangles of one mesh (``same``) meet at one seam group
+    or vertex, else (-1, -1) (:func:`bolt.metrics.kernels.shared_corner`)."""
+    if same == 0:
+        return wp.vec2i(-1, -1)
+    c = shared_corner(wp.vec3i(ga[A[0]], ga[A[1]], ga[A[2]]), wp.vec3i(gb[B[0]], gb[B[1]], gb[B[2]]))
+    return wp.where(c[0] >= 0, c, wp.vec2i(-1, -1))
+
+
 @wp.kernel
 def crossings_kernel(
     pairs: wp.array(dtype=wp.vec2i), xa: wp.array(dtype=wp.vec3d), ta: wp.array(dtype=wp.vec3i),
-    xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i),
-    edge: wp.array(dtype=wp.vec3i), normal: wp.array(dtype=wp.vec3d), point: wp.array(dtype=wp.vec3d),
+    ga: wp.array(dtype=int), xb: wp.array(dtype=wp.vec3d), tb: wp.array(dtype=wp.vec3i), gb: wp.array(dtype=int),
+    same: int, edge: wp.array(dtype=wp.vec3i), normal: wp.array(dtype=wp.vec3d), point: wp.array(dtype=wp.vec3d),
 ):
     """The edges of an intersecting pair's triangles that pierce the other triangle: six slots per
     pair (A's edges, then B's), ``edge`` = (first vertex, second vertex, 0 for an edge of A / 1 of
-    B / −1 none), the pierced triangle's unit normal and where the edge pierces it."""
+    B / −1 none), the pierced triangle's unit normal and where the edge pierces it.  Two
+    triangles of the garment (``same``) that meet at a seam group touch there: only the edges
+    opposite that corner count."""
     i = wp.tid()
     A = ta[pairs[i][0]]
     B = tb[pairs[i][1]]
@@ -1083,12 +1097,17 @@ def crossings_kernel(
     TB = wp.matrix_from_rows(xb[B[0]], xb[B[1]], xb[B[2]])
     na = wp.normalize(wp.cross(TA[1] - TA[0], TA[2] - TA[0]))
     nb = wp.normalize(wp.cross(TB[1] - TB[0], TB[2] - TB[0]))
+    corner = pair_corner(A, B, ga, gb, same)
     for k in range(3):
         hit = edge_crossing(TA[k], TA[(k + 1) % 3], TB[0], TB[1], TB[2], nb)
+        if corner[0] >= 0 and k != (corner[0] + 1) % 3:
+            hit = wp.vec4d()
         edge[6 * i + k] = wp.vec3i(A[k], A[(k + 1) % 3], wp.where(hit[3] > wp.float64(0.0), 0, -1))
         normal[6 * i + k] = nb
         point[6 * i + k] = wp.vec3d(hit[0], hit[1], hit[2])
         hit = edge_crossing(TB[k], TB[(k + 1) % 3], TA[0], TA[1], TA[2], na)
+        if corner[1] >= 0 and k != (corner[1] + 1) % 3:
+            hit = wp.vec4d()
         edge[6 * i + 3 + k] = wp.vec3i(B[k], B[(k + 1) % 3], wp.where(hit[3] > wp.float64(0.0), 1, -1))
         normal[6 * i + 3 + k] = na
         point[6 * i + 3 + k] = wp.vec3d(hit[0], hit[1], hit[2])
@@ -1141,8 +1160,10 @@ def icm_kernel(
     moving the edge the other way).  Summed over all pairs, the contributions of a contour point
     shared by two segments cancel where the contour runs straight: what is left shrinks it from
     its ends and its bends.  Pairs that only touch (a vertex on the other's plane) push each
-    triangle on to the side it is on.  Pairs with ``active`` = 0 are left out.  ``edge`` and
-    ``point`` are :func:`crossings_kernel`'s for the same pairs and positions."""
+    triangle on to the side it is on.  A pair of the garment's triangles that meet at a seam
+    group has one end there: only its other end moves, back towards that corner.  Pairs with
+    ``active`` = 0 are left out.  ``edge`` and ``point`` are :func:`crossings_kernel`'s for the
+    same pairs and positions."""
     i = wp.tid()
     if active[i] == 0:
         return
@@ -1166,6 +1187,12 @@ def icm_kernel(
                 p1 = point[6 * i + k]
                 k1 = k
             found += 1
+    ends = int(2)
+    corner = pair_corner(A, B, ga, gb, b_moves)
+    if found == 1 and corner[0] >= 0:
+        p1 = (TA[corner[0]] + TB[corner[1]]) * wp.float64(0.5)  # the corner, which both triangles move
+        ends = 1
+        found = 2
     span = wp.length(p1 - p0)
     if found != 2 or span < wp.float64(1.0e-12):
         # touching: each goes on to the side it is on (a unit gradient against that side)
@@ -1178,7 +1205,7 @@ def icm_kernel(
                 wp.atomic_sub(grad_b, gb[B[r]], db)
         return
     u = (p0 - p1) / span
-    for end in range(2):
+    for end in range(ends):
         k = k0
         P = p0
         if end == 1:

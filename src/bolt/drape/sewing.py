@@ -310,7 +310,8 @@ def sew(
                                                         obstacles=obstacles, fixed=fixed, device=device)
         rounds += more
         if more and more[-1]["pairs_after"]:
-            notes.append(f"{more[-1]['pairs_after']} self-intersecting triangle pairs left after "
+            what = "the garment with itself or with the body" if fixed else "the garment with itself"
+            notes.append(f"{more[-1]['pairs_after']} intersecting triangle pairs ({what}) left after "
                          f"{len(more)} untangling rounds")
     return SewResult(
         garment=garment.with_vertices(positions), closing=closing, settling=settling,

@@ -151,7 +151,7 @@ def untangle(
             edge_normal = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
             point = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
             wp.launch(kernels.crossings_kernel, dim=len(pairs), device=device,
-                      inputs=[w_pairs, w_x, w_tri, bx, bt], outputs=[edge, edge_normal, point])
+                      inputs=[w_pairs, w_x, w_tri, w_group, bx, bt, bg, b_moves], outputs=[edge, edge_normal, point])
             found.append((w_pairs, bx, bt, bg, b_moves, edge, edge_normal, point))
         region_move, fallback = graph.pocket_moves(
             x, [(edge.numpy(), edge_normal.numpy(), b_moves) for *_, b_moves, edge, edge_normal, _ in found],

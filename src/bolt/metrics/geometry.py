@@ -80,10 +80,10 @@ class StaticMesh:
 
     def intersections(self, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         """Intersecting triangle pairs (face of the given mesh, face of this one), shape [n, 2]."""
-        return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, False)
+        return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, 0)
 
 
-def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: bool) -> np.ndarray:
+def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: int) -> np.ndarray:
     device = static.device
     pa = np.asarray(pa, np.float64)
     fa = np.asarray(fa, np.int32).reshape(-1, 3)
@@ -101,7 +101,7 @@ def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: bool) -> np.ndarray:
         pairs = wp.zeros(capacity, dtype=wp.vec2i, device=device)
         wp.launch(kernels.triangle_pairs_kernel, dim=len(fa),
                   inputs=[bvh.id, arrays["qp"], arrays["qt"], arrays["qg"], arrays["tp"], arrays["tt"], arrays["tg"],
-                          int(same), capacity],
+                          same, capacity],
                   outputs=[count, pairs], device=device)
         n = int(count.numpy()[0])
         if n <= capacity:
@@ -111,15 +111,20 @@ def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: bool) -> np.ndarray:
 
 
 def self_intersections(vertices: np.ndarray, faces: np.ndarray, *, vertex_group: np.ndarray | None = None,
-                       device=None) -> np.ndarray:
+                       sewn: bool = True, device=None) -> np.ndarray:
     """Intersecting triangle pairs (i < j) within one mesh, shape [n, 2].
 
-    Pairs that share a vertex are skipped, and so are pairs whose vertices are joined by a seam
-    when ``vertex_group`` gives each vertex its seam group (``Garment.seam_group_of``).
-    Coplanar overlapping pairs are not reported (cloth triangles are never exactly coplanar).
+    The mesh is taken as welded where ``vertex_group`` gives vertices one group (a seam group:
+    ``Garment.seam_group_of``), as libigl counts a welded mesh: pairs that share two groups (an
+    edge) are skipped; pairs that share one meet at that corner and count only where the edge
+    opposite it in one crosses the other.  ``sewn=False`` skips every pair that shares a group:
+    on a garment whose seams are still open (placed, not sewn) such a pair is two ends that the
+    sewing will join, not a fold.  Coplanar overlapping pairs are not reported (cloth triangles
+    are never exactly coplanar).
     """
     group = np.arange(len(vertices)) if vertex_group is None else np.asarray(vertex_group)
-    return _triangle_pairs(vertices, faces, group, StaticMesh(vertices, faces, group=group, device=device), True)
+    return _triangle_pairs(vertices, faces, group, StaticMesh(vertices, faces, group=group, device=device),
+                           1 if sewn else 2)
 
 
 def mesh_intersections(vertices_a, faces_a, vertices_b, faces_b, *, device=None) -> np.ndarray:

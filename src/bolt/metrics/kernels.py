@@ -88,6 +88,26 @@ def triangles_intersect(
     return False
 
 
+@wp.func
+def shared_corner(ga: wp.vec3i, gb: wp.vec3i) -> wp.vec2i:
+    """Of two triangles' vertex groups (a vertex, or a seam group): the corners (of a, of b) of the
+    one group they share; (-1, -1) when they share none, (-2, -2) when they share more."""
+    n = int(0)
+    ka = int(-1)
+    kb = int(-1)
+    for k in range(3):
+        for m in range(3):
+            if ga[k] == gb[m]:
+                n += 1
+                ka = k
+                kb = m
+    if n == 0:
+        return wp.vec2i(-1, -1)
+    if n > 1:
+        return wp.vec2i(-2, -2)
+    return wp.vec2i(ka, kb)
+
+
 @wp.kernel
 def triangle_pairs_kernel(
     bvh: wp.uint64,
@@ -105,8 +125,11 @@ def triangle_pairs_kernel(
 ):
     """Intersecting (query, tree) triangle pairs.
 
-    With ``same_mesh`` only pairs j > i are tested and pairs sharing a vertex group (a shared
-    vertex, or vertices joined by a seam) are skipped.
+    With ``same_mesh`` only pairs j > i are tested, and the vertex groups (a vertex, or the
+    vertices joined by a seam) decide how: pairs sharing two or three groups (an edge) are
+    skipped; pairs sharing one meet there, so they intersect only where the edge opposite that
+    corner in one crosses the other (what libigl tests for a shared vertex).  With
+    ``same_mesh`` = 2 every pair sharing a group is skipped (seams still open).
     """
     i = wp.tid()
     t = query_tris[i]
@@ -124,18 +147,24 @@ def triangle_pairs_kernel(
         if same_mesh != 0 and j <= i:
             continue
         s = tree_tris[j]
+        b0 = tree_points[s[0]]
+        b1 = tree_points[s[1]]
+        b2 = tree_points[s[2]]
+        hit = bool(False)
+        corner = wp.vec2i(-1, -1)
         if same_mesh != 0:
-            ga0 = query_group[t[0]]
-            ga1 = query_group[t[1]]
-            ga2 = query_group[t[2]]
-            share = False
-            for k in range(3):
-                g = tree_group[s[k]]
-                if g == ga0 or g == ga1 or g == ga2:
-                    share = True
-            if share:
-                continue
-        if triangles_intersect(a0, a1, a2, tree_points[s[0]], tree_points[s[1]], tree_points[s[2]]):
+            corner = shared_corner(wp.vec3i(query_group[t[0]], query_group[t[1]], query_group[t[2]]),
+                                   wp.vec3i(tree_group[s[0]], tree_group[s[1]], tree_group[s[2]]))
+        if corner[0] == -1:
+            hit = triangles_intersect(a0, a1, a2, b0, b1, b2)
+        elif corner[0] >= 0 and same_mesh == 1:
+            ka = corner[0]
+            kb = corner[1]
+            hit = segment_crosses_triangle(query_points[t[(ka + 1) % 3]], query_points[t[(ka + 2) % 3]], b0, b1, b2)
+            if not hit:
+                hit = segment_crosses_triangle(tree_points[s[(kb + 1) % 3]], tree_points[s[(kb + 2) % 3]],
+                                               a0, a1, a2)
+        if hit:
             slot = wp.atomic_add(count, 0, 1)
             if slot < capacity:
                 pairs[slot] = wp.vec2i(i, j)

@@ -574,7 +574,11 @@ def _separate_layers(positions, dirs, wrapped, garment, pattern, adj, deg, cfg, 
     faces, tri_panel = garment.triangles[tris], garment.triangle_panel[tris]
     for k in range(cfg.layer_rounds):
         gap = cfg.layer_gap * (1.0 + 0.25 * k)  # a pair that persists is laid further apart
-        hits = self_intersections(positions, faces, vertex_group=garment.seam_group_of, device=device)
+        # pairs that share a seam group are left out (``sewn=False``): the seams are still open
+        # here, so such a pair is two panels' ends that the sewing will join (laying one over
+        # the other pushed it into folds that the smoothing then shrank to nothing:
+        # rand_s01025's pants on male-average, 15 triangles of ~1e-16 m²)
+        hits = self_intersections(positions, faces, vertex_group=garment.seam_group_of, sewn=False, device=device)
         if len(hits) == 0:
             break
         normals = vertex_normals(positions, faces)

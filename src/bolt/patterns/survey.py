@@ -38,7 +38,7 @@ def survey_row(pattern, body, *, edge_length: float = 0.015, runs: int = 3) -> d
         "inside": body_penetration(body.vertices, body.faces, placed.vertices).count,
         "intersections": len(mesh_intersections(placed.vertices, placed.triangles, body.vertices, body.faces)),
         "self_intersections": len(self_intersections(placed.vertices, placed.triangles,
-                                                     vertex_group=placed.seam_group_of)),
+                                                     vertex_group=placed.seam_group_of, sewn=False)),
         "max_seam_gap_cm": 100 * float(max(gaps)),
     }
 
