@@ -426,3 +426,52 @@ def test_holds_need_the_landmarks_they_hold_at(female_body):
                                                             if k != "shoulder_width"})
     with pytest.raises(BoltInputError, match="no measurement 'shoulder_width'"):
         body_holds(imported.pattern, garment, info, narrow)
+
+
+def _pinched_sides(pattern, shortest=0.10):
+    """Seam sides (an outline edge) whose two ends the seams join into one point, for sides
+    shorter than ``shortest`` [m]: a loop that short is no opening (a cuff is ≥ 15 cm round) but
+    an edge pinched shut by a stitch running the wrong way."""
+    parent = {}
+
+    def find(x):
+        while parent.setdefault(x, x) != x:
+            x = parent[x]
+        return x
+
+    def ends(side):
+        panel = pattern.panel(side.panel)
+        k = panel.edge_index(side.edge)
+        a, b = (panel.name, k), (panel.name, (k + 1) % len(panel.edges))
+        return (b, a) if side.reverse else (a, b)
+
+    for seam in pattern.seams:
+        if seam.b.edge is None:
+            continue
+        for u, v in zip(ends(seam.a), ends(seam.b)):
+            parent[find(u)] = find(v)
+    pinched = []
+    for seam in pattern.seams:
+        for side in (seam.a, seam.b):
+            if side.edge is None:
+                continue
+            u, v = ends(side)
+            if find(u) == find(v) and pattern.panel(side.panel).edge(side.edge).length < shortest:
+                pinched.append((seam.name, side.panel, side.edge))
+    return pinched
+
+
+def test_stitches_run_as_garmentcode_sews_them_and_pinch_no_edge():
+    """GarmentCode's simulator sews a stitch's first side's end to its second side's start (its
+    ``swap``; start to start for "right_wrong").  Guessing the direction from the 3D layout
+    instead turned 24 of the corpus's 1,083 stitches round, welding both ends of short sides
+    into one point: a waistband section of rand_s01056, a pant cuff of rand_s01025."""
+    checked = 0
+    for spec in sorted((DATA / "corpus").glob("*/*_specification.json")):
+        stitches = json.loads(spec.read_text())["pattern"]["stitches"]
+        pattern = read_garmentcode(spec).pattern
+        for seam, st in zip(pattern.seams, stitches):
+            assert seam.b.reverse == (len(st) == 2), (spec.name, seam.name)
+        assert _pinched_sides(pattern) == [], spec.name
+        checked += 1
+    assert checked == 40

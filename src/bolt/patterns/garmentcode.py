@@ -26,8 +26,14 @@ centimetres (``properties.units_in_meter: 100``), edges over vertex indices with
   By default (``wrap=True``) unrotated front and back panels are wrapped around the torso
   instead (centre line where GarmentCode's x = 0 falls, height from the
   translation), which brings their seams much closer together than flat panels;
-- stitches → seams: each stitch runs its sides in the direction that brings the 3D end points
-  together (a dart's two edges meet at their shared apex).  GarmentCode has no gathering
+- stitches → seams: each stitch runs its sides the way GarmentCode's simulator sews them, the
+  end of the first side to the start of the second (two outlines that are both
+  counter-clockwise seen from outside run along the edge they share in opposite directions;
+  a dart's two edges meet at their shared apex), and start to start for ``"right_wrong"``.
+  Choosing the direction that brings the 3D end points of GarmentCode's layout together
+  instead turned 24 of the corpus's 1,083 stitches the wrong way, short edges placed apart (a
+  waistband section, a pant cuff, a sleeve's back half), which welded both ends of a side into
+  one point and pinched the cloth there.  GarmentCode has no gathering
   ratio: a stitch whose sides differ by more than 1 % gets the ratio of their lengths, and
   the import reports it.  A third entry ``"right_wrong"`` (right side sewn to wrong side) is
   sewn as a plain seam and reported.  A spec without ``stitches`` is refused; an empty list
@@ -545,10 +551,10 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
     if body is not None:
         sxz = max(1.0, float(body.measurements.get("bust", GC_BODY_BUST)) / GC_BODY_BUST)
         height = _height_on(body, panels_spec, verts, order, scale)
-    result_panels, mirrored, transforms, vertex_index = [], [], {}, {}
+    result_panels, mirrored, transforms = [], [], {}
     for pname in order:
         ps = panels_spec[pname]
-        edges, vertex_index[pname] = _edges(pname, ps, verts[pname], scale, f)
+        edges, _ = _edges(pname, ps, verts[pname], scale, f)
         rot = _rotation(ps.get("rotation", [0, 0, 0]))
         t = np.asarray(ps.get("translation", [0, 0, 0]), dtype=np.float64) * scale * np.array([sxz, 1.0, sxz])
         t[1] = height(t[1])
@@ -595,22 +601,10 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                          + ", ".join(f"{n} {d * 100:+.1f} cm" for n, d in moved))
     by_name = {p.name: p for p in result_panels}
 
-    def ends3d(pname, k):
-        e = by_name[pname].edges[k]
-        p = np.array([[*e.start, 0.0, 1.0], [*e.end, 0.0, 1.0]]) @ transforms[pname].T
-        return p[:, :3]
-
     seams = []
     for s, st in enumerate(stitches):
         (pa, ea), (pb, eb), extra = _stitch_sides(s, st, by_name, f)
-        if pa == pb and set(vertex_index[pa][ea]) & set(vertex_index[pb][eb]):
-            a_ends, b_ends = vertex_index[pa][ea], vertex_index[pb][eb]
-            reverse = a_ends[1] == b_ends[0] or a_ends[0] == b_ends[1]
-        else:
-            a3, b3 = ends3d(pa, ea), ends3d(pb, eb)
-            same = np.linalg.norm(a3 - b3, axis=1).sum()
-            crossed = np.linalg.norm(a3 - b3[::-1], axis=1).sum()
-            reverse = crossed < same
+        reverse = extra != "right_wrong"  # GarmentCode's ``swap``: first side's end to second's start
         la, lb = by_name[pa].edges[ea].length, by_name[pb].edges[eb].length
         gathering = 1.0
         if extras is not None:  # as Bolt wrote it
