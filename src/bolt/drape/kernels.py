@@ -1072,11 +1072,10 @@ def edge_crossing(p: wp.vec3d, q: wp.vec3d, a: wp.vec3d, b: wp.vec3d, c: wp.vec3
 @wp.func
 def pair_corner(A: wp.vec3i, B: wp.vec3i, ga: wp.array(dtype=int), gb: wp.array(dtype=int), same: int):
     """The corners (of A, of B) where two triangles of one mesh (``same``) meet at one seam group
-    or vertex, else (-1, -1) (:func:`bolt.metrics.kernels.shared_corner`)."""
+    or vertex; negative when they do not (:func:`bolt.metrics.kernels.shared_corner`)."""
     if same == 0:
         return wp.vec2i(-1, -1)
-    c = shared_corner(wp.vec3i(ga[A[0]], ga[A[1]], ga[A[2]]), wp.vec3i(gb[B[0]], gb[B[1]], gb[B[2]]))
-    return wp.where(c[0] >= 0, c, wp.vec2i(-1, -1))
+    return shared_corner(wp.vec3i(ga[A[0]], ga[A[1]], ga[A[2]]), wp.vec3i(gb[B[0]], gb[B[1]], gb[B[2]]))
 
 
 @wp.kernel

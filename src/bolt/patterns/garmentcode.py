@@ -258,14 +258,14 @@ def _curved_edge(name, start, end, curv, scale, file, where) -> Edge:
     return Edge(name, start, end, kind, controls)
 
 
-def _edges(panel_name, spec, verts, scale, file) -> tuple[list[Edge], list[tuple[int, int]]]:
-    """A panel's edges [m] and each edge's (start, end) vertex indices."""
+def _edges(panel_name, spec, verts, scale, file) -> list[Edge]:
+    """A panel's edges [m]."""
     raw = spec["edges"]
     if not isinstance(raw, list) or not raw:
         raise FileFormatError("'edges' must be a non-empty list", file=file, element=f"panel {panel_name!r}",
                               fix="give the outline's edges as {\"endpoints\": [i, j]} objects")
     n = len(verts)
-    edges, ends = [], []
+    edges = []
     for k, e in enumerate(raw):
         where = f"panel {panel_name!r} edge {k}"
         pts = e.get("endpoints") if isinstance(e, dict) else None
@@ -287,8 +287,7 @@ def _edges(panel_name, spec, verts, scale, file) -> tuple[list[Edge], list[tuple
             if err.file is not None:
                 raise
             raise type(err)(err.problem, file=file, element=where, fix=err.fix) from None
-        ends.append((i, j))
-    return edges, ends
+    return edges
 
 
 def _check_size(vertices: dict[str, np.ndarray], units: float, file) -> None:
@@ -554,7 +553,7 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
     result_panels, mirrored, transforms = [], [], {}
     for pname in order:
         ps = panels_spec[pname]
-        edges, _ = _edges(pname, ps, verts[pname], scale, f)
+        edges = _edges(pname, ps, verts[pname], scale, f)
         rot = _rotation(ps.get("rotation", [0, 0, 0]))
         t = np.asarray(ps.get("translation", [0, 0, 0]), dtype=np.float64) * scale * np.array([sxz, 1.0, sxz])
         t[1] = height(t[1])
