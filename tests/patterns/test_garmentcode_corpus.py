@@ -141,3 +141,62 @@ def test_corpus_design_is_placed_round_the_body_as_a_valid_garment(path, female_
     pattern = read_garmentcode(path, body=female_body).pattern
     garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)  # raises on a degenerate one
     assert body_penetration(female_body.vertices, female_body.faces, garment.vertices).count == 0
+
+
+@pytest.mark.parametrize("design", ["rand_s01001", "rand_s01183"])
+def test_circle_skirts_hang_from_their_waist_inside_the_arms(design, female_body):
+    """A full circle skirt (two half-annulus panels whose sides are radii) hangs from its waist:
+    its side seams run down the body, not level with the waist (wrapped with pattern v as the
+    height, the sides stuck out from it as a flat disk through the hands, and the hands then held
+    the side seams 6 cm open), and it stays inside the arms and hands that hang beside the hips
+    (75 of rand_s01001's 1,692 skirt vertices were out past them, 193 of rand_s01183's 2,332)."""
+    from bolt.patterns.placement import body_envelope, hang_centre
+
+    pattern = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=female_body).pattern
+    skirts = {p.name for p in pattern.panels if p.label == "skirt"}
+    assert skirts == {p.name for p in pattern.panels if hang_centre(p) is not None}  # not the bodice's neckline
+    garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
+    names = [p.name for p in garment.panels]
+    on_skirt = np.isin(np.asarray(names)[garment.vertex_panel], sorted(skirts))
+    x = garment.vertices[on_skirt]
+    room = body_envelope(female_body).room(x[:, 1])
+    assert (np.abs(x[:, 0]) <= room).all(), f"{(np.abs(x[:, 0]) > room).sum()} skirt vertices out past an arm"
+    sides = [s for s in garment.seams if {names[garment.vertex_panel[s.side_a[0]]],
+                                          names[garment.vertex_panel[s.side_b[0]]]} == {"skirt_front", "skirt_back"}]
+    assert len(sides) == 2
+    for seam in sides:
+        drawn = float(np.linalg.norm(np.diff(garment.pattern[seam.side_a], axis=0), axis=1).sum())
+        drop = np.ptp(garment.vertices[seam.side_a, 1])
+        assert drop > 0.8 * drawn, f"a side seam {drawn:.2f} m long drops only {drop:.2f} m"
+
+
+@pytest.mark.parametrize("design", ["rand_s01051", "rand_s01151"])
+def test_godets_are_placed_at_the_slits_they_are_sewn_into(design, female_body):
+    """GarmentCode lays a skirt's godets out in a row far from their slits (rand_s01051's six
+    front godets span 1.9 m of its layout, the slits 0.4 m); the import moves each insert
+    sideways so that it is placed where its slit is, on its host's ellipse: each seam's two sides
+    are placed closer than half the side's length (before, 9-29 cm apart on rand_s01051, 13 cm on
+    rand_s01151)."""
+    result = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=female_body)
+    assert any(n.startswith("inserts moved sideways") for n in result.notes)
+    garment, _ = mesh_pattern(result.pattern, edge_length=0.03, body=female_body)
+    names = [p.name for p in garment.panels]
+    godet_seams = [s for s in garment.seams if names[garment.vertex_panel[s.side_a[0]]].startswith("ins_")
+                   or names[garment.vertex_panel[s.side_b[0]]].startswith("ins_")]
+    assert len(godet_seams) >= 12
+    for seam in godet_seams:
+        gap = np.linalg.norm(garment.vertices[seam.side_a].mean(axis=0) - garment.vertices[seam.side_b].mean(axis=0))
+        side = np.linalg.norm(np.diff(garment.pattern[seam.side_a], axis=0), axis=1).sum()
+        assert gap < 0.5 * side, f"{seam.name}: its two {side * 100:.0f} cm sides placed {gap * 100:.0f} cm apart"
+
+
+def test_a_wrap_grown_inside_the_arms_keeps_its_perimeter():
+    from bolt.patterns.placement import _grow_inside_arms, _perimeter
+
+    a, b = np.array([0.2, 0.2, 0.2]), np.array([0.12, 0.12, 0.12])
+    scale, room = np.array([2.0, 2.0, 1.2]), np.array([0.3, 0.1, 0.3])
+    a2, b2 = _grow_inside_arms(a, b, scale, room)
+    np.testing.assert_allclose(_perimeter(a2, b2), _perimeter(a * scale, b * scale), rtol=1e-9)
+    # capped at the room (never narrower than the body's own ellipse); wider room: as grown
+    np.testing.assert_allclose(a2, [0.3, 0.2, 0.24])
+    assert b2[0] > 0.24 and b2[1] > b2[0] and b2[2] == pytest.approx(0.144)

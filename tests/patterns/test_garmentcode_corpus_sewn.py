@@ -17,7 +17,12 @@ rand_s01084 is left out: it sewed clean on one machine and, from the same code a
 with 6 body crossings and 9 self-intersections on another (the simulation's float rounding
 differs between CPUs, and this design is at the edge of what the untangling undoes).
 rand_s01184, a V-neck crop top that passed before the body's vertices were kept off the cloth
-while the seams close, now has 4 cloth triangles crossed by the bust apex."""
+while the seams close, now has 4 cloth triangles crossed by the bust apex. The circle skirt
+rand_s01112 (drafted on GarmentCode's 84.3 cm waist) passed while its sectors were wrapped with
+pattern v as the height, which left its waist curved, low at the centre; hung level at
+female-average's 72.6 cm waist, where GarmentCode attaches it, it slides 6.5 cm once let go, to
+where her girth is 84 cm, and fails the placement gate: it was replaced by the circle skirt
+rand_s01059 (clean on both average bodies)."""
 
 from __future__ import annotations
 
@@ -32,7 +37,7 @@ from bolt.patterns.sew import sew_pattern
 from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
-CLEAN = ["rand_s01112", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01007", "rand_s01083", "rand_s01100",
+CLEAN = ["rand_s01059", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01007", "rand_s01083", "rand_s01100",
          "rand_s01151", "rand_s01176", "rand_s01077"]
 
 

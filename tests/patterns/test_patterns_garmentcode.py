@@ -301,9 +301,13 @@ def test_a_design_is_placed_at_the_landmark_it_hangs_from(design, hangs_from, gc
     expected_top = b.landmarks[hangs_from][1] + (gc_height - anchor)
     # the wrap round the torso curves the panel's top edge a little up or down at the sides
     assert garment.vertices[:, 1].max() == pytest.approx(expected_top, abs=0.01)
+    from bolt.patterns.placement import hanging_heights
+
+    # shifted, not stretched: each panel spans the heights it spans as it hangs (its pattern v, or
+    # for a circle skirt's sector the distance from its waist cut to its hem)
     flat = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json").pattern
-    spans = {p.name: np.ptp(np.concatenate([e.polyline() for e in p.edges])[:, 1]) for p in flat.panels}
-    for i, panel in enumerate(garment.panels):  # shifted, not stretched
+    spans = {p.name: np.ptp(hanging_heights(p, p.outline)) for p in flat.panels}
+    for i, panel in enumerate(garment.panels):
         assert np.ptp(garment.vertices[garment.vertex_panel == i, 1]) == pytest.approx(spans[panel.name], abs=0.005)
 
 

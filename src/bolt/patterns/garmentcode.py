@@ -407,6 +407,8 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
     :data:`LAYOUT_GAP_MIN`."""
     import dataclasses
 
+    from .placement import hanging_heights
+
     wrapped = [i for i, p in enumerate(panels) if p.placement.part == "torso"]
     if len(wrapped) < 2:
         return panels, []
@@ -414,8 +416,11 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
     by_name = {p.name: p for p in panels}
 
     def heights(pname, edge) -> np.ndarray:
-        """GarmentCode heights [m] of the points along a panel's edge, placed by its transform."""
-        pts = by_name[pname].edges[edge].polyline()
+        """GarmentCode heights [m] of the points along a panel's edge, placed by its transform,
+        as the panel hangs once wrapped (a sector's cut level: placement.hanging_heights)."""
+        panel = by_name[pname]
+        pts = panel.edges[edge].polyline()
+        pts = np.c_[pts[:, 0], hanging_heights(panel, pts)]
         return (np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T)[:, 1]
 
     rows, rhs = [], []
@@ -449,6 +454,55 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
             transforms[p.name] = transforms[p.name].copy()
             transforms[p.name][1, 3] += shift[k]
             moved.append((p.name, float(shift[k])))
+    return out, moved
+
+
+def _seat_inserts(panels: list, transforms: dict, stitches, file) -> tuple[list, list[str]]:
+    """Move inserts sideways into the slits they are sewn into.
+
+    A godet (a triangle sewn into a slit cut up from a skirt's hem) is laid out by GarmentCode
+    beside the others in a row, far from its slit: a skirt's six front godets span 1.9 m of its
+    layout, their slits 0.4 m.  Wrapped as laid out they stood out round the hem, away from the
+    slits their sides close.  A wrapped torso panel sewn along two or more of its edges to one
+    other wrapped panel on the same side (front or back), and to nothing else, is an insert: it
+    is moved along x so that the mean of its sewn points meets the mean of the points they are
+    sewn to, and wraps its host's ellipse (``Placement.host``: a flared skirt's ellipse is grown
+    wider than the insert's own would be).  Returns the panels and the names of those moved."""
+    import dataclasses
+
+    by_name = {p.name: p for p in panels}
+    sewn: dict[str, list] = {}
+    for s, st in enumerate(stitches):
+        (pa, ea), (pb, eb), _ = _stitch_sides(s, st, by_name, file)
+        if pa != pb:
+            sewn.setdefault(pa, []).append((ea, pb, eb))
+            sewn.setdefault(pb, []).append((eb, pa, ea))
+
+    def xs(pname, edge) -> np.ndarray:
+        pts = by_name[pname].edges[edge].polyline()
+        return (np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T)[:, 0]
+
+    out, moved = list(panels), []
+    for i, p in enumerate(panels):
+        sides = sewn.get(p.name, [])
+        hosts = {h for _, h, _ in sides}
+        if p.placement.part != "torso" or len(hosts) != 1 or len(sides) < 2:
+            continue
+        host = by_name[next(iter(hosts))]
+        if (host.placement.part != "torso" or host.placement.angle != p.placement.angle
+                or abs(host.area) <= abs(p.area)):
+            continue
+        shift = float(np.mean(np.concatenate([xs(host.name, e) for _, _, e in sides]))
+                      - np.mean(np.concatenate([xs(p.name, e) for e, _, _ in sides])))
+        if abs(shift) <= LAYOUT_GAP_MIN:
+            continue
+        mirrored = transforms[p.name][0, 0] < 0
+        placement = dataclasses.replace(p.placement, u0=float(p.placement.u0 + (shift if mirrored else -shift)),
+                                        host=host.name)
+        out[i] = dataclasses.replace(p, placement=placement)
+        transforms[p.name] = transforms[p.name].copy()
+        transforms[p.name][0, 3] += shift
+        moved.append(p.name)
     return out, moved
 
 
@@ -594,6 +648,9 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
             raise err.with_file(f) from None
     notes = []
     if wrap and body is not None:
+        result_panels, seated = _seat_inserts(result_panels, transforms, stitches, f)
+        if seated:
+            notes.append(f"inserts moved sideways into the slits they are sewn into: {', '.join(seated)}")
         result_panels, moved = _close_layout_gaps(result_panels, transforms, stitches, f)
         if moved:
             notes.append("panels moved up or down to meet the pieces they are sewn to: "

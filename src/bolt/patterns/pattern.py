@@ -102,6 +102,11 @@ class Edge:
         a0 = np.arctan2(*(self.start - centre)[::-1])
         return centre, radius, a0, theta
 
+    def circle(self) -> tuple[np.ndarray, float]:
+        """(centre [2], radius) of an arc edge's circle."""
+        centre, radius, _, _ = self._arc()
+        return centre, radius
+
     def point(self, t) -> np.ndarray:
         """Points at curve parameters ``t`` in [0, 1], shape [n, 2]."""
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))[:, None]
@@ -227,7 +232,9 @@ class Placement:
             for ``torso``/``neck``; the distance from the distal joint (wrist, ankle) for limbs.
         u0: the pattern u of the panel's centre line [m].
         clearance: extra distance outside the body [m] (a layer's offset).
-        host: for ``on-panel``, the panel this one is sewn onto.
+        host: for ``on-panel``, the panel this one is sewn onto; for a ``torso`` insert (a
+            godet sewn into a slit), the panel whose wrap it shares (its ellipse, so that the
+            insert meets the slit).
         host_offset: for ``on-panel``, (du, dv, angle [deg]): this panel's frame in the host's.
         matrix: for ``rigid``, a 4×4 transform from (u, v, 0) [m] to Bolt's frame.
         girth_share: the largest share of the girth (of the ellipse or tube it wraps) the panel
@@ -526,7 +533,7 @@ class Pattern:
                                fix="number layers from 0 (closest to the skin)")
         for p in self.panels:
             pl = p.placement
-            if pl is not None and pl.part == "on-panel" and pl.host not in names:
+            if pl is not None and (pl.part == "on-panel" or pl.host is not None) and pl.host not in names:
                 raise PatternError(f"placement host {pl.host!r} is not a panel of the pattern",
                                    element=f"panel {p.name!r}", fix="name the panel it is sewn onto")
         used: dict[tuple[str, str], str] = {}

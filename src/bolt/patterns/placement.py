@@ -6,8 +6,12 @@ up to the body before sewing:
 - ``torso`` / ``neck``: a vertical elliptic cylinder around the body.  At each height the
   ellipse clears the body's cross-section there (the loop around the trunk above the crotch, the
   hull of both legs below it) by ``clearance``, and grows where the panel is wider than its
-  share of the girth.  Pattern u runs along the ellipse by arc length (the wrap is an isometry
-  where the ellipse is not grown), pattern v is the height above the floor.
+  share of the girth; beside the forearms and hands below the waist it grows no wider than the
+  room left before them, and to the front and back instead.  Pattern u runs along the ellipse
+  by arc length (the wrap is an isometry where the ellipse is not grown), pattern v is the
+  height above the floor; a sector (a circle skirt's panel, :func:`hang_centre`) is wrapped by
+  distance from its centre as depth and angle × radius as arc length, so that it hangs.  An
+  insert (``Placement.host``: a godet) wraps its host's ellipse.
 - ``arm.*`` / ``leg.*``: a circular tube around the limb's joint chain (wrist → elbow →
   shoulder, ankle → knee → hip), smoothed so that frames turn gently at the elbow; for
   trousers the tube blends into the torso ellipse above the crotch.
@@ -116,17 +120,33 @@ class BodyEnvelope:
         half_width: half extent along x [m], shape [n].
         half_depth: half extent along z [m], shape [n].
         centre_z: ellipse centre z [m], shape [n].
+        side_room: how far out [m] along x the trunk's wrap may reach at each height before it
+            meets an arm or a hand hanging beside the trunk, opening up above the waist
+            (:data:`_NO_ARM` where none hangs), shape [n].
     """
 
     heights: np.ndarray
     half_width: np.ndarray
     half_depth: np.ndarray
     centre_z: np.ndarray
+    side_room: np.ndarray
 
     def at(self, y):
         y = np.asarray(y, dtype=np.float64)
         return (np.interp(y, self.heights, self.half_width), np.interp(y, self.heights, self.half_depth),
                 np.interp(y, self.heights, self.centre_z))
+
+    def room(self, y):
+        """:attr:`side_room` at heights y [m]."""
+        return np.interp(np.asarray(y, dtype=np.float64), self.heights, self.side_room)
+
+
+#: :attr:`BodyEnvelope.side_room` where no arm or hand hangs beside the trunk [m].
+_NO_ARM = 10.0
+#: How fast [m/m] the side room opens up away from the heights of the forearms and hands: the
+#: room changes smoothly, and a skirt's hem well below the fingertips is not held in (at the
+#: trunk envelope's slope of 0.5, a ruffle at the knees of rand_s01019 was).
+ROOM_SLOPE = 2.0
 
 
 @functools.lru_cache(maxsize=16)
@@ -141,6 +161,8 @@ def body_envelope(body: Body, step: float = 0.01, window: float = 0.04, slope: f
     top = float(v[:, 1].max())
     heights = np.arange(0.02, top - 0.01, step)
     hw, hd, cz = np.zeros_like(heights), np.zeros_like(heights), np.zeros_like(heights)
+    room = np.full_like(heights, _NO_ARM)
+    waist = float(lm["waist"][1]) if "waist" in lm else float(lm["pelvis"][1])
     spine = np.array([lm[k] for k in ("pelvis", "spine-mid", "chest", "neck", "head")])
     for i, h in enumerate(heights):
         loops = _section_loops(v, f, h)
@@ -157,8 +179,13 @@ def body_envelope(body: Body, step: float = 0.01, window: float = 0.04, slope: f
                     hull = pts[ConvexHull(pts).vertices]
                     if point_in_polygon(centre[None], hull)[0]:
                         chosen.append(pts)
+                        continue
+                if h <= waist:  # a forearm or a hand
+                    room[i] = min(room[i], np.abs(pts[:, 0]).min())
             elif abs(pts[:, 0].mean()) < x_lim:
                 chosen.append(pts)
+            else:
+                room[i] = min(room[i], np.abs(pts[:, 0]).min())  # a hand beside a thigh
         if not chosen:
             continue
         pts = np.concatenate(chosen)
@@ -166,7 +193,7 @@ def body_envelope(body: Body, step: float = 0.01, window: float = 0.04, slope: f
         lo, hi = pts[:, 1].min(), pts[:, 1].max()
         hd[i], cz[i] = 0.5 * (hi - lo), 0.5 * (hi + lo)
     ok = hw > 0
-    heights, hw, hd, cz = heights[ok], hw[ok], hd[ok], cz[ok]
+    heights, hw, hd, cz, room = heights[ok], hw[ok], hd[ok], cz[ok], room[ok]
     # upper envelopes of slope ≤ ``slope``: a(y) = max_k a_k − slope·|y − y_k|, so a wrap does not
     # jump where the arms join the trunk; the centre is averaged over ±window
     dist = np.abs(heights[:, None] - heights[None])
@@ -174,7 +201,12 @@ def body_envelope(body: Body, step: float = 0.01, window: float = 0.04, slope: f
     hd = (hd[None] - slope * dist).max(axis=1)
     weight = (dist <= window).astype(np.float64)
     cz = weight @ cz / weight.sum(axis=1)
-    return BodyEnvelope(heights, hw, hd, cz)
+    # a lower envelope: the room shrinks smoothly towards an arm; only the
+    # forearms and hands below the waist count, and above it the room opens up (a bodice grows
+    # under the arms into its sleeves' armholes, as it did before the arms were minded)
+    room = (room[None] + ROOM_SLOPE * dist).min(axis=1)
+    room = np.minimum(room + ROOM_SLOPE * np.maximum(0.0, heights - waist), _NO_ARM)
+    return BodyEnvelope(heights, hw, hd, cz, room)
 
 
 def _smooth_chain(points: np.ndarray, rounds: int = 3) -> np.ndarray:
@@ -232,8 +264,17 @@ def limb_proximal_length(body: Body, part: str) -> float:
 
 def _width_profile(panel: PatternPanel, v: np.ndarray):
     """(u_min, u_max) of the panel's outline at heights v [m] (horizontal chords)."""
-    poly = panel.outline
-    levels = np.linspace(poly[:, 1].min(), poly[:, 1].max(), 200)
+    return _chords(panel.outline, v)
+
+
+def _chords(poly: np.ndarray, v: np.ndarray, *, inside: bool = False):
+    """(x_min, x_max) of the closed polygon ``poly`` [n, 2] along the lines y = v, sampled at 200
+    levels from its lowest to its highest point, or strictly inside its extent (``inside``: an
+    edge that lies along the top level only to rounding, such as a sector's waist arc in polar
+    coordinates, has no defined crossing there; an exactly level edge is skipped)."""
+    lo_y, hi_y = poly[:, 1].min(), poly[:, 1].max()
+    levels = (lo_y + (hi_y - lo_y) * (np.arange(200) + 0.5) / 200 if inside
+              else np.linspace(lo_y, hi_y, 200))
     a, b = poly, np.roll(poly, -1, axis=0)
     lo, hi = np.full(len(levels), np.nan), np.full(len(levels), np.nan)
     for k, y in enumerate(levels):
@@ -246,6 +287,56 @@ def _width_profile(panel: PatternPanel, v: np.ndarray):
         lo[k], hi[k] = x.min(), x.max()
     ok = np.isfinite(lo)
     return np.interp(v, levels[ok], lo[ok]), np.interp(v, levels[ok], hi[ok])
+
+
+def hang_centre(panel: PatternPanel, *, min_sweep_deg: float = 20.0, max_span_deg: float = 200.0):
+    """The point a panel hangs from as a sector, or None: the common centre of the concave arcs
+    along its top (a circle skirt's waist, cut round the point the skirt falls from).
+
+    Such a panel is a piece of a flat annulus: its sides are radii, its hem an arc about the same
+    point.  Wrapped with pattern v as the height, a half circle's sides would sit level with the
+    waist and stick out from it as a flat disk (through the arms and hands hanging beside the
+    hips); hung by distance from this centre, its sides hang down and its hem lies level."""
+    def arcs(sign):
+        out = []
+        for e in panel.edges:
+            if e.kind == "arc" and e.bulge * sign > 0 and 4 * np.degrees(np.arctan(abs(e.bulge))) >= min_sweep_deg:
+                out.append((e, *e.circle()))
+        return out
+
+    # the cut along the top hangs below its centre (a neckline hangs too, but no hem runs round
+    # its centre)
+    tops = [(c, r) for e, c, r in arcs(-1) if c[1] > min(e.start[1], e.end[1])]
+    hems = [(c, r) for e, c, r in arcs(+1) if c[1] > max(e.start[1], e.end[1]) - r]
+    if not tops or not hems:
+        return None
+    c = np.mean([c for c, _ in tops], axis=0)
+    # the cut's arcs share a centre; a hem may be cut about another (GarmentCode lengthens a
+    # skirt's back by moving its hem's centre down), not far from it
+    if (max(np.linalg.norm(q - c) for q, _ in tops) > 0.02
+            or min(np.linalg.norm(q - c) / r for q, r in hems) > 0.35):
+        return None
+    radii = [r for _, r in tops]
+    d = panel.outline - c
+    phi = np.degrees(np.arctan2(d[:, 0], -d[:, 1]))
+    if np.linalg.norm(d, axis=1).min() < 0.5 * min(radii) or np.ptp(phi) > max_span_deg:
+        return None
+    return c
+
+
+def hanging_heights(panel: PatternPanel, points: np.ndarray, centre=None) -> np.ndarray:
+    """Where ``points`` [n, 2] of the panel sit, as pattern v (the height above ``v0``), once it
+    hangs: v itself, or for a sector (:func:`hang_centre`) the height of its cut's highest
+    point as drawn less the distance beyond the cut's radius, so that the cut lies level where
+    its top was drawn (a skirt that is the top of a design stays at the waist it was put at) and
+    radii hang straight down.  The GarmentCode import aligns sewn pieces by these heights."""
+    points = np.asarray(points, dtype=np.float64)
+    centre = hang_centre(panel) if centre is None else centre
+    if centre is None:
+        return points[:, 1].copy()
+    r = np.linalg.norm(panel.outline - centre, axis=1)
+    cut = r < r.min() + 1e-4
+    return panel.outline[cut, 1].max() - (np.linalg.norm(points - centre, axis=1) - r.min())
 
 
 def _ellipse_wrap(a, b, theta_c, s):
@@ -272,24 +363,66 @@ def _perimeter(a, b):
     return np.pi * (a + b) * (1 + 3 * h / (10 + np.sqrt(4 - 3 * h)))
 
 
-def _torso_frame(panel, uv, body, env, cfg, share):
+def _torso_frame(panel, uv, body, env, cfg, share, host=None):
     pl = panel.placement
-    y = pl.v0 + uv[:, 1]
+    centre = hang_centre(panel)
+    if centre is None:
+        # pattern v is the height, u the arc length round the ellipse from the centre line
+        y = pl.v0 + uv[:, 1]
+        along = uv[:, 0] - pl.u0
+        if host is None:
+            lo, hi = _width_profile(panel, uv[:, 1])
+        else:  # an insert wraps its host's ellipse, so that it meets the slit it is sewn into
+            lo, hi = _width_profile(host, y - host.placement.v0)
+            share = host.placement.girth_share
+    else:
+        # a sector hangs from its centre: distance from it is depth, angle times radius the arc
+        # length round the ellipse from the centre line's angle
+        d = uv - centre
+        rho = np.linalg.norm(d, axis=1)
+        phi = np.arctan2(d[:, 0], -d[:, 1])
+        o = panel.outline - centre
+        polar = np.stack([np.arctan2(o[:, 0], -o[:, 1]), -np.linalg.norm(o, axis=1)], axis=1)
+        phi_c = np.arctan2(pl.u0 - centre[0], centre[1] - panel.outline[:, 1].min())
+        y = pl.v0 + hanging_heights(panel, uv, centre)
+        along = (phi - phi_c) * rho
+        lo, hi = _chords(polar, -rho, inside=True)
+        lo, hi = lo * rho, hi * rho
     a, b, cz = env.at(y)
     a, b = a + cfg.clearance + pl.clearance, b + cfg.clearance + pl.clearance
-    lo, hi = _width_profile(panel, uv[:, 1])
     # a band that goes all round (share 1) is wrapped so that its ends almost meet (its ellipse
     # may shrink: the push below keeps it clear of the skin); a front or back only grows where
     # it is wider than its share of the girth
     if share >= 1.0:
         scale = (hi - lo) / (_perimeter(a, b) * 0.98)
+        a, b = a * scale, b * scale
     else:
         scale = np.maximum(1.0, (hi - lo) / (share * _perimeter(a, b) * 0.96))
-    a, b = a * scale, b * scale
-    theta = _ellipse_wrap(a, b, np.full(len(uv), np.radians(pl.angle)), uv[:, 0] - pl.u0)
+        a, b = _grow_inside_arms(a, b, scale, env.room(y) - cfg.clearance - pl.clearance)
+    theta = _ellipse_wrap(a, b, np.full(len(uv), np.radians(pl.angle)), along)
     origin = np.stack([np.zeros_like(y), y, cz], axis=1)
     p = np.stack([a * np.cos(theta), np.zeros_like(y), b * np.sin(theta)], axis=1)
     return origin, p
+
+
+def _grow_inside_arms(a, b, scale, room):
+    """The ellipse (a, b) grown by ``scale`` to the same perimeter but at most ``room`` wide
+    along x (never narrower than it was): a flared skirt grows to the front and back between the
+    hands that hang beside it, not out through them."""
+    a2, b2 = a * scale, b * scale
+    over = a2 > np.maximum(room, a)
+    if not over.any():
+        return a2, b2
+    target = _perimeter(a2[over], b2[over])
+    cap = np.maximum(room[over], a[over])
+    lo, hi = b2[over], b2[over] + target
+    for _ in range(50):  # the perimeter grows with b: bisection
+        mid = 0.5 * (lo + hi)
+        small = _perimeter(cap, mid) < target
+        lo, hi = np.where(small, mid, lo), np.where(small, hi, mid)
+    a2, b2 = a2.copy(), b2.copy()
+    a2[over], b2[over] = cap, 0.5 * (lo + hi)
+    return a2, b2
 
 
 def _limb_frames(body, part, s):
@@ -442,7 +575,8 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
                                fix="give the panel a Placement (part, angle, v0) to put it around a body")
         share = pl.girth_share
         if pl.part in ("torso", "neck"):
-            o, p = _torso_frame(panel, uv, body, env, cfg, share)
+            host = pattern.panel(pl.host) if pl.host is not None else None
+            o, p = _torso_frame(panel, uv, body, env, cfg, share, host=host)
             g = cfg.torso_gap
         elif pl.part.startswith("arm"):
             o, p = _limb_frame(panel, uv, body, cfg, share)
