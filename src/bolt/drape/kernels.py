@@ -1250,18 +1250,3 @@ def icm_apply_kernel(
         d = d * (step / length)
     y[i] = x[i] + d
     moved[i] = 1
-
-
-@wp.kernel
-def push_out_kernel(
-    y: wp.array(dtype=wp.vec3d), moved: wp.array(dtype=int), distance: wp.array(dtype=float),
-    normal: wp.array(dtype=wp.vec3), clearance: wp.array(dtype=float),
-):
-    """A moved vertex closer to the collider than its clearance goes back out along the field's
-    gradient (the untangling must not push cloth into the body)."""
-    i = wp.tid()
-    if moved[i] == 0:
-        return
-    gap = clearance[i] - distance[i]
-    if gap > 0.0:
-        y[i] = y[i] + wp.vec3d(normal[i]) * wp.float64(gap)

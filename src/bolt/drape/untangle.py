@@ -128,11 +128,9 @@ def untangle(
     w_fixed = [(f.tp, f.tt, f.tg) for f in fixed]
     move = wp.zeros(V, dtype=wp.vec3d, device=device)  # per seam group, indexed by its smallest vertex
     grad = wp.zeros(V, dtype=wp.vec3d, device=device)
-    w_clear = arr(np.broadcast_to(np.asarray(clearance, np.float32), (V,)).copy(), float)
+    clear = np.broadcast_to(np.asarray(clearance, np.float32), (V,)).copy()
     y = wp.zeros(V, dtype=wp.vec3d, device=device)
     moved = wp.zeros(V, dtype=int, device=device)
-    distance = wp.zeros(V, dtype=float, device=device)
-    normal = wp.zeros(V, dtype=wp.vec3, device=device)
     step = wp.float64(config.step)
 
     own, others = _intersections(x, tri, group, fixed, device)
@@ -165,10 +163,18 @@ def untangle(
                       outputs=[grad, grad])
         wp.launch(kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, grad, step],
                   outputs=[y, moved])
-        if collider is not None:
-            collider.query_wp(arr(y.numpy().astype(np.float32), wp.vec3), distance, normal)
-            wp.launch(kernels.push_out_kernel, dim=V, device=device, inputs=[y, moved, distance, normal, w_clear])
         new = y.numpy()
+        if collider is not None:
+            # only the vertices that moved can have come too close: the field is queried at those
+            # (querying all of them was a third of the untangling's time)
+            mv = np.flatnonzero(moved.numpy())
+            if len(mv):
+                distance = wp.empty(len(mv), dtype=float, device=device)
+                normal = wp.empty(len(mv), dtype=wp.vec3, device=device)
+                collider.query_wp(arr(new[mv].astype(np.float32), wp.vec3), distance, normal)
+                gap = clear[mv] - distance.numpy()  # float32, as the field gives it
+                out = gap > 0
+                new[mv[out]] += normal.numpy()[out].astype(np.float64) * gap[out].astype(np.float64)[:, None]
         last, x = new - x, new
         iterations += 1
         own, others = _intersections(x, tri, group, fixed, device)
