@@ -169,12 +169,10 @@ def untangle(
             # (querying all of them was a third of the untangling's time)
             mv = np.flatnonzero(moved.numpy())
             if len(mv):
-                distance = wp.empty(len(mv), dtype=float, device=device)
-                normal = wp.empty(len(mv), dtype=wp.vec3, device=device)
-                collider.query_wp(arr(new[mv].astype(np.float32), wp.vec3), distance, normal)
-                gap = clear[mv] - distance.numpy()  # float32, as the field gives it
+                distance, normal = collider.query(new[mv])
+                gap = clear[mv] - distance.astype(np.float32)  # in float32, as the field gives it
                 out = gap > 0
-                new[mv[out]] += normal.numpy()[out].astype(np.float64) * gap[out].astype(np.float64)[:, None]
+                new[mv[out]] += normal[out] * gap[out].astype(np.float64)[:, None]
         last, x = new - x, new
         iterations += 1
         own, others = _intersections(x, tri, group, fixed, device)

@@ -389,6 +389,11 @@ def _sleeve_placement(edges, matrix, body: Body):
 
 
 
+def _laid_out(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
+    """2D panel points [n, 2] placed in GarmentCode's 3D layout by the panel's 4×4 transform."""
+    return (np.c_[points, np.zeros(len(points)), np.ones(len(points))] @ transform.T)[:, :3]
+
+
 #: A layout gap between sewn torso pieces smaller than this is left as it is [m].
 LAYOUT_GAP_MIN = 0.005
 
@@ -407,21 +412,22 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
     :data:`LAYOUT_GAP_MIN`."""
     import dataclasses
 
-    from .placement import hanging_heights
+    from .placement import hang_centre, hanging_heights
 
     wrapped = [i for i, p in enumerate(panels) if p.placement.part == "torso"]
     if len(wrapped) < 2:
         return panels, []
     index = {panels[i].name: k for k, i in enumerate(wrapped)}
     by_name = {p.name: p for p in panels}
+    centres = {panels[i].name: hang_centre(panels[i]) for i in wrapped}
 
     def heights(pname, edge) -> np.ndarray:
         """GarmentCode heights [m] of the points along a panel's edge, placed by its transform,
         as the panel hangs once wrapped (a sector's cut level: placement.hanging_heights)."""
         panel = by_name[pname]
         pts = panel.edges[edge].polyline()
-        pts = np.c_[pts[:, 0], hanging_heights(panel, pts)]
-        return (np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T)[:, 1]
+        pts = np.c_[pts[:, 0], hanging_heights(panel, pts, centres[pname])]
+        return _laid_out(pts, transforms[pname])[:, 1]
 
     rows, rhs = [], []
     for s, st in enumerate(stitches):
@@ -479,8 +485,7 @@ def _seat_inserts(panels: list, transforms: dict, stitches, file) -> tuple[list,
             sewn.setdefault(pb, []).append((eb, pa, ea))
 
     def xs(pname, edge) -> np.ndarray:
-        pts = by_name[pname].edges[edge].polyline()
-        return (np.c_[pts, np.zeros(len(pts)), np.ones(len(pts))] @ transforms[pname].T)[:, 0]
+        return _laid_out(by_name[pname].edges[edge].polyline(), transforms[pname])[:, 0]
 
     out, moved = list(panels), []
     for i, p in enumerate(panels):
