@@ -190,6 +190,36 @@ def test_godets_are_placed_at_the_slits_they_are_sewn_into(design, female_body):
         assert gap < 0.5 * side, f"{seam.name}: its two {side * 100:.0f} cm sides placed {gap * 100:.0f} cm apart"
 
 
+def test_tiers_turned_in_their_plane_wrap_the_body_below_their_skirt(male_body):
+    """rand_s01003's skirt tiers are GarmentCode panels turned 15° in their own plane (they
+    follow the pencil skirt's slanted hem).  They used to be placed as flat strips, as
+    GarmentCode laid them out in two planes 46 cm apart, across the shins; the turn now goes into
+    the panel's 2D frame, so each tier wraps the body like the skirt it is sewn to (same 3D
+    layout, upright frame).  On male-average (on whom the tiers hang above the floor): the
+    tiers meet the skirt's hem within 3 cm (were 15-22 cm apart) and each other within 5 cm,
+    front and back meet at the sides within 15 cm (were 46 cm; the pencil skirt's own side
+    seams are placed 4-7 cm apart, a slanted tier's ends up to 14 cm)."""
+    result = read_garmentcode(CORPUS / "rand_s01003" / "rand_s01003_specification.json", body=male_body)
+    tiers = [p for p in result.pattern.panels if p.name.startswith(("skirt_front_", "skirt_back_"))]
+    assert len(tiers) == 4 and all(p.placement.part == "torso" for p in tiers)
+    # the grain turned with the frame: still along GarmentCode's vertical, mirrored for the backs
+    assert {round(float(np.degrees(p.grain_angle))) for p in tiers} == {75, 105}
+    garment, _ = mesh_pattern(result.pattern, edge_length=0.03, body=male_body)
+    names = [p.name for p in garment.panels]
+    tier = lambda n: n.startswith(("skirt_front_", "skirt_back_"))
+    for seam in garment.seams:
+        pa, pb = names[garment.vertex_panel[seam.side_a[0]]], names[garment.vertex_panel[seam.side_b[0]]]
+        if not (tier(pa) or tier(pb)):
+            continue
+        bound = 0.03 if tier(pa) != tier(pb) else 0.05 if pa[:11] == pb[:11] else 0.15
+        gap = np.median(np.linalg.norm(garment.vertices[seam.side_a] - garment.vertices[seam.side_b], axis=1))
+        assert gap < bound, f"{seam.name} ({pa}-{pb}): sides placed {gap * 100:.0f} cm apart"
+    for k, name in enumerate(names):
+        if tier(name):
+            z = garment.vertices[garment.vertex_panel == k, 2]
+            assert np.ptp(z) > 0.05, f"{name} is placed flat (depth {np.ptp(z) * 100:.1f} cm)"
+
+
 def test_a_wrap_grown_inside_the_arms_keeps_its_perimeter():
     from bolt.patterns.placement import _grow_inside_arms, _perimeter
 

@@ -168,6 +168,11 @@ def _rotation(euler_deg) -> np.ndarray:
     return Rotation.from_euler("xyz", np.asarray(euler_deg, dtype=np.float64), degrees=True).as_matrix()
 
 
+def _in_plane(rot: np.ndarray) -> bool:
+    """Whether a rotation turns a panel in its own (x, y) plane only, by some angle other than 0."""
+    return abs(rot[2, 2] - 1.0) < 1e-9 and not np.allclose(rot, np.eye(3), atol=1e-6)
+
+
 def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
@@ -616,6 +621,16 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         rot = _rotation(ps.get("rotation", [0, 0, 0]))
         t = np.asarray(ps.get("translation", [0, 0, 0]), dtype=np.float64) * scale * np.array([sxz, 1.0, sxz])
         t[1] = height(t[1])
+        grain = np.pi / 2 if extras is None else extras["panels"][pname]["grain_angle"]
+        label = _label(pname, ps.get("label")) if extras is None else extras["panels"][pname]["label"]
+        if wrap and label not in ("sleeve", "cuff") and _in_plane(rot):
+            # turned in its own plane only (GarmentCode tilts a skirt tier's panel so): the turn
+            # goes into the 2D frame, which leaves the panel upright for the torso wrap and its
+            # 3D layout unchanged (R p + t = I (R p) + t).  A sleeve's cuff keeps GarmentCode's
+            # placement by the arm.
+            edges = [e.transformed(rot[:2, :2], np.zeros(2)) for e in edges]
+            grain += math.atan2(rot[1, 0], rot[0, 0])
+            rot = np.eye(3)
         flip = np.eye(3)
         # the orientation from the exact area of the outline, curves included: a circle skirt's
         # vertices alone can be collinear or wind against its arcs
@@ -623,14 +638,13 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         if mirror:
             flip[0, 0] = -1.0
             edges = [e.transformed(_MIRROR_U, np.zeros(2)) for e in edges]
+            grain = np.pi - grain  # the grain line mirrored with the frame
             mirrored.append(pname)
         matrix = np.eye(4)
         matrix[:3, :3] = rot @ flip
         matrix[:3, 3] = t
         transforms[pname] = matrix
         placement = Placement("rigid", matrix=tuple(tuple(float(x) for x in row) for row in matrix))
-        grain = np.pi / 2 if extras is None else extras["panels"][pname]["grain_angle"]
-        label = _label(pname, ps.get("label")) if extras is None else extras["panels"][pname]["label"]
         if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
             placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
                                                                                dtype=np.float64) * scale,
