@@ -4,11 +4,11 @@ floor, seams shut, settled) and the garment where the design puts it (the openin
 within 3 cm of its landmark placement), the corpus benchmark's own judgement
 (benchmarks/corpus.py).
 
-Ten of the designs that pass, of each kind that does: a circle skirt, a sleeveless dress over a
+Eleven of the designs that pass, of each kind that does: a circle skirt, a sleeveless dress over a
 circle skirt, a short-sleeved dress, a fitted sleeveless top, a dress with a waistband, pants
 with cuffs, a top with short sleeves, cuffs and a waistband, a godet skirt with a fitted
 waistband (held at the waist while it is sewn: before the holds it slid 3.6 cm), a sleeveless
-turtle-neck top and a turtle-neck dress over a tiered skirt. The hood (rand_s01093) and the
+turtle-neck top, a turtle-neck dress over a tiered skirt and a jumpsuit. The hood (rand_s01093) and the
 long sleeves do not pass yet (see the benchmark). Since the waists are held while the seams
 close, rand_s01153 (pants with a waistband) and rand_s01177 (a top with sleeves and cuffs) end
 with 2-3 self-intersecting pairs on this body and were replaced by rand_s01100 (clean with and
@@ -22,7 +22,11 @@ rand_s01112 (drafted on GarmentCode's 84.3 cm waist) passed while its sectors we
 pattern v as the height, which left its waist curved, low at the centre; hung level at
 female-average's 72.6 cm waist, where GarmentCode attaches it, it slides 6.5 cm once let go, to
 where her girth is 84 cm, and fails the placement gate: it was replaced by the circle skirt
-rand_s01059 (clean on both average bodies)."""
+rand_s01059 (clean on both average bodies). The jumpsuit rand_s01162 (a fitted sleeveless
+top with lapels, a waistband and knee-length pants with cuffs) is the jumpsuit here: its
+closing leaves the body clear, and the settling pressed the bust's tip through 3 of the tight
+top's triangles, which the untangling did not look for (it checked the body only where the
+closing had crossed it); it now checks it again after the settling."""
 
 from __future__ import annotations
 
@@ -38,7 +42,7 @@ from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
 CLEAN = ["rand_s01059", "rand_s01171", "rand_s01029", "rand_s01165", "rand_s01007", "rand_s01083", "rand_s01100",
-         "rand_s01151", "rand_s01176", "rand_s01077"]
+         "rand_s01151", "rand_s01176", "rand_s01077", "rand_s01162"]
 
 
 @pytest.mark.parametrize("design", CLEAN)

@@ -249,7 +249,8 @@ def sew(
             vertices and their normals).
         fixed: meshes (vertices, faces) the sewn cloth must not cross (the body): where the closed
             garment crosses one (a seam the body's vertices held open was closed without them and
-            pulled the cloth through the body), the untangling moves the cloth back out with its
+            pulled the cloth through the body), or the settled one does (the bust's tip pressed
+            through a tight bodice's triangle), the untangling moves the cloth back out with its
             own folds, and keeps it out while it settles.
         holds: vertices held to planes while the seams close and the garment first settles (a
             waistband at the waist's height: :class:`~bolt.drape.solver.PlaneHolds`); then
@@ -283,11 +284,11 @@ def sew(
     sewn = garment.with_vertices(snap_seams(garment, x, offsets))
     settle_cfg = config.cloth
     rounds = []
+    all_fixed, fixed = list(fixed), []
     if config.cloth.self_collision:
         # the meshes the closing pulled the cloth through (checking every untangling step against a
         # body that no face crosses only costs time)
-        fixed = [(v, f) for v, f in fixed
-                 if len(mesh_intersections(sewn.vertices, sewn.triangles, v, f, device=device))]
+        fixed = _crossed(sewn.vertices, sewn.triangles, all_fixed, [], device)
     if config.cloth.self_collision and config.untangle.rounds:
         # what the closing phase passed through the cloth, before contact can hold it there
         first = untangle(sewn, collider=collider, clearance=contact_clearance(sewn, config.cloth), fixed=fixed,
@@ -306,6 +307,10 @@ def sew(
         notes.append(f"{len(holds.vertices)} vertices held while the seams closed and the garment settled, "
                      "then let go")
     if config.cloth.self_collision:
+        # and those the settling pressed through it: a tight bodice's triangle pierced by the
+        # bust's tip, which the closing had left clear (rand_s01162 on female-average: 29 body
+        # crossings at 3 cm, unseen by the untangling)
+        fixed += _crossed(positions, sewn.triangles, all_fixed, fixed, device)
         settling, more, positions = untangle_and_settle(sewn, settling, collider, config.cloth, config.untangle,
                                                         obstacles=obstacles, fixed=fixed, device=device)
         rounds += more
@@ -317,6 +322,13 @@ def sew(
         garment=garment.with_vertices(positions), closing=closing, settling=settling,
         gap_before_snap_m=gap, seconds=time.perf_counter() - t0, notes=notes, untangling=rounds,
     )
+
+
+def _crossed(x, triangles, meshes, known, device) -> list:
+    """Those of ``meshes`` (vertices, faces) not already in ``known`` that the cloth (x,
+    triangles) crosses."""
+    return [(v, f) for v, f in meshes if not any(v is k for k, _ in known)
+            and len(mesh_intersections(x, triangles, v, f, device=device))]
 
 
 def _carried_pieces(garment: Garment) -> bool:
