@@ -220,6 +220,51 @@ def test_tiers_turned_in_their_plane_wrap_the_body_below_their_skirt(male_body):
             assert np.ptp(z) > 0.05, f"{name} is placed flat (depth {np.ptp(z) * 100:.1f} cm)"
 
 
+@pytest.mark.parametrize("design", ["rand_s01025", "rand_s01083", "rand_s01153"])
+def test_trouser_pieces_are_placed_as_a_tube_round_each_leg(design, male_body):
+    """GarmentCode's pants pieces (and their cuffs) go round the leg on their side, as the
+    library's trousers do.  They were wrapped round both legs as one, like a skirt: a front and
+    a back piece's inseams were then placed 18-26 cm apart, at the front and the back of the
+    hips' ellipse, and the sewing closed them through the narrow gap between male-average's
+    shins (1-21 self-intersecting pairs left in each of these three at 1.5 cm).  Now, below the
+    crotch, every seam between two pieces of one leg is placed within 4 cm (3.3 cm at most
+    today) and the pieces lie round their own leg."""
+    from bolt.patterns.placement import limb_axis
+
+    pattern = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=male_body).pattern
+    legs = [p for p in pattern.panels if "pant" in p.name]
+    assert legs and all(p.placement.part in ("leg.L", "leg.R") for p in legs)
+    garment, _ = mesh_pattern(pattern, edge_length=0.03, body=male_body)
+    names = [p.name for p in garment.panels]
+    part = {p.name: p.placement.part for p in legs}
+    below = male_body.landmarks["crotch"][1] - 0.05
+    checked = 0
+    for seam in garment.seams:
+        pa, pb = names[garment.vertex_panel[seam.side_a[0]]], names[garment.vertex_panel[seam.side_b[0]]]
+        if pa == pb or part.get(pa) is None or part.get(pa) != part.get(pb):
+            continue
+        low = garment.vertices[seam.side_a, 1] < below
+        if low.sum() < 3:
+            continue
+        gap = np.median(np.linalg.norm(garment.vertices[seam.side_a][low] - garment.vertices[seam.side_b][low], axis=1))
+        assert gap < 0.04, f"{seam.name} ({pa}-{pb}): sides placed {gap * 100:.0f} cm apart below the crotch"
+        checked += 1
+    assert checked >= 4  # inseam and outseam of each leg at least
+    axes = {side: limb_axis(male_body, f"leg.{side}") for side in "LR"}
+    for k, name in enumerate(names):
+        if name not in part:
+            continue
+        v = garment.vertices[garment.vertex_panel == k]
+        v = v[v[:, 1] < below - 0.10]  # up by the crotch the pieces still meet between the legs
+        own, other = (axes[part[name][-1]], axes["R" if part[name][-1] == "L" else "L"])
+        # horizontal distance to each leg's axis at the vertex's height
+        at = lambda axis: np.stack([np.interp(v[:, 1], np.sort(axis[:, 1]), axis[np.argsort(axis[:, 1]), c])
+                                    for c in (0, 2)], axis=1)
+        d_own = np.linalg.norm(v[:, [0, 2]] - at(own), axis=1)
+        d_other = np.linalg.norm(v[:, [0, 2]] - at(other), axis=1)
+        assert (d_own < d_other).all(), f"{name}: {(d_own >= d_other).sum()} vertices nearer the other leg"
+
+
 def test_a_wrap_grown_inside_the_arms_keeps_its_perimeter():
     from bolt.patterns.placement import _grow_inside_arms, _perimeter
 

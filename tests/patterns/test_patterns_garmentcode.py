@@ -304,11 +304,17 @@ def test_a_design_is_placed_at_the_landmark_it_hangs_from(design, hangs_from, gc
     from bolt.patterns.placement import hanging_heights
 
     # shifted, not stretched: each panel spans the heights it spans as it hangs (its pattern v, or
-    # for a circle skirt's sector the distance from its waist cut to its hem)
+    # for a circle skirt's sector the distance from its waist cut to its hem); a trouser piece's
+    # tube round the leg is square to the leg, which slants, and spans a little more
     flat = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json").pattern
     spans = {p.name: np.ptp(hanging_heights(p, p.outline)) for p in flat.panels}
+    parts = {p.name: p.placement.part for p in imported.pattern.panels}
     for i, panel in enumerate(garment.panels):
-        assert np.ptp(garment.vertices[garment.vertex_panel == i, 1]) == pytest.approx(spans[panel.name], abs=0.005)
+        span = np.ptp(garment.vertices[garment.vertex_panel == i, 1])
+        if parts[panel.name].startswith("leg."):
+            assert spans[panel.name] - 0.005 < span < spans[panel.name] + 0.04
+        else:
+            assert span == pytest.approx(spans[panel.name], abs=0.005)
 
 
 def test_pieces_are_labelled_by_what_they_are_not_by_the_body_part_they_cover():

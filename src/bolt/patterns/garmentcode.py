@@ -309,20 +309,31 @@ def _check_size(vertices: dict[str, np.ndarray], units: float, file) -> None:
     check_pattern_size(vertices, file=file, fix=fix, units_note=f" with units_in_meter {units:g}")
 
 
-def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height) -> Placement | None:
+def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height, leg: bool = False) -> Placement | None:
     """A torso wrap for an unrotated panel in front of or behind the body: its centre line is
     where GarmentCode's x = 0 falls in the panel (u0), its v = 0 at the translation's height on
     the body (``height``: GarmentCode's y [m] → the body's).  A panel reaching the centre line
     from one side is half a front or back (a quarter of the girth); one straddling it, a whole
-    front or back."""
+    front or back.
+
+    A trouser piece (``leg``: GarmentCode's pants and their cuffs) is the front or back half of a tube round that leg below the crotch (and a quarter of
+    the torso above it), as the library's trousers are: wrapped round both legs as one, like a
+    skirt, its inseam closed through the gap between the legs (male-average's shins, 1-21
+    self-intersecting pairs in each of the corpus's three pants)."""
     tx, ty, tz = gc_translation
     if abs(tz) < 1e-3:
         return None
     xs = np.concatenate([e.polyline()[:, 0] for e in edges])
     world_x = (-xs if mirrored else xs) + tx
     straddles = world_x.min() < -0.02 and world_x.max() > 0.02
-    return Placement("torso", angle=90.0 if tz > 0 else -90.0, v0=float(height(ty)),
-                     u0=float(tx if mirrored else -tx), girth_share=0.5 if straddles else 0.25)
+    angle, v0, u0 = 90.0 if tz > 0 else -90.0, float(height(ty)), float(tx if mirrored else -tx)
+    if leg:
+        # the side by the middle of the panel's extent (GarmentCode lays a flared cuff out
+        # across the centre line); u grows toward the body's left (+x, Placement.angle 0) on a
+        # front and toward its right on a back, as in the torso wrap
+        side = "L" if world_x.min() + world_x.max() > 0 else "R"
+        return Placement(f"leg.{side}", angle=angle, v0=v0, u0=u0, girth_share=0.5)
+    return Placement("torso", angle=angle, v0=v0, u0=u0, girth_share=0.5 if straddles else 0.25)
 
 
 def _height_on(body: Body, panels_spec: dict, verts: dict, order, scale: float):
@@ -419,7 +430,8 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
 
     from .placement import hang_centre, hanging_heights
 
-    wrapped = [i for i, p in enumerate(panels) if p.placement.part == "torso"]
+    # a trouser leg's v0 is a height too (placement._leg_frame)
+    wrapped = [i for i, p in enumerate(panels) if p.placement.part == "torso" or p.placement.part.startswith("leg.")]
     if len(wrapped) < 2:
         return panels, []
     index = {panels[i].name: k for k, i in enumerate(wrapped)}
@@ -648,7 +660,8 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
         if wrap and np.allclose(rot, np.eye(3), atol=1e-6):
             placement = _wrap_placement(edges, matrix, gc_translation=np.asarray(ps.get("translation", [0, 0, 0]),
                                                                                dtype=np.float64) * scale,
-                                        mirrored=mirror, height=height) or placement
+                                        mirrored=mirror, height=height,
+                                        leg=body is not None and "pant" in pname.lower()) or placement
         elif wrap and body is not None and label == "sleeve":
             sleeve = _sleeve_placement(edges, matrix, body)
             if sleeve is not None:
