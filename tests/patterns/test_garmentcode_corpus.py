@@ -258,10 +258,9 @@ def test_trouser_pieces_are_placed_as_a_tube_round_each_leg(design, male_body):
         v = v[v[:, 1] < below - 0.10]  # up by the crotch the pieces still meet between the legs
         own, other = (axes[part[name][-1]], axes["R" if part[name][-1] == "L" else "L"])
         # horizontal distance to each leg's axis at the vertex's height
-        at = lambda axis: np.stack([np.interp(v[:, 1], np.sort(axis[:, 1]), axis[np.argsort(axis[:, 1]), c])
-                                    for c in (0, 2)], axis=1)
-        d_own = np.linalg.norm(v[:, [0, 2]] - at(own), axis=1)
-        d_other = np.linalg.norm(v[:, [0, 2]] - at(other), axis=1)
+        d_own, d_other = (np.linalg.norm(v[:, [0, 2]] - np.stack(
+            [np.interp(v[:, 1], np.sort(axis[:, 1]), axis[np.argsort(axis[:, 1]), c]) for c in (0, 2)], axis=1),
+            axis=1) for axis in (own, other))
         assert (d_own < d_other).all(), f"{name}: {(d_own >= d_other).sum()} vertices nearer the other leg"
 
 

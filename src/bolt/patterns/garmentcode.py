@@ -316,10 +316,11 @@ def _wrap_placement(edges, matrix, *, gc_translation, mirrored: bool, height, le
     from one side is half a front or back (a quarter of the girth); one straddling it, a whole
     front or back.
 
-    A trouser piece (``leg``: GarmentCode's pants and their cuffs) is the front or back half of a tube round that leg below the crotch (and a quarter of
-    the torso above it), as the library's trousers are: wrapped round both legs as one, like a
-    skirt, its inseam closed through the gap between the legs (male-average's shins, 1-21
-    self-intersecting pairs in each of the corpus's three pants)."""
+    A trouser piece (``leg``: GarmentCode's pants and their cuffs) is the front or back half of
+    a tube round the leg on its side below the crotch (and a quarter of the torso above it), as
+    the library's trousers are.  Wrapped round both legs as one, like a skirt, its inseam was
+    closed through the gap between the legs (male-average's shins, 1-21 self-intersecting pairs
+    in each of the corpus's three pants)."""
     tx, ty, tz = gc_translation
     if abs(tz) < 1e-3:
         return None
