@@ -264,6 +264,64 @@ def test_trouser_pieces_are_placed_as_a_tube_round_each_leg(design, male_body):
         assert (d_own < d_other).all(), f"{name}: {(d_own >= d_other).sum()} vertices nearer the other leg"
 
 
+def test_a_balloon_sleeve_s_underarm_sides_are_wrapped_to_the_same_place(female_body):
+    """rand_s01057's sleeves are drawn with a straight overarm side and an underarm side that
+    runs round the arm to a narrow wrist (a balloon sleeve: 34 cm across 5 cm from its wrist
+    end, 13.6 cm at it).  Each row of a tube is centred on the panel's angle, so the front's and
+    the back's underarm sides are wrapped to the same points under the arm.  Wrapped round one
+    centre line, the wrist end went past the top of the arm to the back, and the sides were
+    placed on either side of the arm (the sewing found the seam held 9 cm open by it)."""
+    from bolt.patterns.placement import PlacementConfig, _limb_frame
+
+    pattern = read_garmentcode(CORPUS / "rand_s01057" / "rand_s01057_specification.json", body=female_body).pattern
+    f = np.linspace(0.0, 1.0, 9)[:, None]
+    for stitch in ("stitch-6", "stitch-26"):  # left and right: the front's e2 to the back's e1
+        seam = next(s for s in pattern.seams if s.name == stitch)
+        placed = []
+        for side in (seam.a, seam.b):
+            panel = pattern.panel(side.panel)
+            assert panel.placement.part.startswith("arm.") and panel.label == "sleeve"
+            e = panel.edge(side.edge)
+            start, end = (e.end, e.start) if side.reverse else (e.start, e.end)
+            o, r = _limb_frame(panel, start * (1 - f) + end * f, female_body, PlacementConfig(),
+                               panel.placement.girth_share)
+            placed.append(o + r)
+        gap = np.linalg.norm(placed[0] - placed[1], axis=1)
+        assert gap.max() < 0.01, f"{stitch}: the underarm sides wrapped up to {gap.max() * 100:.1f} cm apart"
+
+
+@pytest.mark.parametrize("design", ["rand_s01057", "rand_s01177"])
+def test_sleeve_cuffs_are_tubes_at_the_end_of_their_sleeve(design, female_body):
+    """A sleeve's cuff (GarmentCode lays it out beyond the sleeve, along its own body's arm) is
+    wrapped round the arm and moved along it to meet its sleeve's end.  Left where GarmentCode
+    put it, it was a flat pair of panels out past the forearm, 12-17 cm from the sleeve end it
+    is sewn to, and rand_s01057's long cuffs were pressed flat through the forearm by the
+    sewing (80 body crossings)."""
+    result = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=female_body)
+    pattern = result.pattern
+    assert any(n.startswith("cuffs moved along the arm") for n in result.notes)
+    cuffs = [p for p in pattern.panels if p.label == "cuff" and "pant" not in p.name]
+    assert len(cuffs) == 4 and all(p.placement.part.startswith("arm.") for p in cuffs)
+    for cuff in cuffs:
+        seam = next(s for s in pattern.seams if cuff.name in (s.a.panel, s.b.panel)
+                    and pattern.panel(s.b.panel if s.a.panel == cuff.name else s.a.panel).label == "sleeve")
+        mine, theirs = (seam.a, seam.b) if seam.a.panel == cuff.name else (seam.b, seam.a)
+        sleeve = pattern.panel(theirs.panel)
+        assert sleeve.placement.part == cuff.placement.part
+        # where the sewn edges sit along the arm (distance from the wrist)
+        at_cuff = cuff.placement.v0 + cuff.edge(mine.edge).polyline()[:, 1].mean()
+        at_sleeve = sleeve.placement.v0 + sleeve.edge(theirs.edge).polyline()[:, 1].mean()
+        assert at_cuff == pytest.approx(at_sleeve, abs=1e-6)
+    if design == "rand_s01177":  # a loose cuff: placed, its sides meet the sleeve's
+        garment, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
+        names = [p.name for p in garment.panels]
+        for seam in garment.seams:
+            pa, pb = names[garment.vertex_panel[seam.side_a[0]]], names[garment.vertex_panel[seam.side_b[0]]]
+            if {pattern.panel(pa).label, pattern.panel(pb).label} == {"cuff", "sleeve"}:
+                gap = np.median(np.linalg.norm(garment.vertices[seam.side_a] - garment.vertices[seam.side_b], axis=1))
+                assert gap < 0.06, f"{seam.name} ({pa}-{pb}): sides placed {gap * 100:.0f} cm apart"
+
+
 def test_a_wrap_grown_inside_the_arms_keeps_its_perimeter():
     from bolt.patterns.placement import _grow_inside_arms, _perimeter
 

@@ -481,6 +481,38 @@ def _close_layout_gaps(panels: list, transforms: dict, stitches, file) -> tuple[
     return out, moved
 
 
+def _seat_cuffs(panels: list, stitches, file) -> tuple[list, list[str]]:
+    """Move each cuff wrapped round an arm along it so that it meets the sleeve it is sewn to.
+
+    GarmentCode lays a sleeve's cuff out beyond the sleeve, along its own body's arm; a sleeve
+    is placed by its cap (:func:`_sleeve_placement`), and a cuff left where GarmentCode put it
+    was a flat pair of panels out past the forearm, pressed flat by the sewing (rand_s01057's
+    long cuffs).  Both are wrapped with v running up the arm: the cuff's v0 is set so that the
+    mean v of its sewn edge meets the sleeve's.  Returns the panels and the cuffs moved."""
+    import dataclasses
+
+    by_name = {p.name: p for p in panels}
+    out, moved = list(panels), []
+    for i, cuff in enumerate(panels):
+        if cuff.label != "cuff" or not cuff.placement.part.startswith("arm."):
+            continue
+        shifts = []
+        for s, st in enumerate(stitches):
+            (pa, ea), (pb, eb), _ = _stitch_sides(s, st, by_name, file)
+            if cuff.name not in (pa, pb) or pa == pb:
+                continue
+            (ec, other, eo) = (ea, pb, eb) if pa == cuff.name else (eb, pa, ea)
+            sleeve = by_name[other]
+            if sleeve.label != "sleeve" or sleeve.placement.part != cuff.placement.part:
+                continue
+            v_sleeve = sleeve.placement.v0 + sleeve.edges[eo].polyline()[:, 1].mean()
+            shifts.append(v_sleeve - cuff.edges[ec].polyline()[:, 1].mean())
+        if shifts:
+            out[i] = dataclasses.replace(cuff, placement=dataclasses.replace(cuff.placement, v0=float(np.mean(shifts))))
+            moved.append(cuff.name)
+    return out, moved
+
+
 def _seat_inserts(panels: list, transforms: dict, stitches, file) -> tuple[list, list[str]]:
     """Move inserts sideways into the slits they are sewn into.
 
@@ -663,7 +695,8 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
                                                                                dtype=np.float64) * scale,
                                         mirrored=mirror, height=height,
                                         leg=body is not None and "pant" in pname.lower()) or placement
-        elif wrap and body is not None and label == "sleeve":
+        elif wrap and body is not None and label in ("sleeve", "cuff"):
+            # a sleeve's cuff is a tube round the arm too, moved to its sleeve's end below
             sleeve = _sleeve_placement(edges, matrix, body)
             if sleeve is not None:
                 edges, placement, quarter_turns, shift = sleeve
@@ -681,6 +714,9 @@ def garmentcode_to_pattern(spec: dict, *, body: Body | None = None, name: str = 
             raise err.with_file(f) from None
     notes = []
     if wrap and body is not None:
+        result_panels, cuffed = _seat_cuffs(result_panels, stitches, f)
+        if cuffed:
+            notes.append(f"cuffs moved along the arm to the end of the sleeve they are sewn to: {', '.join(cuffed)}")
         result_panels, seated = _seat_inserts(result_panels, transforms, stitches, f)
         if seated:
             notes.append(f"inserts moved sideways into the slits they are sewn into: {', '.join(seated)}")

@@ -229,8 +229,9 @@ class Placement:
         angle: direction [deg] of the panel's centre line around the part's axis: 90 = the
             body's front, -90 = its back, 0 = the character's left, 180 = its right.
         v0: where pattern v = 0 sits along the part's axis [m]: the height above the floor
-            for ``torso``/``neck``; the distance from the distal joint (wrist, ankle) for limbs.
-        u0: the pattern u of the panel's centre line [m].
+            for ``torso``/``neck`` and trouser legs; the distance from the wrist for arms.
+        u0: the pattern u of the panel's centre line [m] (torso, neck, a trouser leg above the
+            crotch; round a limb each row is centred on ``angle``).
         clearance: extra distance outside the body [m] (a layer's offset).
         host: for ``on-panel``, the panel this one is sewn onto; for a ``torso`` insert (a
             godet sewn into a slit), the panel whose wrap it shares (its ellipse, so that the

@@ -13,8 +13,10 @@ up to the body before sewing:
   distance from its centre as depth and angle × radius as arc length, so that it hangs.  An
   insert (``Placement.host``: a godet) wraps its host's ellipse.
 - ``arm.*`` / ``leg.*``: a circular tube around the limb's joint chain (wrist → elbow →
-  shoulder, ankle → knee → hip), smoothed so that frames turn gently at the elbow; for
-  trousers the tube blends into the torso ellipse above the crotch.
+  shoulder, ankle → knee → hip), smoothed so that frames turn gently at the elbow; each row of
+  the panel covers its share of the tube centred on the panel's angle (so that a front's and a
+  back's sides meet whatever the panel's shape); for trousers the tube blends into the torso
+  ellipse above the crotch.
 - ``on-panel``: a piece sewn onto the face of another (pocket, strap) sits at
   ``attach_offset`` outside its host, at its host-frame position.
 - ``rigid``: a given 4×4 transform (GarmentCode's panel translation and rotation).
@@ -453,7 +455,14 @@ def _limb_frame(panel, uv, body, cfg, share):
     # the panel wraps its share of a tube as wide as itself; the layer's clearance is a smallest
     # radius, not added to it (added, it would open each seam by π × the clearance)
     radius = np.maximum((hi - lo) / (2 * np.pi * share), 0.03 + pl.clearance)
-    theta = np.radians(pl.angle) - (uv[:, 0] - pl.u0) / radius
+    # each row is centred on the panel's angle, so that its sides lie where the other panel's
+    # do (at ± π × share from it), as a trouser leg's (_leg_frame).  Wrapped round a fixed
+    # centre line instead, a sleeve drawn with a straight overarm side and a slanted underarm
+    # one (GarmentCode's balloon sleeves, whose underarm seam runs round the arm to a narrow
+    # wrist) had its wrist end wrapped past the top of the arm to the back, and the front's and
+    # the back's underarm sides were placed on either side of the arm (rand_s01057: the seam
+    # held 9 cm open by it).  The cap, above the widest row, keeps that row's centre.
+    theta = np.radians(pl.angle) - (uv[:, 0] - 0.5 * (lo + hi)) / radius
     p = radius[:, None] * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
     return pts, p
 
