@@ -16,7 +16,10 @@ its highest: a waist or a neckline, a collar judged by the neckline it is sewn t
 the design's placement put it: the import puts a top's shoulder line at the body's neck joint
 and a skirt's or pants' waist at the body's waist; measured along the body segment it sits on,
 see bolt.metrics.gates; hems are left out, as they may drop while the cloth drapes), the
-untangling's share of the sewing time, and pass/fail against bolt.metrics.gates' gates (the ones
+untangling's share of the sewing time, the drift check (the sewn garment let go from rest for
+``--drift-steps`` more steps of the sewing's settling, 1 s at the default 30: the p99 of how far
+its vertices move; a garment at rest does not move; reported, not a gate: the gate "settled" is
+the sewing's stopping rule), and pass/fail against bolt.metrics.gates' gates (the ones
 ``bolt sew`` applies): 0 inside, 0 body crossings, 0 self-intersections, nothing on the floor,
 seam gap <= 1 mm, settled, and the top opening within 3 cm of its placement. A design refused
 with a typed error, by the import (:class:`bolt.model.BoltInputError`) or as too small for the
@@ -80,9 +83,11 @@ def sew_config(overrides: str):
     return dataclasses.replace(SewConfig(), **values)
 
 
-def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None, sew: str = "") -> None:
+def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None, sew: str = "",
+         drift_steps: int = 0) -> None:
     """Import, sew and measure one design on the pickled body; write the record to ``result``.
-    ``sew``: SewConfig overrides, ``key=value,...`` (see :func:`sew_config`)."""
+    ``sew``: SewConfig overrides, ``key=value,...`` (see :func:`sew_config`); ``drift_steps``:
+    the steps of the drift check (:func:`drift`)."""
     t_start = time.perf_counter()
     import resource
     import traceback
@@ -145,6 +150,8 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "opening_shift_at": worst["landmark"] if worst else "",
             "gates_failed": [GATE_NAMES.get(f.gate, f.gate) for f in broken],
         })
+        if drift_steps:
+            rec.update(drift(g, body, sew_config(sew), drift_steps))
         if render is not None:
             from bolt.render import BODY_COLOR, GARMENT_COLOR, save_png
             from bolt.render import render as draw
@@ -169,6 +176,28 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
     tmp = result.with_suffix(".tmp")
     tmp.write_text(json.dumps(rec))
     os.replace(tmp, result)
+
+
+def drift(garment, body, config, steps: int) -> dict:
+    """The drift check: how far [mm] the sewn garment's vertices move in ``steps`` more steps of
+    the sewing's last settling (its cloth settings, the body and the floor as colliders, the
+    body's vertices as obstacles), from rest: median, p99 and max, and the simulated time [s].
+    A garment at rest does not move; one still sliding down the body does (continuing the
+    sewing's own solver gives the same numbers: it carries no velocity past its settling)."""
+    import numpy as np
+
+    from bolt.drape.field import CollisionField, floor_slab
+    from bolt.drape.solver import ClothSolver
+    from bolt.model.mesh import vertex_normals
+
+    field = CollisionField([(body.vertices, body.faces), floor_slab(body.vertices)])
+    obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
+    run = ClothSolver(garment, field, config.cloth, obstacles=obstacles).run(max_steps=steps, until=lambda _: False)
+    moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
+    return {"drift_steps": steps, "drift_s": round(steps * config.cloth.dt, 2),
+            "drift_median_mm": round(float(np.median(moved)) * 1000, 2),
+            "drift_p99_mm": round(float(np.percentile(moved, 99)) * 1000, 2),
+            "drift_max_mm": round(float(moved.max()) * 1000, 2)}
 
 
 # -- the driver -----------------------------------------------------------------------------------
@@ -199,7 +228,7 @@ def gate_failures(rec: dict) -> list[str]:
 
 COLUMNS = ("design", "type", "panels", "V", "sec", "inside(deep mm)", "body-x", "self-x", "floor", "gap mm",
            "settled",
-           "slid cm", "untangle", "result")
+           "slid cm", "untangle", "drift p99 mm", "result")
 
 
 def row(rec: dict) -> tuple:
@@ -210,10 +239,11 @@ def row(rec: dict) -> tuple:
                 rec["self_intersections"], rec["on_floor"], f"{rec['seam_gap_mm']:.2f}",
                 "yes" if rec["settled"] else "no",
                 f"{rec['opening_shift_cm']:.1f} {rec['opening_shift_at']}", share,
+                f"{rec['drift_p99_mm']:.1f}" if "drift_p99_mm" in rec else "-",
                 "PASS" if rec["pass"] else "FAIL " + ",".join(rec["failures"]))
     detail = ": ".join(x for x in (rec.get("error") if rec["status"] == "error" else "", rec.get("message")) if x)
     sec = f">{rec['limit_s']:.0f}" if rec["status"] == "timeout" else "-"
-    return (rec["design"], rec["type"], rec.get("panels", "-"), "-", sec, "-", "-", "-", "-", "-", "-", "-", "-",
+    return (rec["design"], rec["type"], rec.get("panels", "-"), "-", sec, "-", "-", "-", "-", "-", "-", "-", "-", "-",
             f"{rec['status'].upper()} {detail[:160]}".strip())
 
 
@@ -240,7 +270,8 @@ def run_body(body_name: str, chosen: list[dict], args, out: Path | None, scratch
             d = pending.pop(0)
             result = scratch / f"{body_name}-{d['design']}.json"
             cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(d["spec"]), "--body-pickle",
-                   str(body_pickle), "--edge", str(args.edge), "--result", str(result), "--sew", args.sew]
+                   str(body_pickle), "--edge", str(args.edge), "--result", str(result), "--sew", args.sew,
+                   "--drift-steps", str(args.drift_steps)]
             if renders:
                 cmd += ["--render", str(renders / f"{d['design']}.png")]
             log = open(scratch / f"{body_name}-{d['design']}.log", "wb")  # noqa: SIM115
@@ -294,6 +325,9 @@ def summary(records: list[dict]) -> dict:
         "max_s": round(max(times), 1) if times else None,
         "over_120_s": sum(t > 120 for t in times) + sum(r["status"] == "timeout" and limit > 120 for r in records),
         "failure_counts": dict(sorted(counts.items(), key=lambda kv: -kv[1])),
+        # the drift check (reported, not a gate): designs whose vertices still move, p99 > 5 mm
+        "drift_over_5mm": sum(r.get("drift_p99_mm", 0.0) > 5.0 for r in sewn),
+        "passed_drift_over_5mm": sum(r["pass"] and r.get("drift_p99_mm", 0.0) > 5.0 for r in sewn),
     }
 
 
@@ -337,6 +371,8 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1, help="designs sewn at once")
     ap.add_argument("--out", type=Path, help="folder for results.json/csv, renders and contact sheets")
     ap.add_argument("--sew", default="", help="SewConfig overrides, key=value,... (e.g. closing_gravity=1.0)")
+    ap.add_argument("--drift-steps", type=int, default=30,
+                    help="steps of the drift check after sewing (0: none); reported, not a gate")
     # the worker's own arguments (internal)
     ap.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--body-pickle", type=Path, help=argparse.SUPPRESS)
@@ -344,7 +380,7 @@ def main() -> None:
     ap.add_argument("--render", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        work(args.worker, args.body_pickle, args.edge, args.result, args.render, args.sew)
+        work(args.worker, args.body_pickle, args.edge, args.result, args.render, args.sew, args.drift_steps)
         return
     if args.jobs < 1 or args.timeout <= 0:
         ap.error("--jobs must be >= 1 and --timeout > 0")
@@ -375,7 +411,8 @@ def main() -> None:
     for body_name, s in summaries.items():
         print(f"{body_name}: {s['passed']} of {s['designs']} pass; sewn {s['sewn']}, refused {s['refused']}, "
               f"timed out {s['timeout']}, errors {s['error']}; median {s['median_s']} s, max {s['max_s']} s "
-              f"(sewn designs), over 120 s: {s['over_120_s']}; failures {s['failure_counts']}")
+              f"(sewn designs), over 120 s: {s['over_120_s']}; failures {s['failure_counts']}; still moving "
+              f"(drift p99 > 5 mm): {s['drift_over_5mm']}, of them passing: {s['passed_drift_over_5mm']}")
     print(f"total {time.perf_counter() - t0:.0f} s")
 
 
