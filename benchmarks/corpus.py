@@ -67,20 +67,24 @@ TILE_HEIGHT = 260
 
 def sew_config(overrides: str):
     """bolt.drape.sewing.SewConfig with ``key=value`` overrides (comma-separated; numbers, true /
-    false or words), e.g. ``closing_gravity=1.0``: two settings compared on the same designs."""
+    false or words), e.g. ``closing_gravity=1.0``, or ``cloth.key=value`` for its cloth settings
+    (``cloth.settle_move=0.001``): two settings compared on the same designs."""
     import dataclasses
 
     from bolt.drape.sewing import SewConfig
 
-    values = {}
+    values, cloth = {}, {}
     words = {"true": True, "false": False}
     for item in filter(None, overrides.split(",")):
         key, _, text = item.partition("=")
+        key = key.strip()
+        into, key = (cloth, key[len("cloth."):]) if key.startswith("cloth.") else (values, key)
         try:
-            values[key.strip()] = words[text.lower()] if text.lower() in words else float(text)
+            into[key] = words[text.lower()] if text.lower() in words else float(text)
         except ValueError:
-            values[key.strip()] = text
-    return dataclasses.replace(SewConfig(), **values)
+            into[key] = text
+    config = dataclasses.replace(SewConfig(), **values)
+    return dataclasses.replace(config, cloth=dataclasses.replace(config.cloth, **cloth)) if cloth else config
 
 
 def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None, sew: str = "",
