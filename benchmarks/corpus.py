@@ -190,12 +190,10 @@ def drift(garment, body, config, steps: int) -> dict:
     sewing's own solver gives the same numbers: it carries no velocity past its settling)."""
     import numpy as np
 
-    from bolt.drape.field import CollisionField, floor_slab
     from bolt.drape.solver import ClothSolver
-    from bolt.model.mesh import vertex_normals
+    from bolt.patterns.sew import sewing_colliders
 
-    field = CollisionField([(body.vertices, body.faces), floor_slab(body.vertices)])
-    obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
+    field, obstacles, _ = sewing_colliders(body)
     run = ClothSolver(garment, field, config.cloth, obstacles=obstacles).run(max_steps=steps, until=lambda _: False)
     moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
     return {"drift_steps": steps, "drift_s": round(steps * config.cloth.dt, 2),

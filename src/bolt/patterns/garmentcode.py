@@ -492,13 +492,13 @@ def _seat_cuffs(panels: list, stitches, file) -> tuple[list, list[str]]:
     import dataclasses
 
     by_name = {p.name: p for p in panels}
+    sides = [_stitch_sides(s, st, by_name, file)[:2] for s, st in enumerate(stitches)]
     out, moved = list(panels), []
     for i, cuff in enumerate(panels):
         if cuff.label != "cuff" or not cuff.placement.part.startswith("arm."):
             continue
         shifts = []
-        for s, st in enumerate(stitches):
-            (pa, ea), (pb, eb), _ = _stitch_sides(s, st, by_name, file)
+        for (pa, ea), (pb, eb) in sides:
             if cuff.name not in (pa, pb) or pa == pb:
                 continue
             (ec, other, eo) = (ea, pb, eb) if pa == cuff.name else (eb, pa, ea)

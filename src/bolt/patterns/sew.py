@@ -152,6 +152,22 @@ def body_holds(pattern, garment: Garment, info, body: Body, *, stiffness: float 
                       stiffness * np.array([share[v] for v in vertices]), two_sided=level)
 
 
+def sewing_colliders(body: Body, *, floor: bool = True, body_obstacles: bool = True, device=None):
+    """What :func:`sew_pattern` sews against on ``body``: the collision field (the body, and the
+    floor it stands on when ``floor``), the body's vertices as obstacles (vertices, normals,
+    edges) or None, and the meshes the sewn cloth must not cross."""
+    from ..drape import CollisionField
+    from ..drape.field import floor_slab
+    from ..model.mesh import vertex_normals
+
+    field = CollisionField([(body.vertices, body.faces)] + ([floor_slab(body.vertices)] if floor else []),
+                           device=device)
+    if not body_obstacles:
+        return field, None, []
+    obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
+    return field, obstacles, [(body.vertices, body.faces)]
+
+
 def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
                 floor: bool = True, holds: bool = True, device=None) -> SewnGarment:
     """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
@@ -168,11 +184,8 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     holds the pattern's held edges (:class:`~bolt.patterns.pattern.Hold`, e.g. a GarmentCode
     waistband) at their landmarks while the seams close and the garment first settles
     (:func:`body_holds`), then lets go."""
-    from ..drape import CollisionField
-    from ..drape.field import floor_slab
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report
-    from ..model.mesh import vertex_normals
     from .meshing import mesh_pattern
     from .wearable import check_wearable
 
@@ -180,12 +193,7 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     placed, info = mesh_pattern(pattern, edge_length=edge_length, body=body)
     mesh_s = time.perf_counter() - t0
     girths = check_wearable(placed, body)  # a pattern too small for the body costs no simulation
-    field = CollisionField([(body.vertices, body.faces)] + ([floor_slab(body.vertices)] if floor else []),
-                           device=device)
-    obstacles, fixed = None, []
-    if body_obstacles:
-        obstacles = (body.vertices, vertex_normals(body.vertices, body.faces), body.topology[0])
-        fixed = [(body.vertices, body.faces)]
+    field, obstacles, fixed = sewing_colliders(body, floor=floor, body_obstacles=body_obstacles, device=device)
     result = sew(placed, field, config or SewConfig(), obstacles=obstacles, fixed=fixed,
                  holds=body_holds(pattern, placed, info, body) if holds else None, device=device)
     report = garment_report(result.garment, body, device=device)
