@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
+import warp as wp
 from tests.conftest import box_corner_garment, grid_panel, tube_garment
 
 from bolt.drape import ClothConfig, ClothSolver, CollisionField, simulate
@@ -143,16 +144,41 @@ def test_bad_config_is_refused():
         ClothConfig(linear_solver="magic")
     with pytest.raises(BoltInputError, match="rest_curvature"):
         ClothConfig(rest_curvature="wavy")
+    with pytest.raises(BoltInputError, match="cg_parts"):
+        ClothConfig(cg_parts=-1)
+    with pytest.raises(BoltInputError, match="cg_check_every"):
+        ClothConfig(cg_check_every=2.5)
 
 
-def test_cg_agrees_with_the_direct_solve():
+@pytest.mark.parametrize("parts, check", [(0, 0), (7, 5)])
+def test_cg_agrees_with_the_direct_solve(parts, check):
     g = sheet(0.3, 0.3, 11, 11, y=0.3)
-    a = ClothSolver(g, None, ClothConfig(linear_solver="cg", cg_tolerance=1e-6, self_collision=False))
+    a = ClothSolver(g, None, ClothConfig(linear_solver="cg", cg_tolerance=1e-6, self_collision=False,
+                                         cg_parts=parts, cg_check_every=check))
     b = ClothSolver(g, None, ClothConfig(linear_solver="lu", self_collision=False))
     for _ in range(3):
         a.step()
         b.step()
     assert np.abs(a.positions() - b.positions()).max() < 1e-5
+
+
+DEVICES = ["cpu"] + (["cuda:0"] if wp.get_cuda_device_count() else [])
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_repeat_runs_give_the_same_bits_however_often_cg_checks_convergence(device):
+    """The CG sums every dot product in a fixed order and keeps its scalars on the device: two
+    drapes with equal settings are byte-identical, and reading the "converged" flag every
+    iteration or every 5th changes nothing (the iterations past convergence are no-ops)."""
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.12)
+    field = CollisionField([(np.asarray(sphere.vertices), np.asarray(sphere.faces))], device=device)
+    g = sheet(0.4, 0.4, 13, 13, y=0.16)
+    runs = []
+    for check in (1, 1, 5):
+        cfg = ClothConfig(max_steps=25, cg_parts=7, cg_check_every=check)
+        runs.append(ClothSolver(g, field, cfg, device=device).run().positions)
+    assert runs[0].tobytes() == runs[1].tobytes() == runs[2].tobytes()
+    assert np.abs(runs[0] - g.vertices).max() > 0.01  # it did drape
 
 
 def test_attachment_offsets_follow_the_host_as_it_turns():

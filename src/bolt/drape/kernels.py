@@ -991,12 +991,29 @@ def invert_diagonal_kernel(
         inv[i] = wp.identity(n=3, dtype=float)
 
 
+# -- conjugate gradients, on the device ----------------------------------------------------------
+#
+# The scalars of the iteration (r·z, r·r, p·Ap, α, β) live in a small float64 state array on the
+# device, written by one-thread kernels, so that the host reads only the "still running" flag, and
+# only every few iterations.  Every dot product is summed in a fixed order: the vectors are cut into
+# ``parts`` chunks of consecutive nodes (one thread each, in index order), and one thread adds the
+# chunks' sums in order.  The result depends on the number of parts, never on thread scheduling,
+# so two runs on one device give the same bits; on the CPU one part reproduces a plain sequential
+# sum.  Every kernel after convergence is a no-op (the state's "active" flag), so reading the flag
+# less often changes the launches, not the result.
+
+CG_RZ, CG_RR, CG_PAP, CG_TARGET, CG_ACTIVE, CG_ITERATIONS, CG_ALPHA, CG_BETA = range(8)
+
+
 @wp.kernel
-def spmv_kernel(
-    indptr: wp.array(dtype=int), indices: wp.array(dtype=int), values: wp.array(dtype=wp.mat33),
-    x: wp.array(dtype=wp.vec3), y: wp.array(dtype=wp.vec3),
+def cg_spmv_kernel(
+    state: wp.array(dtype=wp.float64), indptr: wp.array(dtype=int), indices: wp.array(dtype=int),
+    values: wp.array(dtype=wp.mat33), x: wp.array(dtype=wp.vec3), y: wp.array(dtype=wp.vec3),
 ):
+    """y = A x (block CSR), while the iteration runs."""
     i = wp.tid()
+    if state[CG_ACTIVE] == wp.float64(0.0):
+        return
     acc = wp.vec3(0.0)
     for k in range(indptr[i], indptr[i + 1]):
         acc += values[k] * x[indices[k]]
@@ -1007,47 +1024,126 @@ def spmv_kernel(
 def cg_init_kernel(
     b: wp.array(dtype=wp.vec3), inv: wp.array(dtype=wp.mat33), r: wp.array(dtype=wp.vec3),
     z: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3), x: wp.array(dtype=wp.vec3),
-    dots: wp.array(dtype=wp.float64),
+    n: int, chunk: int, parts: wp.array2d(dtype=wp.float64),
 ):
-    """x = 0, r = b, z = M⁻¹r, p = z; dots[0] += r·z, dots[1] += b·b."""
-    i = wp.tid()
-    ri = -b[i]  # b holds the gradient: solve H dx = −g
-    zi = inv[i] * ri
-    x[i] = wp.vec3(0.0)
-    r[i] = ri
-    z[i] = zi
-    p[i] = zi
-    wp.atomic_add(dots, 0, wp.float64(wp.dot(ri, zi)))
-    wp.atomic_add(dots, 1, wp.float64(wp.dot(ri, ri)))
+    """Over one chunk: x = 0, r = −b (b holds the gradient: solve H dx = −g), z = M⁻¹r, p = z;
+    the chunk's r·z and r·r."""
+    t = wp.tid()
+    rz = wp.float64(0.0)
+    rr = wp.float64(0.0)
+    for i in range(t * chunk, wp.min(t * chunk + chunk, n)):
+        ri = -b[i]
+        zi = inv[i] * ri
+        x[i] = wp.vec3(0.0)
+        r[i] = ri
+        z[i] = zi
+        p[i] = zi
+        rz += wp.float64(wp.dot(ri, zi))
+        rr += wp.float64(wp.dot(ri, ri))
+    parts[t, 0] = rz
+    parts[t, 1] = rr
 
 
 @wp.kernel
-def cg_dot_kernel(a: wp.array(dtype=wp.vec3), b: wp.array(dtype=wp.vec3), out: wp.array(dtype=wp.float64)):
-    i = wp.tid()
-    wp.atomic_add(out, 0, wp.float64(wp.dot(a[i], b[i])))
+def cg_start_kernel(parts: wp.array2d(dtype=wp.float64), tolerance2: wp.float64, limit: int,
+                    state: wp.array(dtype=wp.float64)):
+    """One thread: the first r·z and r·r, the target residual, whether to iterate at all."""
+    rz = wp.float64(0.0)
+    rr = wp.float64(0.0)
+    for t in range(parts.shape[0]):
+        rz += parts[t, 0]
+        rr += parts[t, 1]
+    state[CG_RZ] = rz
+    state[CG_RR] = rr
+    state[CG_TARGET] = tolerance2 * rr
+    state[CG_ITERATIONS] = wp.float64(0.0)
+    state[CG_ACTIVE] = wp.float64(0.0)
+    if rr > wp.float64(0.0) and limit > 0:
+        state[CG_ACTIVE] = wp.float64(1.0)
+
+
+@wp.kernel
+def cg_pap_kernel(
+    state: wp.array(dtype=wp.float64), p: wp.array(dtype=wp.vec3), ap: wp.array(dtype=wp.vec3),
+    n: int, chunk: int, parts: wp.array2d(dtype=wp.float64),
+):
+    """Over one chunk: p·Ap."""
+    t = wp.tid()
+    if state[CG_ACTIVE] == wp.float64(0.0):
+        return
+    s = wp.float64(0.0)
+    for i in range(t * chunk, wp.min(t * chunk + chunk, n)):
+        s += wp.float64(wp.dot(p[i], ap[i]))
+    parts[t, 0] = s
+
+
+@wp.kernel
+def cg_alpha_kernel(parts: wp.array2d(dtype=wp.float64), state: wp.array(dtype=wp.float64)):
+    """One thread: α = r·z / p·Ap; a matrix not positive along p stops the iteration."""
+    if state[CG_ACTIVE] == wp.float64(0.0):
+        return
+    pap = wp.float64(0.0)
+    for t in range(parts.shape[0]):
+        pap += parts[t, 0]
+    state[CG_PAP] = pap
+    if pap <= wp.float64(0.0):
+        state[CG_ACTIVE] = wp.float64(0.0)
+    else:
+        state[CG_ALPHA] = state[CG_RZ] / pap
 
 
 @wp.kernel
 def cg_update_kernel(
-    alpha: float, p: wp.array(dtype=wp.vec3), ap: wp.array(dtype=wp.vec3), inv: wp.array(dtype=wp.mat33),
-    x: wp.array(dtype=wp.vec3), r: wp.array(dtype=wp.vec3), z: wp.array(dtype=wp.vec3),
-    dots: wp.array(dtype=wp.float64),
+    state: wp.array(dtype=wp.float64), p: wp.array(dtype=wp.vec3), ap: wp.array(dtype=wp.vec3),
+    inv: wp.array(dtype=wp.mat33), x: wp.array(dtype=wp.vec3), r: wp.array(dtype=wp.vec3),
+    z: wp.array(dtype=wp.vec3), n: int, chunk: int, parts: wp.array2d(dtype=wp.float64),
 ):
-    """x += αp, r −= αAp, z = M⁻¹r; dots[0] += r·z, dots[1] += r·r."""
-    i = wp.tid()
-    x[i] = x[i] + p[i] * alpha
-    ri = r[i] - ap[i] * alpha
-    zi = inv[i] * ri
-    r[i] = ri
-    z[i] = zi
-    wp.atomic_add(dots, 0, wp.float64(wp.dot(ri, zi)))
-    wp.atomic_add(dots, 1, wp.float64(wp.dot(ri, ri)))
+    """Over one chunk: x += αp, r −= αAp, z = M⁻¹r; the chunk's r·z and r·r."""
+    t = wp.tid()
+    if state[CG_ACTIVE] == wp.float64(0.0):
+        return
+    alpha = float(state[CG_ALPHA])
+    rz = wp.float64(0.0)
+    rr = wp.float64(0.0)
+    for i in range(t * chunk, wp.min(t * chunk + chunk, n)):
+        x[i] = x[i] + p[i] * alpha
+        ri = r[i] - ap[i] * alpha
+        zi = inv[i] * ri
+        r[i] = ri
+        z[i] = zi
+        rz += wp.float64(wp.dot(ri, zi))
+        rr += wp.float64(wp.dot(ri, ri))
+    parts[t, 0] = rz
+    parts[t, 1] = rr
 
 
 @wp.kernel
-def cg_direction_kernel(beta: float, z: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3)):
+def cg_beta_kernel(parts: wp.array2d(dtype=wp.float64), limit: int, state: wp.array(dtype=wp.float64)):
+    """One thread: β = r·z (new) / r·z (old); the iteration stops at the target residual or at
+    ``limit`` iterations."""
+    if state[CG_ACTIVE] == wp.float64(0.0):
+        return
+    rz = wp.float64(0.0)
+    rr = wp.float64(0.0)
+    for t in range(parts.shape[0]):
+        rz += parts[t, 0]
+        rr += parts[t, 1]
+    state[CG_BETA] = rz / state[CG_RZ]
+    state[CG_RZ] = rz
+    state[CG_RR] = rr
+    done = state[CG_ITERATIONS] + wp.float64(1.0)
+    state[CG_ITERATIONS] = done
+    if rr <= state[CG_TARGET] or done >= wp.float64(limit):
+        state[CG_ACTIVE] = wp.float64(0.0)
+
+
+@wp.kernel
+def cg_direction_kernel(state: wp.array(dtype=wp.float64), z: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3)):
+    """p = z + βp, while the iteration runs."""
     i = wp.tid()
-    p[i] = z[i] + p[i] * beta
+    if state[CG_ACTIVE] == wp.float64(0.0):
+        return
+    p[i] = z[i] + p[i] * float(state[CG_BETA])
 
 
 # -- untangling: intersection contour minimization (Volino & Magnenat-Thalmann 2006) ---------------

@@ -97,6 +97,13 @@ class ClothConfig:
         linear_solver: ``"cg"`` (block-Jacobi preconditioned conjugate gradients in Warp, CPU
             and CUDA alike) or ``"lu"`` (SciPy's sparse LU, exact; a reference for the tests).
         cg_tolerance, cg_iterations: CG stopping rule (relative residual, cap).
+        cg_check_every: CG iterations launched between two reads of its "converged" flag from the
+            device [-]; 0: every iteration on the CPU (a read costs nothing there), every 8th on a
+            GPU (where each read waits for the device).  The result does not depend on it: the
+            iterations past convergence do nothing.
+        cg_parts: chunks each CG dot product is summed in, in a fixed order [-]; 0: one on the CPU
+            (a plain sequential sum), 1024 on a GPU.  Equal settings give the same bits run after
+            run; another number of parts rounds differently.
         rest_curvature: ``"flat"`` (panels are flat in the pattern) or ``"initial"`` (the initial
             3D shape is the rest curvature).
         settle_move: a vertex moving more than this in a step is still moving [m] (3 mm).
@@ -135,6 +142,8 @@ class ClothConfig:
     linear_solver: str = "cg"
     cg_tolerance: float = 1.0e-2
     cg_iterations: int = 300
+    cg_check_every: int = 0
+    cg_parts: int = 0
     rest_curvature: str = "flat"
     settle_move: float = 0.003
     settle_fraction: float = 0.015
@@ -160,6 +169,11 @@ class ClothConfig:
         if not 0.0 <= self.damping < 1.0:
             raise BoltInputError("damping must be in [0, 1)", element="ClothConfig",
                                  fix="0.9 removes 90 % of the velocity per step (the paper's value)")
+        for name in ("cg_check_every", "cg_parts"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 0):
+                raise BoltInputError(f"{name} {value!r} is not a whole number >= 0", element="ClothConfig",
+                                     fix="give 0 (the device's default) or e.g. 8")
 
 
 @dataclass(frozen=True)
@@ -572,8 +586,13 @@ class ClothSolver:
         self._node_diag = arr(slot(np.arange(N) * (N + 1)), int)
         self._cg = {k: wp.zeros(N, dtype=wp.vec3, device=d) for k in ("r", "z", "p", "ap")}
         self._cg["inv"] = wp.zeros(N, dtype=wp.mat33, device=d)
-        self._cg["dots"] = wp.zeros(2, dtype=wp.float64, device=d)
-        self._cg["pap"] = wp.zeros(1, dtype=wp.float64, device=d)
+        # fixed-order CG reductions: one part (a sequential sum) on the CPU, where a kernel runs
+        # on one thread anyway; on a GPU enough parts to keep its threads busy
+        self._cg_parts = min(N, c.cg_parts or (1 if wp.get_device(d).is_cpu else 1024))
+        self._cg_chunk = -(-N // self._cg_parts)
+        self._cg["parts"] = wp.zeros((self._cg_parts, 2), dtype=wp.float64, device=d)
+        self._cg["state"] = wp.zeros(8, dtype=wp.float64, device=d)
+        self._cg_check = c.cg_check_every or (1 if wp.get_device(d).is_cpu else 8)
         self.cg_iterations = 0
         self.rejected_steps = 0
         self.vertex_count, self.node_count = V, N
@@ -651,31 +670,27 @@ class ClothSolver:
             lu = spl.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
             self._dx.assign(lu.solve(rhs).reshape(-1, 3).astype(np.float32))
             return 0
-        w = self._cg
+        w, parts, chunk = self._cg, self._cg["parts"], self._cg_chunk
+        P, state, limit = self._cg_parts, self._cg["state"], cfg.cg_iterations
         wp.launch(kernels.invert_diagonal_kernel, dim=n, device=d, inputs=[self._values, self._node_diag, w["inv"]])
-        w["dots"].zero_()
-        wp.launch(kernels.cg_init_kernel, dim=n, device=d,
-                  inputs=[self._grad, w["inv"], w["r"], w["z"], w["p"], self._dx, w["dots"]])
-        rz, rr = w["dots"].numpy()
-        target = cfg.cg_tolerance**2 * rr
-        it = 0
-        while it < cfg.cg_iterations and rr > target and rr > 0.0:
-            wp.launch(kernels.spmv_kernel, dim=n, device=d,
-                      inputs=[self._indptr_wp, self._indices_wp, self._values, w["p"], w["ap"]])
-            w["pap"].zero_()
-            wp.launch(kernels.cg_dot_kernel, dim=n, device=d, inputs=[w["p"], w["ap"], w["pap"]])
-            pap = float(w["pap"].numpy()[0])
-            if pap <= 0.0:
+        wp.launch(kernels.cg_init_kernel, dim=P, device=d,
+                  inputs=[self._grad, w["inv"], w["r"], w["z"], w["p"], self._dx, n, chunk, parts])
+        wp.launch(kernels.cg_start_kernel, dim=1, device=d, inputs=[parts, cfg.cg_tolerance**2, limit, state])
+        launched = 0
+        while launched < limit:
+            for _ in range(min(self._cg_check, limit - launched)):
+                wp.launch(kernels.cg_spmv_kernel, dim=n, device=d,
+                          inputs=[state, self._indptr_wp, self._indices_wp, self._values, w["p"], w["ap"]])
+                wp.launch(kernels.cg_pap_kernel, dim=P, device=d, inputs=[state, w["p"], w["ap"], n, chunk, parts])
+                wp.launch(kernels.cg_alpha_kernel, dim=1, device=d, inputs=[parts, state])
+                wp.launch(kernels.cg_update_kernel, dim=P, device=d,
+                          inputs=[state, w["p"], w["ap"], w["inv"], self._dx, w["r"], w["z"], n, chunk, parts])
+                wp.launch(kernels.cg_beta_kernel, dim=1, device=d, inputs=[parts, limit, state])
+                wp.launch(kernels.cg_direction_kernel, dim=n, device=d, inputs=[state, w["z"], w["p"]])
+                launched += 1
+            if state.numpy()[kernels.CG_ACTIVE] == 0.0:  # the one read-back, every few iterations
                 break
-            alpha = rz / pap
-            w["dots"].zero_()
-            wp.launch(kernels.cg_update_kernel, dim=n, device=d,
-                      inputs=[alpha, w["p"], w["ap"], w["inv"], self._dx, w["r"], w["z"], w["dots"]])
-            rz_new, rr = w["dots"].numpy()
-            wp.launch(kernels.cg_direction_kernel, dim=n, device=d, inputs=[rz_new / rz, w["z"], w["p"]])
-            rz = rz_new
-            it += 1
-        return it
+        return int(state.numpy()[kernels.CG_ITERATIONS])
 
     def _relax(self, factor: float) -> None:
         """Shrink the Levenberg–Marquardt term by ``factor``, to zero once it is below ½."""
