@@ -330,17 +330,18 @@ def test_pieces_are_labelled_by_what_they_are_not_by_the_body_part_they_cover():
     assert {p.label for p in turtle.pattern.panels if "collar" in p.name} == {"collar"}
 
 
-def test_a_folding_collar_is_not_where_the_garment_hangs_from(female_body):
-    """A turtle neck's free edge drops as the collar folds over: that is no slide.  The garment
-    is judged by the neckline the collar is sewn to, which moves when the whole top does."""
+@pytest.mark.parametrize("design, label, move", [("rand_s01176", "collar", -0.10), ("rand_s01093", "hood", 0.10)])
+def test_a_folding_collar_or_a_hood_is_not_where_the_garment_hangs_from(female_body, design, label, move):
+    """A turtle neck's free edge drops as the collar folds over, a hood's rises as it is worn up
+    over the head: that is no slide.  The garment is judged by the neckline the collar or the
+    hood is sewn to, which moves when the whole top does."""
     from bolt.metrics.gates import hanging_opening_shift
 
-    design = "rand_s01176"
     pattern = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json", body=female_body).pattern
     placed, _ = mesh_pattern(pattern, edge_length=0.03, body=female_body)
-    collar = np.array([p.label == "collar" for p in placed.panels])[placed.vertex_panel]
+    collar = np.array([p.label == label for p in placed.panels])[placed.vertex_panel]
     assert collar.any()
-    folded = placed.with_vertices(placed.vertices - np.where(collar[:, None], [0.0, 0.10, 0.0], 0.0))
+    folded = placed.with_vertices(placed.vertices + np.where(collar[:, None], [0.0, move, 0.0], 0.0))
     (top,) = hanging_opening_shift(placed, folded, female_body)
     sewn_on = np.unique(np.concatenate([s.side_a if not collar[s.side_a].all() else s.side_b for s in placed.seams
                                         if collar[s.side_a].all() != collar[s.side_b].all()]))

@@ -200,17 +200,18 @@ def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: 
 
 
 #: Panels whose free edge is not where a garment hangs from: a collar stands up or folds over
-#: (a turtle neck's top edge drops 10-15 cm as it folds, the garment staying put); the seam
-#: that sews it on is.
-FOLDING_LABELS = frozenset({"collar"})
+#: (a turtle neck's top edge drops 10-15 cm as it folds, the garment staying put), a hood is
+#: worn up over the head or falls down the back (rand_s01093's hood, placed behind the head,
+#: rises 10 cm onto it while the dress stays put); the seam that sews it on is.
+FOLDING_LABELS = frozenset({"collar", "hood"})
 
 
 def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[dict]:
     """:func:`opening_shifts` of the one opening a garment hangs from, its highest (a waist, a
     neckline), from where the placement put it before sewing to where it is sewn on the same
     body: a move there means the garment slid (a hem may drop as the cloth drapes, and is left
-    out).  A collar's free edge (:data:`FOLDING_LABELS`) is not that opening: the neckline it is
-    sewn to (the other side of its seams) stands in for it.  Empty when the body has no
+    out).  A collar's or a hood's free edge (:data:`FOLDING_LABELS`) is not that opening: the
+    neckline it is sewn to (the other side of its seams) stands in for it.  Empty when the body has no
     landmarks."""
     folding = np.array([p.label in FOLDING_LABELS for p in placed.panels])[placed.vertex_panel]
     loops = [loop for loop in openings(placed) if not folding[loop].all()]
