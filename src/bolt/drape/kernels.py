@@ -940,17 +940,18 @@ def begin_step_kernel(
 @wp.kernel
 def end_step_kernel(
     x: wp.array(dtype=wp.vec3), x_step: wp.array(dtype=wp.vec3), h: float, keep: float,
-    moved_threshold: float, v: wp.array(dtype=wp.vec3), stats: wp.array(dtype=float),
+    moved_threshold: float, v: wp.array(dtype=wp.vec3), moved: wp.array(dtype=int),
+    largest: wp.array(dtype=float),
 ):
-    """New velocity (globally damped: ``keep`` = 1 − damping) and motion statistics:
-    stats[0] += vertices moved more than the threshold, stats[1] = max displacement."""
+    """New velocity (globally damped: ``keep`` = 1 − damping) and motion statistics: moved[0]
+    += vertices moved more than the threshold, largest[0] = max displacement."""
     i = wp.tid()
     d = x[i] - x_step[i]
     v[i] = d * (keep / h)
     ld = wp.length(d)
     if ld > moved_threshold:
-        wp.atomic_add(stats, 0, 1.0)
-    wp.atomic_max(stats, 1, ld)
+        wp.atomic_add(moved, 0, 1)
+    wp.atomic_max(largest, 0, ld)
 
 
 @wp.kernel

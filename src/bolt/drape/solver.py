@@ -547,7 +547,8 @@ class ClothSolver:
         self._dx = wp.zeros(N, dtype=wp.vec3, device=d)
         self._scale = wp.ones(N, dtype=float, device=d)
         self._energy = wp.zeros(1, dtype=wp.float64, device=d)
-        self._stats = wp.zeros(2, dtype=float, device=d)
+        self._moved = wp.zeros(1, dtype=int, device=d)
+        self._largest = wp.zeros(1, dtype=float, device=d)
         self._self_mesh = None
         seam_group = g.seam_group_of.astype(np.int64)
         self._seam_group = arr(seam_group.astype(np.int32), int)
@@ -838,13 +839,13 @@ class ClothSolver:
                 self.edge_contacts = self._detect_edge_contacts(ahead)
         for _ in range(c.newton_iterations):
             self._newton_iteration()
-        self._stats.zero_()
+        self._moved.zero_()
+        self._largest.zero_()
         wp.launch(kernels.end_step_kernel, dim=V, device=d,
                   inputs=[self.x, self._x_step, c.dt, 1.0 - c.damping, c.settle_move],
-                  outputs=[self.v, self._stats])
-        stats = self._stats.numpy()
-        self._last_move = float(stats[1])
-        return float(stats[0]) / V, float(stats[1]), self.self_contacts
+                  outputs=[self.v, self._moved, self._largest])
+        moved, self._last_move = int(self._moved.numpy()[0]), float(self._largest.numpy()[0])
+        return moved / V, self._last_move, self.self_contacts
 
     def run(self, max_steps: int | None = None, until=None) -> SimulationResult:
         """Steps until the cloth settles (or ``until(solver)`` is true), at most ``max_steps``."""
