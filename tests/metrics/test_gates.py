@@ -54,7 +54,8 @@ def test_a_hem_that_rides_up_shifts_by_how_far_it_moved_along_the_leg():
 
 def test_a_garment_is_judged_by_the_opening_it_hangs_from_not_its_hem():
     """A skirt whose hem dropped 4 cm as it draped but whose waist stayed has not slid; one whose
-    waist dropped 2 cm has, by 2 cm.  Without landmarks nothing is judged."""
+    waist dropped 2 cm has, by 2 cm; one whose waist rose 4 cm (settling over the body's curves)
+    has not slid either.  Without landmarks nothing is judged."""
     tube = tube_garment(y0=0.12, height=0.3)
     body = _leg_body()
     hem = tube.vertices[:, 1] < 0.2
@@ -63,6 +64,8 @@ def test_a_garment_is_judged_by_the_opening_it_hangs_from_not_its_hem():
     assert top["height_m"] == pytest.approx(0.42) and top["shift_m"] < 1e-9
     slid = tube.with_vertices(tube.vertices - [0.0, 0.02, 0.0])
     assert hanging_opening_shift(tube, slid, body)[0]["shift_m"] == pytest.approx(0.02, abs=1e-9)
+    (risen,) = hanging_opening_shift(tube, tube.with_vertices(tube.vertices + [0.0, 0.04, 0.0]), body)
+    assert risen["shift_m"] == 0.0 and risen["moved_m"] == pytest.approx(0.04, abs=1e-9)
     bare = dataclasses.replace(body, landmarks={})
     assert hanging_opening_shift(tube, slid, bare) == []
 

@@ -195,7 +195,7 @@ def opening_shifts(source: Garment, source_body: Body, fitted: Garment, target: 
         along = float((fitted.vertices[loop].mean(axis=0) - lt) @ seg) / length
         out.append({"landmark": name, "towards": up, "fraction": round(f, 4), "vertices": int(len(loop)),
                     "height_m": round(float(source.vertices[loop, 1].mean()), 4),
-                    "shift_m": round(abs(along - f * length), 5)})
+                    "shift_m": round(abs(along - f * length), 5), "moved_m": round(along - f * length, 5)})
     return out
 
 
@@ -209,10 +209,13 @@ FOLDING_LABELS = frozenset({"collar", "hood"})
 def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[dict]:
     """:func:`opening_shifts` of the one opening a garment hangs from, its highest (a waist, a
     neckline), from where the placement put it before sewing to where it is sewn on the same
-    body: a move there means the garment slid (a hem may drop as the cloth drapes, and is left
-    out).  A collar's or a hood's free edge (:data:`FOLDING_LABELS`) is not that opening: the
-    neckline it is sewn to (the other side of its seams) stands in for it.  Empty when the body has no
-    landmarks."""
+    body: a move there down the body (away from the anchor's upper landmark) means the garment
+    slid; ``shift_m`` is that move, 0 for a move up.  A hem may drop as the cloth drapes, and is
+    left out; an opening may rise as the cloth settles over the body's curves (rand_s01023's
+    neckline rises 3.5 cm on male-average as the front and back settle over the slope of the
+    shoulders, its shoulder seams staying put), which is no slide.  A collar's or a hood's free
+    edge (:data:`FOLDING_LABELS`) is not that opening: the neckline it is sewn to (the other side
+    of its seams) stands in for it.  Empty when the body has no landmarks."""
     folding = np.array([p.label in FOLDING_LABELS for p in placed.panels])[placed.vertex_panel]
     loops = [loop for loop in openings(placed) if not folding[loop].all()]
     neckline = []  # the non-collar side of every seam between a collar and the rest
@@ -223,7 +226,10 @@ def hanging_opening_shift(placed: Garment, sewn: Garment, body: Body) -> list[di
     if neckline:
         loops.append(np.unique(np.concatenate(neckline)))
     shifts = opening_shifts(placed, body, sewn, body, loops=loops)
-    return [max(shifts, key=lambda s: s["height_m"])] if shifts else []
+    if not shifts:
+        return []
+    top = max(shifts, key=lambda s: s["height_m"])
+    return [{**top, "shift_m": max(0.0, -top["moved_m"])}]
 
 
 def check_gates(metrics: dict, gates: QualityGates, *, garment: str, shifts: list[dict] = (),
