@@ -101,3 +101,31 @@ def test_anny_model_is_built_once_per_process():
     from bolt.bodies import anny_model
 
     assert anny_model() is anny_model()
+
+
+def test_limbs_that_cross_in_the_rest_pose_are_spread_apart_until_they_do_not(presets):
+    """Heavy bodies' thighs (and arms and torso) interpenetrate in Anny's rest pose: cloth between
+    them would be inside the body whatever the drape did.  Such bodies are built with the legs
+    (arms) spread just enough; the others keep the rest pose exactly."""
+    import torch
+
+    from bolt.bodies.anny_adapter import _ANNY_TO_BOLT, _limb_of_triangle, _limbs_crossing, anny_model
+    from bolt.bodies.presets import preset
+
+    model = anny_model()
+    b = presets["obese-3"]
+    limb = _limb_of_triangle(b.faces, b.skin_joints, b.skin_weights, model.bone_labels)
+    p = preset("obese-3")
+    with torch.no_grad():
+        rest = model(phenotype_kwargs=b.provenance["phenotype"], local_changes_kwargs=dict(p.local_changes) or None)
+    rest_vertices = rest["vertices"][0].double().numpy() @ _ANNY_TO_BOLT.T
+    assert _limbs_crossing(rest_vertices, b.faces, limb)["legs"] > 20  # the thighs cross in the rest pose
+    assert b.provenance["spread_deg"]["legs"] > 0
+    assert _limbs_crossing(b.vertices, b.faces, limb) == {"legs": 0, "arms": 0} == b.provenance["limbs_crossing"]
+    # the thighs now stand apart below the crotch, on either side of x = 0
+    thigh = (limb == 1) | (limb == 2)
+    thigh_v = np.unique(b.faces[thigh])
+    assert (np.sign(b.vertices[thigh_v, 0]) == np.where(np.isin(thigh_v, np.unique(b.faces[limb == 1])), 1, -1)).all()
+    for name in ("female-average", "male-average", "child"):
+        assert presets[name].provenance["spread_deg"] == {"legs": 0.0, "arms": 0.0}, name
+    assert presets["female-obese-3"].provenance["limbs_crossing"] == {"legs": 0, "arms": 0}

@@ -109,14 +109,29 @@ def make_body(
     _check_parameters(phenotype, local_changes)
     values = {**PHENOTYPE_DEFAULTS, **{k: float(v) for k, v in phenotype.items()}}
     model = anny_model()
-    with torch.no_grad():
-        out = model(
-            phenotype_kwargs=values,
-            local_changes_kwargs={k: float(v) for k, v in local_changes.items()} or None,
-        )
-    vertices = out["vertices"][0].double().cpu().numpy() @ _ANNY_TO_BOLT.T
-    bone_poses = out["bone_poses"][0].double().cpu().numpy()
     faces = model.get_triangular_faces().cpu().numpy().astype(np.int64)
+    joints, weights = limit_influences(
+        model.vertex_bone_indices.cpu().numpy().astype(np.int64),
+        model.vertex_bone_weights.double().cpu().numpy(),
+        max_influences,
+    )
+    limb = _limb_of_triangle(faces, joints, weights, model.bone_labels)
+    spread = {"legs": 0.0, "arms": 0.0}
+    while True:
+        with torch.no_grad():
+            out = model(
+                pose_parameters=_spread_pose(model, spread) if any(spread.values()) else None,
+                phenotype_kwargs=values,
+                local_changes_kwargs={k: float(v) for k, v in local_changes.items()} or None,
+            )
+        vertices = out["vertices"][0].double().cpu().numpy() @ _ANNY_TO_BOLT.T
+        crossing = _limbs_crossing(vertices, faces, limb)
+        widen = [k for k, n in crossing.items() if n and spread[k] < MAX_SPREAD_DEG]
+        if not widen:
+            break
+        for k in widen:
+            spread[k] += SPREAD_STEP_DEG
+    bone_poses = out["bone_poses"][0].double().cpu().numpy()
 
     root = bone_poses[0, :3, 3] @ _ANNY_TO_BOLT.T
     shift = np.array([-root[0], -vertices[:, 1].min(), -root[2]])
@@ -131,17 +146,14 @@ def make_body(
         parents=np.asarray(model.bone_parents, dtype=np.int64),
         bind_matrices=bind,
     )
-    joints, weights = limit_influences(
-        model.vertex_bone_indices.cpu().numpy().astype(np.int64),
-        model.vertex_bone_weights.double().cpu().numpy(),
-        max_influences,
-    )
     landmarks = {key: bind[skeleton.index(joint), :3, 3] for key, joint in LANDMARK_JOINTS.items()}
     provenance = {
         "model": "anny",
         "anny_version": _anny_version(),
         "phenotype": values,
         "local_changes": local_changes,
+        "spread_deg": spread,
+        "limbs_crossing": crossing,
         "frame": "metres, +Y up, facing +Z, feet on y=0, root joint on x=z=0",
     }
     measurements, extra = measure_body(vertices, faces, landmarks)
@@ -149,6 +161,65 @@ def make_body(
         vertices=vertices, faces=faces, skeleton=skeleton, skin_joints=joints, skin_weights=weights,
         landmarks={**landmarks, **extra}, measurements=measurements, provenance=provenance, name=name,
     )
+
+
+#: A heavy body's thighs (and upper arms and torso) interpenetrate in Anny's rest pose: obese-3's
+#: upper legs cross each other at 62 triangle pairs, female-obese-3's arms cross her torso at 103.
+#: Cloth between them is then inside the body whatever the drape does (obese-3's trousers kept 22
+#: vertices inside the body through every retry).  The legs and the arms are spread, each side
+#: by this step [deg] about the joint's own abduction axis, until they no longer cross, at most
+#: by :data:`MAX_SPREAD_DEG`; bodies whose limbs are apart keep the rest pose exactly.
+SPREAD_STEP_DEG = 2.0
+MAX_SPREAD_DEG = 16.0
+_SPREAD_BONES = {"legs": ("upperleg01.L", "upperleg01.R"), "arms": ("upperarm01.L", "upperarm01.R")}
+
+
+def _spread_pose(model, spread: Mapping[str, float]) -> dict:
+    """Anny pose parameters rotating each upper leg and upper arm outwards by ``spread`` [deg]
+    (about the bone's local axis 1: + moves the left limb to +X, − the right one to −X)."""
+    import math
+
+    import torch
+
+    pose = {}
+    for key, (left, right) in _SPREAD_BONES.items():
+        for bone, sign in ((left, 1.0), (right, -1.0)):
+            a = math.radians(sign * spread[key])
+            r = torch.eye(4, dtype=torch.float32)[None].clone()
+            r[0, 0, 0], r[0, 0, 2], r[0, 2, 0], r[0, 2, 2] = math.cos(a), -math.sin(a), math.sin(a), math.cos(a)
+            pose[bone] = r
+    return pose
+
+
+def _limb_of_triangle(faces, joints, weights, bone_labels) -> np.ndarray:
+    """Per triangle: 1/2 left/right leg, 3/4 left/right arm (upper and lower, hands left out),
+    5 torso, 0 anything else; from the joint with the most weight at its first vertex."""
+    names = np.asarray(bone_labels)[joints[np.arange(len(joints)), np.argmax(weights, axis=1)]]
+    code = np.zeros(len(names), dtype=np.int8)
+    for i, n in enumerate(names):
+        side = 1 if n.endswith(".L") else 2 if n.endswith(".R") else 0
+        if n.startswith(("upperleg", "lowerleg")) and side:
+            code[i] = side
+        elif n.startswith(("upperarm", "lowerarm")) and side:
+            code[i] = 2 + side
+        elif n.startswith(("spine", "root", "pelvis", "breast")):
+            code[i] = 5
+    return code[faces[:, 0]]
+
+
+def _limbs_crossing(vertices, faces, limb) -> dict[str, int]:
+    """Triangle pairs where the two legs cross each other ("legs") and where an arm crosses the
+    torso ("arms")."""
+    from ..metrics import mesh_intersections
+
+    out = {}
+    for key, (a, b) in (("legs", ((1,), (2,))), ("arms", ((3, 4), (5,)))):
+        fa, fb = faces[np.isin(limb, a)], faces[np.isin(limb, b)]
+        pairs = mesh_intersections(vertices, fa, vertices, fb) if len(fa) and len(fb) else np.zeros((0, 2), int)
+        # neighbours meeting at a shared vertex (the armpit's skin) touch, they do not cross
+        shared = (fa[pairs[:, 0]][:, :, None] == fb[pairs[:, 1]][:, None, :]).any(axis=(1, 2))
+        out[key] = int((~shared).sum())
+    return out
 
 
 def _anny_version() -> str:
