@@ -102,8 +102,10 @@ class ClothConfig:
             GPU (where each read waits for the device).  The result does not depend on it: the
             iterations past convergence do nothing.
         cg_parts: chunks each CG dot product is summed in, in a fixed order [-]; 0: one on the CPU
-            (a plain sequential sum), 1024 on a GPU.  Equal settings give the same bits run after
-            run; another number of parts rounds differently.
+            (a plain sequential sum), 1024 on a GPU.  With equal settings the CG's sums round the
+            same way run after run (another number of parts rounds differently).  On a GPU the
+            energy, gradient and matrix are still summed with atomics in thread order: the
+            garment is byte-identical run to run on the CPU only, until those sums are too.
         rest_curvature: ``"flat"`` (panels are flat in the pattern) or ``"initial"`` (the initial
             3D shape is the rest curvature).
         settle_move: a vertex moving more than this in a step is still moving [m] (3 mm).
