@@ -21,7 +21,6 @@ import re
 import subprocess
 import sys
 import tempfile
-from pathlib import Path
 
 _CHILD = r"""
 import json, sys, tempfile, time
@@ -61,7 +60,8 @@ def main() -> None:
         sys.exit(f"the cold run failed (exit {proc.returncode}):\n{out[-3000:]}")
     load, first, second = json.loads(result[-1][len("RESULT "):])
     modules = [(m.group(1), float(m.group(3)) / 1000.0) for m in map(_MODULE.match, out.splitlines()) if m]
-    print(f"target {args.target}, empty Warp kernel cache; {load['seconds']:.1f} s to build the body and load the outfit")
+    print(f"target {args.target}, empty Warp kernel cache; "
+          f"{load['seconds']:.1f} s to build the body and load the outfit")
     print(f"{'stage':<12}{'first':>10}{'second':>10}{'first - second':>16}")
     for stage in first["stages"]:
         a, b = first["stages"][stage], second["stages"][stage]
