@@ -129,3 +129,30 @@ def test_limbs_that_cross_in_the_rest_pose_are_spread_apart_until_they_do_not(pr
     for name in ("female-average", "male-average", "child"):
         assert presets[name].provenance["spread_deg"] == {"legs": 0.0, "arms": 0.0}, name
     assert presets["female-obese-3"].provenance["limbs_crossing"] == {"legs": 0, "arms": 0}
+
+
+def test_a_target_whose_legs_cross_is_warned_about_before_the_fit(presets, tmp_path):
+    """A body from a file is not re-posed: a fit onto one whose thighs cross says so in its
+    report's validate stage, naming the count and the fix."""
+    import dataclasses
+
+    import torch
+
+    from bolt.bodies.anny_adapter import _ANNY_TO_BOLT, anny_model, limbs_crossing
+    from bolt.bodies.presets import preset
+    from bolt.pipeline.demo import DEMO_OUTFIT
+    from bolt.pipeline.fit import FitConfig, _Report, _State
+    from bolt.pipeline.outfit import load_outfit_items
+
+    spread = presets["obese-3"]
+    with torch.no_grad():
+        rest = anny_model()(phenotype_kwargs=spread.provenance["phenotype"],
+                            local_changes_kwargs=dict(preset("obese-3").local_changes) or None)
+    v = rest["vertices"][0].double().numpy() @ _ANNY_TO_BOLT.T
+    crossed = dataclasses.replace(spread, vertices=v - [0.0, v[:, 1].min(), 0.0])
+    assert limbs_crossing(crossed)["legs"] > 20 and limbs_crossing(spread) == {"legs": 0, "arms": 0}
+    for body, expect in ((crossed, 1), (spread, 0)):
+        report = _Report(tmp_path, "c")
+        _State(body, load_outfit_items(DEMO_OUTFIT), FitConfig()).run_validate(report, None)
+        warned = [w for w in report.stage("validate")["warnings"] if "legs cross" in w]
+        assert len(warned) == expect and all("triangle pairs" in w and "re-pose" in w for w in warned)

@@ -222,6 +222,16 @@ def _limbs_crossing(vertices, faces, limb) -> dict[str, int]:
     return out
 
 
+def limbs_crossing(body: Body) -> dict[str, int]:
+    """Triangle pairs where ``body``'s two legs cross each other ("legs") and where an arm
+    crosses its torso ("arms"), for a body rigged with Anny's joint names (others: 0, 0).  A
+    body built here has none (:data:`SPREAD_STEP_DEG`); a body from a file may."""
+    if not body.is_rigged:
+        return {"legs": 0, "arms": 0}
+    limb = _limb_of_triangle(body.faces, body.skin_joints, body.skin_weights, body.skeleton.joint_names)
+    return _limbs_crossing(body.vertices, body.faces, limb)
+
+
 def _anny_version() -> str:
     import importlib.metadata
 

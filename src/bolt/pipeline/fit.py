@@ -337,6 +337,7 @@ class _State:
     # -- validate ---------------------------------------------------------------------------
 
     def run_validate(self, report: _Report, tell) -> None:
+        from ..bodies.anny_adapter import limbs_crossing
         from ..model import Outfit, SkinWeightError, check_same_topology
 
         if not self.items:
@@ -353,6 +354,12 @@ class _State:
                                      element=err.element, fix=err.fix) from err
             if not item.garment.seams:
                 report.warn("validate", f"{item.garment.name}: no seams (each panel drapes on its own)")
+        crossing = limbs_crossing(self.target)
+        for key, part in (("legs", "its legs cross each other"), ("arms", "an arm crosses its torso")):
+            if crossing[key]:
+                report.warn("validate", f"target body: {part} at {crossing[key]} triangle pairs; cloth between "
+                                        "them stays inside the body whatever the drape does (bodies Bolt builds "
+                                        "have their limbs spread apart: re-pose this one so that they do not cross)")
         report.data["sources"] = {i.garment.name: i.source_spec for i in self.items}
         report.data["target_measurements"] = dict(self.target.measurements)
 
