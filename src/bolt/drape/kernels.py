@@ -1006,6 +1006,15 @@ def invert_diagonal_kernel(
 CG_RZ, CG_RR, CG_PAP, CG_TARGET, CG_ACTIVE, CG_ITERATIONS, CG_ALPHA, CG_BETA = range(8)
 
 
+@wp.func
+def parts_sum(parts: wp.array2d(dtype=wp.float64), column: int):
+    """The chunks' sums of one dot product (``column`` of ``parts``), added in chunk order."""
+    total = wp.float64(0.0)
+    for t in range(parts.shape[0]):
+        total += parts[t, column]
+    return total
+
+
 @wp.kernel
 def cg_spmv_kernel(
     state: wp.array(dtype=wp.float64), indptr: wp.array(dtype=int), indices: wp.array(dtype=int),
@@ -1049,11 +1058,8 @@ def cg_init_kernel(
 def cg_start_kernel(parts: wp.array2d(dtype=wp.float64), tolerance2: wp.float64, limit: int,
                     state: wp.array(dtype=wp.float64)):
     """One thread: the first r·z and r·r, the target residual, whether to iterate at all."""
-    rz = wp.float64(0.0)
-    rr = wp.float64(0.0)
-    for t in range(parts.shape[0]):
-        rz += parts[t, 0]
-        rr += parts[t, 1]
+    rz = parts_sum(parts, 0)
+    rr = parts_sum(parts, 1)
     state[CG_RZ] = rz
     state[CG_RR] = rr
     state[CG_TARGET] = tolerance2 * rr
@@ -1083,9 +1089,7 @@ def cg_alpha_kernel(parts: wp.array2d(dtype=wp.float64), state: wp.array(dtype=w
     """One thread: α = r·z / p·Ap; a matrix not positive along p stops the iteration."""
     if state[CG_ACTIVE] == wp.float64(0.0):
         return
-    pap = wp.float64(0.0)
-    for t in range(parts.shape[0]):
-        pap += parts[t, 0]
+    pap = parts_sum(parts, 0)
     state[CG_PAP] = pap
     if pap <= wp.float64(0.0):
         state[CG_ACTIVE] = wp.float64(0.0)
@@ -1124,11 +1128,8 @@ def cg_beta_kernel(parts: wp.array2d(dtype=wp.float64), limit: int, state: wp.ar
     ``limit`` iterations."""
     if state[CG_ACTIVE] == wp.float64(0.0):
         return
-    rz = wp.float64(0.0)
-    rr = wp.float64(0.0)
-    for t in range(parts.shape[0]):
-        rz += parts[t, 0]
-        rr += parts[t, 1]
+    rz = parts_sum(parts, 0)
+    rr = parts_sum(parts, 1)
     state[CG_BETA] = rz / state[CG_RZ]
     state[CG_RZ] = rz
     state[CG_RR] = rr

@@ -680,7 +680,7 @@ class ClothSolver:
                   inputs=[self._grad, w["inv"], w["r"], w["z"], w["p"], self._dx, n, chunk, parts])
         wp.launch(kernels.cg_start_kernel, dim=1, device=d, inputs=[parts, cfg.cg_tolerance**2, limit, state])
         launched = 0
-        while launched < limit:
+        while True:
             for _ in range(min(self._cg_check, limit - launched)):
                 wp.launch(kernels.cg_spmv_kernel, dim=n, device=d,
                           inputs=[state, self._indptr_wp, self._indices_wp, self._values, w["p"], w["ap"]])
@@ -691,9 +691,9 @@ class ClothSolver:
                 wp.launch(kernels.cg_beta_kernel, dim=1, device=d, inputs=[parts, limit, state])
                 wp.launch(kernels.cg_direction_kernel, dim=n, device=d, inputs=[state, w["z"], w["p"]])
                 launched += 1
-            if state.numpy()[kernels.CG_ACTIVE] == 0.0:  # the one read-back, every few iterations
-                break
-        return int(state.numpy()[kernels.CG_ITERATIONS])
+            scalars = state.numpy()  # the one read-back, every few iterations
+            if scalars[kernels.CG_ACTIVE] == 0.0 or launched >= limit:
+                return int(scalars[kernels.CG_ITERATIONS])
 
     def _relax(self, factor: float) -> None:
         """Shrink the Levenberg–Marquardt term by ``factor``, to zero once it is below ½."""
