@@ -116,6 +116,51 @@ def body(preset, list_, out, phenotype, local_change, influences, png):
     click.echo(_summary(b, influences_written=int(influences) if glb else 0))
 
 
+@main.command()
+@click.argument("body_file", metavar="BODY", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Output .glb: the body, rigged (its own rig kept, else the fitted Anny skeleton).")
+@click.option("--fitted", type=click.Path(dir_okay=False, path_type=Path),
+              help="Also write the registered Anny body (Anny's topology) to this .glb.")
+@click.option("--png", type=click.Path(dir_okay=False, path_type=Path), help="Also write a front render of both.")
+def register(body_file, out, fitted, png):
+    """Fit Anny to a body mesh of any topology (a scan, another body model, an avatar) and write
+    it rigged, with the fit's report (OUT.report.json).  Every command that takes a body does
+    this itself for a body file that is not an Anny mesh."""
+    from .bodies.register import register_body
+    from .cli_args import load_body
+    from .io import write_body_glb
+    from .io.atomic import write_text_atomic
+
+    for path in (out, fitted):
+        if path is not None and path.suffix.lower() != ".glb":
+            raise click.UsageError(f"{path} must end in .glb")
+    given = load_body(str(body_file), register=False)
+    reg = register_body(given)
+    write_body_glb(out, reg.body)
+    if fitted is not None:
+        write_body_glb(fitted, reg.fitted)
+    report_path = out.with_suffix(".report.json")
+    write_text_atomic(report_path, json.dumps(reg.report, indent=2) + "\n")
+    if png:
+        import numpy as np
+
+        from .render import BODY_COLOR, render, save_png
+
+        shifted = reg.fitted.vertices + [float(np.ptp(given.vertices[:, 0])) + 0.2, 0.0, 0.0]
+        save_png(png, render([(given.vertices, given.faces, BODY_COLOR), (shifted, reg.fitted.faces, (0.55, 0.6, 0.7))],
+                             view="front"))
+    there, back = reg.report["registered_to_given"], reg.report["given_to_registered"]
+    seconds = reg.report["seconds"]["total"]
+    click.echo(f"registered {body_file.name} ({reg.report['vertices']} vertices) in {seconds:.0f} s; "
+               f"phenotype {', '.join(f'{k} {v:.2f}' for k, v in reg.phenotype.items())}")
+    for region in ("body", "hands", "feet", "head"):
+        click.echo(f"  {region:<5} surface to Anny mean {back[region]['mean'] * 1000:.1f} mm, p99 "
+                   f"{back[region]['p99'] * 1000:.1f} mm; Anny to surface mean {there[region]['mean'] * 1000:.1f} mm, "
+                   f"p99 {there[region]['p99'] * 1000:.1f} mm")
+    click.echo(f"wrote {out}{', ' + str(fitted) if fitted else ''}, {report_path.name}")
+
+
 def _summary(asset, *, influences_written: int | None = None) -> str:
     """A few lines describing a body or a garment.
 

@@ -61,20 +61,43 @@ def check_body_spec(spec: str) -> None:
     preset(spec)
 
 
-def load_body(spec: str):
-    """A body from a preset name or a body file (.glb, .obj)."""
+def load_body(spec: str, *, register: bool = True):
+    """A body from a preset name or a body file (.glb, .obj).  A file whose mesh is not Anny's
+    (a scan, another body model, an avatar) is registered: Anny is fitted to it, and it gains
+    landmarks, measurements, a ``reference`` for transfers and, unless it has its own, a rig
+    (:func:`bolt.bodies.register.register_body`, about 20 s; ``register=False`` reads the file
+    only, for :func:`registered` later).  Edges shared by more than two faces (a scan's
+    non-manifold spots) are split, with a warning, not refused."""
     from .bodies import make_preset
     from .io import load_asset
     from .model import Body, BoltInputError
 
     path = Path(spec)
     if path.suffix.lower() in (".glb", ".obj") or path.exists():
-        body = load_asset(path)
+        body = load_asset(path, split_nonmanifold=True)  # a scan's non-manifold spots: split, and said
         if not isinstance(body, Body):
             raise BoltInputError("this file holds a garment, not a body", file=str(path),
                                  fix="give a rigged body (.glb) or a preset name to --body")
-        return body
+        for repair in body.provenance.get("repairs", ()):
+            import click
+
+            click.echo(f"bolt: warning: {path}: {repair['detail']}", err=True)
+        return registered(body) if register else body
     return make_preset(spec)
+
+
+def registered(body):
+    """``body`` itself when it is already registered, an Anny mesh with its landmarks (from its
+    skeleton, which a body file keeps where it does not keep landmarks), else the registered
+    body (:func:`bolt.bodies.register.register_body`)."""
+    from .bodies.anny_adapter import with_landmarks
+    from .bodies.register import is_anny_topology, register_body
+
+    if body.reference is not None:
+        return body
+    if is_anny_topology(body):
+        return with_landmarks(body)
+    return register_body(body).body
 
 
 def load_garment(path: Path):

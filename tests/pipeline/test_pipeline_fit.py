@@ -139,21 +139,22 @@ def test_unreadable_outfit_is_reported_before_any_stage(tmp_path):
     assert report["failed_stage"] == "validate" and not out.exists()
 
 
-def test_target_of_another_topology_is_refused_by_validate(small_outfit, tmp_path):
-    import trimesh
-
+def test_a_target_anny_cannot_be_registered_to_is_refused_by_validate(small_outfit, female_body, tmp_path):
+    """A target of another topology than Anny is registered (bolt.bodies.register) before the
+    fit; one it refuses (here two people in one mesh) fails the validate stage with the reason."""
     from bolt.io import write_body_obj
     from bolt.model import Body
 
-    box = trimesh.creation.box(extents=(0.4, 1.6, 0.3))
-    body = Body(name="box", vertices=np.asarray(box.vertices) + [0, 0.8, 0], faces=np.asarray(box.faces))
-    write_body_obj(tmp_path / "box.obj", body)
+    two = Body(name="two", vertices=np.concatenate([female_body.vertices, female_body.vertices + [1.0, 0.0, 0.0]]),
+               faces=np.concatenate([female_body.faces, female_body.faces + female_body.vertex_count]))
+    write_body_obj(tmp_path / "two.obj", two)
     out = tmp_path / "char"
     res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
-                "--target", str(tmp_path / "box.obj"), "--out", str(out), *FAST])
+                "--target", str(tmp_path / "two.obj"), "--out", str(out), *FAST])
     assert res.exit_code == 3
     report = json.loads((tmp_path / "char.failed" / "report.json").read_text())
-    assert report["failed_stage"] == "validate" and "rig" in report["stages"]["validate"]["error"]["message"]
+    assert report["failed_stage"] == "validate"
+    assert "more than one person" in report["stages"]["validate"]["error"]["message"]
 
 
 def test_garments_from_different_source_bodies_are_each_transferred_from_their_own(small_outfit, tmp_path):

@@ -135,18 +135,17 @@ def load_job_function(target: str) -> JobFunction:
 def body_from_spec(spec: Mapping) -> object:
     """The :class:`~bolt.model.Body` a job spec's ``body`` entry describes (preset, phenotype or file)."""
     from ..bodies import make_body, make_preset
-    from ..io import load_asset
-    from ..model import Body
 
     b = spec["body"]
     if "preset" in b and not b.get("phenotype") and not b.get("local_changes"):
         return make_preset(b["preset"])
     if "file" in b:
-        body = load_asset(b["file"])
-        if not isinstance(body, Body):
-            raise BoltInputError("this file holds a garment, not a body", file=b["file"],
-                                 element=f"body {b['name']!r}", fix="give a body file (.glb, .obj)")
-        return _with_measurements(body)
+        from ..cli_args import load_body
+
+        try:  # read as every command reads a body: an Anny mesh gains its landmarks, another is registered
+            return load_body(str(b["file"]))
+        except BoltInputError as err:
+            raise err.with_file(str(b["file"])) from err
     base_pheno, base_changes = {}, {}
     if "preset" in b:
         from ..bodies import preset
@@ -155,25 +154,6 @@ def body_from_spec(spec: Mapping) -> object:
         base_pheno, base_changes = dict(p.phenotype), dict(p.local_changes)
     return make_body({**base_pheno, **b.get("phenotype", {})}, {**base_changes, **b.get("local_changes", {})},
                      name=b["name"])
-
-
-def _with_measurements(body):
-    """A body read from a file, measured the way Bolt measures its own bodies when its rig names
-    Anny's joints (the landmarks come from the bind pose); otherwise only its height."""
-    import dataclasses
-
-    from ..bodies import measure_body
-    from ..bodies.anny_adapter import LANDMARK_JOINTS
-
-    if body.measurements:
-        return body
-    sk = body.skeleton
-    if sk is not None and all(j in sk.joint_names for j in LANDMARK_JOINTS.values()):
-        landmarks = {k: sk.bind_matrices[sk.joint_names.index(j), :3, 3] for k, j in LANDMARK_JOINTS.items()}
-        measurements, _ = measure_body(body.vertices, body.faces, landmarks)
-    else:
-        measurements = {"height": float(body.vertices[:, 1].max() - body.vertices[:, 1].min())}
-    return dataclasses.replace(body, measurements=measurements)
 
 
 def body_job(spec: dict, out_dir: Path) -> dict:

@@ -46,6 +46,23 @@ def anny_model():
     return anny.Anny(local_changes="default")
 
 
+def anny_faces() -> np.ndarray:
+    """Anny's triangles (every Anny body shares them), read-only."""
+    faces = anny_model().get_triangular_faces().cpu().numpy().astype(np.int64)
+    faces.setflags(write=False)
+    return faces
+
+
+def anny_skin(max_influences: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Anny's skin weights, at most ``max_influences`` per vertex: (joints, weights)."""
+    model = anny_model()
+    return limit_influences(
+        model.vertex_bone_indices.cpu().numpy().astype(np.int64),
+        model.vertex_bone_weights.double().cpu().numpy(),
+        max_influences,
+    )
+
+
 def phenotype_labels() -> list[str]:
     return list(PHENOTYPE_DEFAULTS)
 
@@ -109,12 +126,8 @@ def make_body(
     _check_parameters(phenotype, local_changes)
     values = {**PHENOTYPE_DEFAULTS, **{k: float(v) for k, v in phenotype.items()}}
     model = anny_model()
-    faces = model.get_triangular_faces().cpu().numpy().astype(np.int64)
-    joints, weights = limit_influences(
-        model.vertex_bone_indices.cpu().numpy().astype(np.int64),
-        model.vertex_bone_weights.double().cpu().numpy(),
-        max_influences,
-    )
+    faces = anny_faces()
+    joints, weights = anny_skin(max_influences)
     limb = _limb_of_triangle(faces, joints, weights, model.bone_labels)
     spread = {"legs": 0.0, "arms": 0.0}
     while True:
@@ -146,7 +159,7 @@ def make_body(
         parents=np.asarray(model.bone_parents, dtype=np.int64),
         bind_matrices=bind,
     )
-    landmarks = {key: bind[skeleton.index(joint), :3, 3] for key, joint in LANDMARK_JOINTS.items()}
+    landmarks = skeleton_landmarks(skeleton)
     provenance = {
         "model": "anny",
         "anny_version": _anny_version(),
@@ -220,6 +233,30 @@ def _limbs_crossing(vertices, faces, limb) -> dict[str, int]:
         shared = (fa[pairs[:, 0]][:, :, None] == fb[pairs[:, 1]][:, None, :]).any(axis=(1, 2))
         out[key] = int((~shared).sum())
     return out
+
+
+def skeleton_landmarks(skeleton: Skeleton) -> dict[str, np.ndarray]:
+    """Bolt's landmarks at the bind-pose origins of an Anny skeleton's joints; empty when the
+    skeleton lacks one of Anny's joint names."""
+    if not all(joint in skeleton.joint_names for joint in LANDMARK_JOINTS.values()):
+        return {}
+    bind = skeleton.bind_matrices
+    return {key: np.asarray(bind[skeleton.index(joint), :3, 3]) for key, joint in LANDMARK_JOINTS.items()}
+
+
+def with_landmarks(body: Body) -> Body:
+    """An Anny-rigged body read from a file (which keeps no landmarks) with its landmarks (from
+    its skeleton) and measurements; ``body`` itself when it has landmarks or no Anny rig."""
+    import dataclasses
+
+    if body.landmarks or body.skeleton is None:
+        return body
+    landmarks = skeleton_landmarks(body.skeleton)
+    if not landmarks:
+        return body
+    measurements, extra = measure_body(body.vertices, body.faces, landmarks)
+    return dataclasses.replace(body, landmarks={**landmarks, **extra},
+                               measurements={**measurements, **dict(body.measurements)})
 
 
 def limbs_crossing(body: Body) -> dict[str, int]:

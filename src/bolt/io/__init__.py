@@ -19,12 +19,14 @@ from .obj import (
 )
 
 
-def load_asset(path: str | Path, *, flip_inverted: bool = False) -> Body | Garment:
+def load_asset(path: str | Path, *, flip_inverted: bool = False, split_nonmanifold: bool = False) -> Body | Garment:
     """Read any asset Bolt knows, validating it: a body (.glb, .obj) or a garment (.bolt.json, .obj with vt).
 
     Args:
         flip_inverted: for a body, reverse the winding of a closed surface that is inside out
             instead of refusing it, and record the repair in ``body.provenance["repairs"]``.
+        split_nonmanifold: for a body, split edges shared by more than two faces (a scan's
+            non-manifold spots) instead of refusing them; recorded the same way.
 
     Raises:
         FileFormatError: no such file, unknown type, or a file larger than
@@ -37,14 +39,14 @@ def load_asset(path: str | Path, *, flip_inverted: bool = False) -> Body | Garme
     if name.endswith((".glb", ".json", ".obj")):
         check_file_size(path, what=f"{path.suffix.lstrip('.').upper()} file")
     if name.endswith(".glb"):
-        return read_body_glb(path, flip_inverted=flip_inverted)
+        return read_body_glb(path, flip_inverted=flip_inverted, split_nonmanifold=split_nonmanifold)
     if name.endswith(".json"):
         return read_garment(path)
     if name.endswith(".obj"):
         data = read_obj_data(path, require_faces=True)
         if data.vt:
             return read_garment_obj(path, data=data)
-        return read_body_obj(path, data=data, flip_inverted=flip_inverted)
+        return read_body_obj(path, data=data, flip_inverted=flip_inverted, split_nonmanifold=split_nonmanifold)
     raise FileFormatError(f"unknown file type {path.suffix!r}", file=str(path),
                           fix="give a .glb or .obj body, or a .bolt.json or .obj garment")
 

@@ -552,9 +552,10 @@ def _merge_primitives(parts: list[SkinnedMesh]) -> SkinnedMesh:
                        group_colors=tuple(tuple(p.color) for p in parts), layer=base.layer)
 
 
-def read_body_glb(path: str | Path, *, name: str | None = None, flip_inverted: bool = False) -> Body:
-    """A rigged body from a GLB: its first skinned mesh, in metres, +Y up.  ``flip_inverted``:
-    see :class:`bolt.model.Body` (an inside-out surface is flipped and the repair recorded)."""
+def read_body_glb(path: str | Path, *, name: str | None = None, flip_inverted: bool = False,
+                  split_nonmanifold: bool = False) -> Body:
+    """A rigged body from a GLB: its first skinned mesh, in metres, +Y up.  ``flip_inverted``,
+    ``split_nonmanifold``: see :class:`bolt.model.Body` (the repair is recorded)."""
     scene = read_glb(path)
     if not scene.meshes:
         raise FileFormatError("GLB has no mesh", file=str(path), fix="export the body mesh")
@@ -567,4 +568,4 @@ def read_body_glb(path: str | Path, *, name: str | None = None, flip_inverted: b
         joints = np.where(weights > 0, joints, 0)
     return Body(vertices=m.vertices, faces=m.faces, skeleton=scene.skeleton if joints is not None else None,
                 skin_joints=joints, skin_weights=weights, name=name or m.name, file=str(path),
-                flip_inverted=flip_inverted)
+                flip_inverted=flip_inverted, split_nonmanifold=split_nonmanifold)

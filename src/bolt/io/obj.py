@@ -247,12 +247,14 @@ def read_obj_data(path: str | Path, *, max_bytes: int | None = None, require_fac
 
 
 def read_body_obj(path: str | Path, *, name: str | None = None, flip_inverted: bool = False,
-                  data: ObjData | None = None) -> Body:
+                  split_nonmanifold: bool = False, data: ObjData | None = None) -> Body:
     """A body (no rig) from an OBJ file in metres, +Y up.
 
     Args:
         flip_inverted: reverse the winding of a closed surface that is inside out instead of
             refusing it; the repair is recorded in ``body.provenance["repairs"]``.
+        split_nonmanifold: split edges shared by more than two faces instead of refusing them
+            (see :class:`bolt.model.Body`); recorded the same way.
         data: the file's parsed content, when the caller has already read it.
     """
     d = read_obj_data(path, require_faces=True) if data is None else data
@@ -262,6 +264,7 @@ def read_body_obj(path: str | Path, *, name: str | None = None, flip_inverted: b
         name=name or Path(path).stem,
         file=str(path),
         flip_inverted=flip_inverted,
+        split_nonmanifold=split_nonmanifold,
     )
 
 

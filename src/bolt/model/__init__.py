@@ -8,6 +8,7 @@ from .body import (
     check_skin_weights,
     limit_influences,
     skin_weight_problems,
+    transfer_body,
 )
 from .errors import (
     BoltError,
@@ -34,7 +35,7 @@ from .outfit import Character, Outfit
 from .tol import Tolerances, tol
 
 __all__ = [
-    "MAX_INFLUENCES", "Body", "Skeleton", "check_same_topology", "check_skin_weights",
+    "MAX_INFLUENCES", "Body", "Skeleton", "check_same_topology", "transfer_body", "check_skin_weights",
     "limit_influences", "skin_weight_problems", "BoltError", "BoltInputError",
     "DegenerateTriangleError", "DuplicateFaceError", "EmptyMeshError", "FileFormatError", "FoldedPatternError",
     "IndexRangeError", "MeshError", "NonFiniteError", "NonManifoldError", "OrientationError", "PatternError",

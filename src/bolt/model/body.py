@@ -218,9 +218,16 @@ class Body:
             ``provenance["repairs"]`` lists the repairs made on loading, if any were asked for.
         name: a short name for reports.
         file: the file the body was read from, for messages.
+        reference: for a body of another topology (a scan, another body model), the Anny body
+            registered onto its surface (:func:`bolt.bodies.register.register_body`): a transfer
+            solves its field between two bodies' references; None for an Anny body.
         flip_inverted: (init only) reverse the winding of closed surfaces that are inside out
             (negative signed volume) instead of refusing them, and record that in
             ``provenance["repairs"]``. Off by default: Bolt repairs nothing unless asked.
+        split_nonmanifold: (init only) split edges shared by more than two faces (common in
+            scans) by giving the third and later faces their own vertex copies, instead of
+            refusing them; the surface is unchanged and the repair is recorded in
+            ``provenance["repairs"]``. Off by default.
 
     Raises:
         OrientationError: a closed surface is inside out (unless ``flip_inverted``), or a face
@@ -238,23 +245,42 @@ class Body:
     provenance: Mapping[str, Any] = field(default_factory=dict)
     name: str = "body"
     file: str | None = None
+    reference: "Body | None" = None
 
     flip_inverted: InitVar[bool] = False
+    split_nonmanifold: InitVar[bool] = False
 
-    def __post_init__(self, flip_inverted: bool = False) -> None:
+    def __post_init__(self, flip_inverted: bool = False, split_nonmanifold: bool = False) -> None:
         v = mesh.as_points(self.vertices, 3, what="vertex", file=self.file)
         if len(v):
             _check_body_units(v, self.file)
         f = mesh.as_triangles(self.faces, len(v), file=self.file)
-        object.__setattr__(self, "vertices", v)
         mesh.check_areas(v, f, what="3D", file=self.file)
+        repairs = []
+        if split_nonmanifold:
+            f, source, split = mesh.split_nonmanifold(f, len(v))
+            if split:
+                repairs.append({
+                    "repair": "split_nonmanifold", "edges": split, "vertices_added": int(len(source) - len(v)),
+                    "detail": f"{split} edges were shared by more than two faces; the third and later faces "
+                              f"got their own copies of their corners ({len(source) - len(v)} vertices added), "
+                              "the surface is unchanged",
+                })
+                v = v[source]
+                v.setflags(write=False)
+                if self.skin_joints is not None and self.skin_weights is not None:
+                    object.__setattr__(self, "skin_joints", np.asarray(self.skin_joints)[source])
+                    object.__setattr__(self, "skin_weights", np.asarray(self.skin_weights)[source])
+        object.__setattr__(self, "vertices", v)
         topology = mesh.edge_topology(f, file=self.file)
         f, topology, repair = _check_orientation(v, f, topology, self.file, flip_inverted=flip_inverted)
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "topology", topology)  # the cached property's value
         if repair is not None:
+            repairs.append(repair)
+        if repairs:
             provenance = dict(self.provenance)
-            provenance["repairs"] = [*provenance.get("repairs", ()), repair]
+            provenance["repairs"] = [*provenance.get("repairs", ()), *repairs]
             object.__setattr__(self, "provenance", provenance)
         if (self.skin_joints is None) != (self.skin_weights is None):
             raise SkinWeightError(
@@ -412,6 +438,12 @@ def _check_orientation(v: np.ndarray, f: np.ndarray, topology, file: str | None,
     return f, mesh.edge_topology(f, file=file), repair
 
 
+def transfer_body(body: Body) -> Body:
+    """The body a transfer solves its field on: the Anny body registered onto ``body``'s
+    surface when it has another topology (``body.reference``), else ``body`` itself."""
+    return body.reference if body.reference is not None else body
+
+
 def check_same_topology(source: Body, target: Body) -> None:
     """Raise TopologyMismatchError unless the two bodies share vertex count and faces."""
     if source.vertex_count != target.vertex_count or source.faces.shape != target.faces.shape or not np.array_equal(source.faces, target.faces):
@@ -420,6 +452,7 @@ def check_same_topology(source: Body, target: Body) -> None:
             f"and target body {target.name!r} ({target.vertex_count} vertices, {len(target.faces)} faces) "
             "have different topology",
             file=target.file, element=f"body {target.name!r}",
-            fix="make both bodies with the same body model (e.g. both from Anny); transferring "
-            "between different topologies needs a correspondence, which Bolt does not compute yet",
+            fix="make both bodies with the same body model (e.g. both from Anny), or register a body "
+            "of another topology first (bolt.bodies.register.register_body; the command line does it "
+            "for any body file that is not an Anny mesh)",
         )

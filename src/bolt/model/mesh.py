@@ -180,6 +180,34 @@ def edge_topology(faces: np.ndarray, *, file: str | None = None):
     return edges, edge_faces, face_edges
 
 
+def split_nonmanifold(faces: np.ndarray, vertex_count: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Faces with every non-manifold edge split: where more than two faces share an edge, the
+    third and later ones get their own copies of their corners, so each edge borders at most two
+    faces and the surface itself is unchanged.
+
+    Returns:
+        (faces, source, edges): the new faces, the original vertex of every vertex (the first
+        ``vertex_count`` are themselves, then the copies), and how many edges were split.
+    """
+    faces = np.asarray(faces, dtype=np.int64).copy()
+    half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    key = np.sort(half, axis=1)
+    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    face_of = np.tile(np.arange(len(faces)), 3)
+    order = np.argsort(inverse, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)  # 0, 1, 2, ... among the faces of the same edge
+    starts = np.searchsorted(inverse[order], inverse[order])
+    rank[order] = np.arange(len(order)) - starts
+    extra = np.unique(face_of[rank >= 2])
+    source = np.arange(vertex_count, dtype=np.int64)
+    if len(extra):
+        copies = faces[extra].ravel()
+        faces[extra] = (vertex_count + np.arange(len(copies))).reshape(-1, 3)
+        source = np.concatenate([source, copies])
+    return faces, source, int((counts > 2).sum())
+
+
 def boundary_loops(edges: np.ndarray, edge_faces: np.ndarray, faces: np.ndarray) -> list[np.ndarray]:
     """Boundary loops as vertex index arrays, each following the face orientation.
 

@@ -112,16 +112,15 @@ def _stage_bar(bar):
 def _load_or_report(source_spec, outfit_path, target_spec, out, config, loader):
     """Load the inputs, cheapest first; a bad one is written into OUT.failed/report.json as a
     failed validate stage."""
-    from ..cli_args import check_body_spec, load_body
+    from ..cli_args import check_body_spec, load_body, registered
     from .fit import FitError, write_failure
 
     try:
         check_body_spec(target_spec)  # cheap checks first: no body is built for a typo
         target_is_file = Path(target_spec).is_file()
-        target = load_body(target_spec) if target_is_file else None  # a file is read, not built
+        target = load_body(target_spec, register=False) if target_is_file else None  # read, not built
         items = loader(outfit_path, source_spec)
-        if target is None:
-            target = load_body(target_spec)
+        target = load_body(target_spec) if target is None else registered(target)
     except Exception as err:  # noqa: BLE001 -- recorded, then re-raised as FitError
         path = write_failure(out, "validate", err, character=str(target_spec))
         raise FitError("validate", err, path) from err

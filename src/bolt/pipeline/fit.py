@@ -338,7 +338,7 @@ class _State:
 
     def run_validate(self, report: _Report, tell) -> None:
         from ..bodies.anny_adapter import limbs_crossing
-        from ..model import Outfit, SkinWeightError, check_same_topology
+        from ..model import Outfit, SkinWeightError, check_same_topology, transfer_body
 
         if not self.items:
             raise BoltInputError("the outfit has no garments", fix="list at least one garment")
@@ -348,7 +348,7 @@ class _State:
                                   fix="give a preset or a rigged body (.glb with skin weights)")
         for item in self.items:
             try:
-                check_same_topology(item.source, self.target)
+                check_same_topology(transfer_body(item.source), transfer_body(self.target))
             except BoltInputError as err:
                 raise BoltInputError(f"garment {item.garment.name!r}: {err.problem}", file=err.file,
                                      element=err.element, fix=err.fix) from err
@@ -362,6 +362,11 @@ class _State:
                                         "have their limbs spread apart: re-pose this one so that they do not cross)")
         report.data["sources"] = {i.garment.name: i.source_spec for i in self.items}
         report.data["target_measurements"] = dict(self.target.measurements)
+        registrations = {name: b.provenance["registration"] for name, b in
+                         [("target", self.target)] + [(i.source_spec, i.source) for i in self.items]
+                         if b.reference is not None and "registration" in b.provenance}
+        if registrations:
+            report.data["registration"] = registrations  # bodies of another topology (bolt.bodies.register)
 
     # -- proxy (§6) ---------------------------------------------------------------------------
 

@@ -44,7 +44,7 @@ import warp.sparse as wps
 from warp import fem
 from warp.optim.linear import LinearOperator, cg
 
-from ..model.body import Body, check_same_topology
+from ..model.body import Body, check_same_topology, transfer_body
 from ..model.errors import BoltInputError
 from ..model.garment import Garment
 from . import field_kernels as k
@@ -249,6 +249,7 @@ def transfer_garment(garment, source_body, target_body, config: TransferConfig =
     if not garments or not all(isinstance(g, Garment) for g in garments):
         raise BoltInputError("transfer_garment needs one Garment or a sequence of Garments",
                              element="garment", fix="pass the Garment objects to transfer")
+    source_body, target_body = transfer_body(source_body), transfer_body(target_body)
     check_same_topology(source_body, target_body)
     device = wp.get_device(config.device)
     faces = np.asarray(source_body.faces, np.int32)
@@ -289,6 +290,7 @@ def naive_transfer(source_body: Body, target_body: Body, garment: Garment, *, de
 
     Returns the moved vertex positions [m], shape [V, 3].
     """
+    source_body, target_body = transfer_body(source_body), transfer_body(target_body)
     check_same_topology(source_body, target_body)
     device = wp.get_device(device)
     disp = np.asarray(target_body.vertices, np.float64) - source_body.vertices
