@@ -8,7 +8,7 @@ the surface distance does not see).
     .venv/bin/python benchmarks/register.py [--repeat 3] [--only NAME]
 
 Bodies: a decimated adult man (8k vertices), the same refined and decimated to 25k vertices,
-a woman with raised arms (40° towards a T-pose) and holes at the eyes and mouth, a child, and
+a woman in a T-pose (arms 3° below horizontal) with holes at the eyes and mouth, a child, and
 a short heavy woman.  Medians over ``--repeat`` runs for the times.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 CASES = {
     "man-8k": dict(phenotype={"gender": 0.3, "weight": 0.65, "height": 0.45, "muscle": 0.6}, faces_kept=0.6),
     "man-25k": dict(phenotype={"gender": 0.3, "weight": 0.65, "height": 0.45, "muscle": 0.6}, faces_kept=1.8, refine=1),
-    "woman-arms-up-holes": dict(phenotype={"gender": 0.9, "weight": 0.35, "age": 0.55}, arms_deg=40.0, legs_deg=6.0,
+    "woman-t-pose-holes": dict(phenotype={"gender": 0.9, "weight": 0.35, "age": 0.55}, arms_deg=45.0, legs_deg=6.0,
                                 faces_kept=0.45, holes=True),
     "child": dict(phenotype={"age": 0.25, "gender": 0.7}, faces_kept=0.45),
     "short-heavy-woman": dict(phenotype={"gender": 1.0, "weight": 0.9, "height": 0.3}, legs_deg=6.0, arms_deg=8.0,

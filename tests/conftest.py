@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
+
+# registrations of bodies of another topology are cached on disk (bolt.bodies.register): the
+# suite keeps its own, so that every run registers what it tests
+os.environ["BOLT_CACHE_DIR"] = tempfile.mkdtemp(prefix="bolt-test-cache-")
 
 from bolt.model import FABRICS, Garment, Panel, Seam
 

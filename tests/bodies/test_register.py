@@ -1,10 +1,9 @@
 """Registration of bodies of another topology (bolt.bodies.register), checked on bodies made
 from Anny itself, where the truth is known: decimated to another vertex count, re-posed, with
-holes cut at the eyes and the mouth; a foreign skeleton; and each refusal."""
+holes cut at the eyes and the mouth; and each refusal.  A body with a rig of its own is dressed
+in tests/pipeline/test_pipeline_fit.py."""
 
 from __future__ import annotations
-
-import dataclasses
 
 import igl
 import numpy as np
@@ -12,7 +11,7 @@ import pytest
 
 from bolt.bodies.register import RegistrationConfig, RegistrationError, is_anny_topology, register_body
 from bolt.bodies.synthetic import other_topology, posed_anny
-from bolt.model import Body, Skeleton
+from bolt.model import Body
 
 #: Bounds of the issue, outside hands and head: mean ≤ 3 mm, p99 ≤ 1.5 cm.
 MEAN, P99 = 0.003, 0.015
@@ -34,10 +33,11 @@ def decimated(truth):
 
 @pytest.fixture(scope="module")
 def reposed():
-    """A woman with her arms raised 40° towards a T-pose, decimated, eyes and mouth cut open."""
+    """A woman in a T-pose (arms raised 45° from the rest pose: 3° below horizontal), decimated,
+    eyes and mouth cut open."""
     from bolt.bodies.anny_adapter import anny_faces
 
-    truth_v = posed_anny({"gender": 0.9, "weight": 0.35, "age": 0.55}, arms_deg=40.0, legs_deg=6.0)
+    truth_v = posed_anny({"gender": 0.9, "weight": 0.35, "age": 0.55}, arms_deg=45.0, legs_deg=6.0)
     v, f = other_topology(truth_v, anny_faces(), faces_kept=0.45, holes=True)
     given = Body(vertices=v, faces=f, name="reposed")
     return truth_v, given, register_body(given)
@@ -124,7 +124,7 @@ def test_a_garment_transfers_onto_a_registered_body_as_onto_the_true_one(female_
     from bolt.transfer.field import TransferConfig
 
     _, reg = decimated
-    config = TransferConfig(cell_size=0.04)
+    config = TransferConfig(cell_size=0.05, outer_iterations=1, fixed_point_iterations=2)  # coarse: compared alike
     tee = sew_pattern(build_pattern("t-shirt", female_body), female_body, edge_length=0.05).garment
     moved = transfer_garment(tee, female_body, reg.body, config).garments[0]
     onto_truth = transfer_garment(tee, female_body, truth, config).garments[0]
@@ -136,32 +136,16 @@ def test_a_garment_transfers_onto_a_registered_body_as_onto_the_true_one(female_
     assert np.percentile(np.linalg.norm(back.vertices - back_truth.vertices, axis=1), 95) < 0.01
 
 
-def test_a_body_with_its_own_skeleton_keeps_it(decimated, tmp_path):
-    """A GLB whose joints are renamed and re-ordered (another tool's rig) keeps that rig; the
-    registration adds landmarks, measurements and the reference only."""
-    from bolt.cli_args import load_body
-    from bolt.io import write_body_glb
-
+def test_a_second_registration_of_the_same_mesh_is_read_from_the_cache(decimated):
     given, reg = decimated
-    sk = reg.body.skeleton
-    depth = np.zeros(sk.joint_count, dtype=int)
-    for j, p in enumerate(sk.parents):
-        depth[j] = 0 if p < 0 else depth[p] + 1
-    order = np.lexsort((-np.arange(sk.joint_count), depth))  # breadth first, siblings reversed
-    assert not np.array_equal(order, np.arange(sk.joint_count))
-    new_index = np.empty_like(order)
-    new_index[order] = np.arange(len(order))
-    parents = np.array([-1 if sk.parents[j] < 0 else new_index[sk.parents[j]] for j in order])
-    names = tuple(f"rig:{sk.joint_names[j]}" for j in order)
-    foreign = dataclasses.replace(
-        reg.body, skeleton=Skeleton(joint_names=names, parents=parents, bind_matrices=sk.bind_matrices[order]),
-        skin_joints=new_index[reg.body.skin_joints], landmarks={}, measurements={}, reference=None, provenance={})
-    write_body_glb(tmp_path / "own-rig.glb", foreign)
-    body = load_body(str(tmp_path / "own-rig.glb"))
-    assert body.skeleton.joint_names == names  # the GLB keeps the 4 largest influences
-    assert np.array_equal(body.skin_joints[:, 0], foreign.skin_joints[:, 0])
-    assert body.reference is not None and body.provenance["rig"] == "own"
-    assert np.linalg.norm(body.landmarks["pelvis"] - reg.body.landmarks["pelvis"]) < 0.01
+    assert not reg.report["cached"]
+    again = register_body(given)
+    assert again.report["cached"] and again.report["seconds"]["total"] < reg.report["seconds"]["total"]
+    assert np.array_equal(again.fitted.vertices, reg.fitted.vertices)
+    assert np.array_equal(again.body.skin_weights, reg.body.skin_weights)
+    assert again.body.landmarks.keys() == reg.body.landmarks.keys()
+    other = register_body(given, RegistrationConfig(steps=20))  # other settings: registered anew
+    assert not other.report["cached"]
 
 
 def test_two_people_in_one_mesh_are_refused(truth):

@@ -157,6 +157,52 @@ def test_a_target_anny_cannot_be_registered_to_is_refused_by_validate(small_outf
     assert "more than one person" in report["stages"]["validate"]["error"]["message"]
 
 
+def _foreign_rig(body):
+    """``body`` decimated to another topology (weights from each vertex's birth vertex), its
+    joints renamed and re-ordered as another tool would have them."""
+    import igl
+
+    from bolt.model import Body, Skeleton
+
+    v, f, _, birth = igl.decimate(body.vertices, body.faces, int(0.6 * len(body.faces)))
+    sk = body.skeleton
+    depth = np.zeros(sk.joint_count, dtype=int)
+    for j, p in enumerate(sk.parents):
+        depth[j] = 0 if p < 0 else depth[p] + 1
+    order = np.lexsort((-np.arange(sk.joint_count), depth))  # breadth first, siblings reversed
+    new_index = np.empty_like(order)
+    new_index[order] = np.arange(len(order))
+    parents = np.array([-1 if sk.parents[j] < 0 else new_index[sk.parents[j]] for j in order])
+    skeleton = Skeleton(joint_names=tuple(f"rig:{sk.joint_names[j]}" for j in order), parents=parents,
+                        bind_matrices=sk.bind_matrices[order])
+    return Body(vertices=v, faces=f, skeleton=skeleton, skin_joints=new_index[body.skin_joints[birth]],
+                skin_weights=body.skin_weights[birth], name="scan")
+
+
+def test_a_target_of_another_topology_with_its_own_rig_is_dressed_clean_and_keeps_its_rig(
+        small_outfit, female_body, tmp_path):
+    """#17: a rigged GLB of another topology (another tool's joint names and order) as the
+    target: registered, transferred onto through its reference, draped against its own mesh,
+    rigged from its own skin; every gate passes and the character keeps its skeleton."""
+    from bolt.io import read_body_glb, write_body_glb
+
+    target = _foreign_rig(female_body)
+    write_body_glb(tmp_path / "scan.glb", target)
+    out = tmp_path / "char"
+    res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
+                "--target", str(tmp_path / "scan.glb"), "--out", str(out), *FAST])
+    assert res.exit_code == 0, res.output
+    report = json.loads((out / "report.json").read_text())
+    assert report["quality"]["passed"]
+    fit = report["registration"]["target"]["given_to_registered"]["body"]
+    assert fit["mean"] <= 0.003 and fit["p99"] <= 0.015
+    for entry in report["garments"].values():
+        assert entry["gates"]["passed"] and entry["openings"]  # judged where the source put them
+    character = read_body_glb(out / "character.glb")
+    assert character.vertex_count == target.vertex_count
+    assert character.skeleton.joint_names == target.skeleton.joint_names
+
+
 def test_garments_from_different_source_bodies_are_each_transferred_from_their_own(small_outfit, tmp_path):
     """A vest sewn on male-average and a t-shirt sewn on female-average, in one outfit: two field
     solves, each garment ends on the target."""

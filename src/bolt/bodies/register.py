@@ -24,7 +24,9 @@ as every preset, so a transfer can solve its field between two registered bodies
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -115,9 +117,14 @@ def is_anny_topology(body: Body) -> bool:
         bool(np.array_equal(body.faces, faces))
 
 
-def register_body(given: Body, config: RegistrationConfig = RegistrationConfig()) -> Registration:
+def register_body(given: Body, config: RegistrationConfig = RegistrationConfig(), *,
+                  use_cache: bool = True) -> Registration:
     """Fit Anny to ``given`` (any topology, metres, +Y up, facing +Z, in any pose near an A- or
     T-pose) and carry its rig, landmarks and measurements over.
+
+    A registration is kept on disk (:func:`registration_cache_dir`), keyed by the mesh, the
+    settings and the code: the next command that reads the same mesh (every job of a batch whose
+    outfit was authored on it) takes it from there in under a second (``report["cached"]``).
 
     Raises:
         RegistrationError: the mesh holds more than one person, or the fitted body stays farther
@@ -125,14 +132,24 @@ def register_body(given: Body, config: RegistrationConfig = RegistrationConfig()
     """
     import time
 
+    from .anny_adapter import anny_faces, anny_skin
+
     t0 = time.perf_counter()
+    key = _cache_key(given, config) if use_cache else None
+    hit = _cache_read(key) if key else None
+    if hit is not None:
+        joints, weights = anny_skin()
+        report = {**hit["report"], "cached": True}
+        fitted = _fitted_body(hit["vertices"], anny_faces(), hit["bind"], report["phenotype"], joints, weights,
+                              given.name, report)
+        body = _carry_over(given, fitted, report)
+        report["seconds"] = {**report["seconds"], "total": round(time.perf_counter() - t0, 2)}
+        return Registration(body=body, fitted=fitted, phenotype=dict(report["phenotype"]), report=report)
     _check_one_person(given)
     target_v = np.asarray(given.vertices, dtype=np.float64)
     target_f = np.asarray(given.faces, dtype=np.int64)
     fit = _parametric_fit(target_v, target_f, config)
     t1 = time.perf_counter()
-    from .anny_adapter import anny_faces, anny_skin
-
     faces = anny_faces()
     registered, trusted = _offset_field(fit["vertices"], faces, target_v, target_f, config)
     t2 = time.perf_counter()
@@ -140,7 +157,7 @@ def register_body(given: Body, config: RegistrationConfig = RegistrationConfig()
     region = _regions(joints, weights)
     report = _fit_report(registered, faces, region, target_v, target_f)
     report.update(
-        vertices=int(len(target_v)), faces=int(len(target_f)), steps=config.steps,
+        vertices=int(len(target_v)), faces=int(len(target_f)), steps=config.steps, cached=False,
         trusted_fraction=float(trusted.mean()),
         seconds={"parametric": round(t1 - t0, 2), "offset": round(t2 - t1, 2)},
         phenotype=fit["phenotype"], rotation_deg=fit["rotation_deg"],
@@ -155,10 +172,63 @@ def register_body(given: Body, config: RegistrationConfig = RegistrationConfig()
             fix="give one person's body, standing, +Y up and facing +Z, in metres, as a surface "
                 "without large missing parts",
         )
-    fitted = _fitted_body(registered, faces, fit, joints, weights, given.name, report)
+    bind = _fitted_bind(fit)
+    fitted = _fitted_body(registered, faces, bind, fit["phenotype"], joints, weights, given.name, report)
     body = _carry_over(given, fitted, report)
     report["seconds"]["total"] = round(time.perf_counter() - t0, 2)
+    if key:
+        _cache_write(key, registered, bind, report)
     return Registration(body=body, fitted=fitted, phenotype=fit["phenotype"], report=report)
+
+
+def registration_cache_dir() -> Path:
+    """Where registrations are kept: ``BOLT_CACHE_DIR``/registrations, else
+    ``~/.cache/bolt/registrations``."""
+    return Path(os.environ.get("BOLT_CACHE_DIR", os.path.expanduser("~/.cache/bolt"))) / "registrations"
+
+
+def _cache_key(given: Body, config: RegistrationConfig) -> str:
+    """A digest of everything the registration depends on: the mesh, the settings, Anny's
+    version and this module's code (so a changed method never reads an old result)."""
+    import hashlib
+
+    from .anny_adapter import _anny_version
+
+    h = hashlib.sha256()
+    for part in (np.ascontiguousarray(given.vertices, np.float64), np.ascontiguousarray(given.faces, np.int64)):
+        h.update(part.tobytes())
+    h.update(repr(config).encode())
+    h.update(_anny_version().encode())
+    h.update(Path(__file__).read_bytes())
+    return h.hexdigest()[:32]
+
+
+def _cache_read(key: str) -> dict | None:
+    import json
+
+    path = registration_cache_dir() / f"{key}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {"vertices": data["vertices"], "bind": data["bind"], "report": json.loads(str(data["report"]))}
+    except (OSError, KeyError, ValueError):
+        return None  # none yet, or unreadable: registered again
+
+
+def _cache_write(key: str, vertices: np.ndarray, bind: np.ndarray, report: dict) -> None:
+    """Keep a registration for the next command that reads the same mesh (atomically; a cache
+    that cannot be written only costs the next command the registration)."""
+    import io
+    import json
+
+    from ..io.atomic import write_bytes_atomic
+
+    buffer = io.BytesIO()
+    np.savez(buffer, vertices=vertices, bind=bind, report=np.array(json.dumps(report)))
+    try:
+        registration_cache_dir().mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(registration_cache_dir() / f"{key}.npz", buffer.getvalue())
+    except OSError:
+        pass
 
 
 def _check_one_person(given: Body) -> None:
@@ -415,21 +485,25 @@ def _fit_report(registered, faces, region, target_v, target_f) -> dict:
     return out
 
 
-def _fitted_body(vertices, faces, fit, joints, weights, name, report) -> Body:
+def _fitted_bind(fit: dict) -> np.ndarray:
+    """The fitted skeleton's bind matrices in Bolt's frame [J, 4, 4]."""
+    to_bolt = np.eye(4)
+    to_bolt[:3, :3] = fit["rotation"]
+    to_bolt[:3, 3] = fit["shift"]
+    return to_bolt @ fit["bone_poses"]
+
+
+def _fitted_body(vertices, faces, bind, phenotype, joints, weights, name, report) -> Body:
     """The registered Anny body: Anny's topology and rig, posed as fitted, on the given surface."""
     from .anny_adapter import _anny_version, anny_model, skeleton_landmarks
     from .measurements import measure_body
 
     model = anny_model()
-    to_bolt = np.eye(4)
-    to_bolt[:3, :3] = fit["rotation"]
-    to_bolt[:3, 3] = fit["shift"]
-    bind = to_bolt @ fit["bone_poses"]
     skeleton = Skeleton(joint_names=tuple(model.bone_labels), parents=np.asarray(model.bone_parents, dtype=np.int64),
                         bind_matrices=bind)
     landmarks = skeleton_landmarks(skeleton)
     measurements, extra = measure_body(vertices, faces, landmarks)
-    provenance = {"model": "anny-registered", "anny_version": _anny_version(), "phenotype": fit["phenotype"],
+    provenance = {"model": "anny-registered", "anny_version": _anny_version(), "phenotype": phenotype,
                   "registration": report, "frame": "the given mesh's (metres, +Y up, facing +Z)"}
     return Body(vertices=vertices, faces=faces, skeleton=skeleton, skin_joints=joints, skin_weights=weights,
                 landmarks={**landmarks, **extra}, measurements=measurements, provenance=provenance,

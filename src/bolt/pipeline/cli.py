@@ -33,7 +33,8 @@ def _fail(err: BaseException) -> None:
 @click.option("--outfit", "outfit_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="Outfit YAML: garment files, layers, source bodies (docs/outfit.md).")
 @click.option("--target", "target_spec", required=True, metavar="BODY",
-              help="The body to dress (preset or rigged .glb).")
+              help="The body to dress: a preset, a rigged .glb, or any body mesh (.glb/.obj of another "
+                   "topology is registered to Anny first, docs/bodies.md).")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
 @click.option("--cell-size", type=click.FloatRange(min=0.005, max=0.2), default=None,
               help="Transfer grid cell [m] (default 0.02).")
