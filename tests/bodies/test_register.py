@@ -165,6 +165,16 @@ def test_a_mesh_that_is_not_a_person_is_refused_with_the_residual():
     assert "mm on average" in str(err.value) and err.value.fix
 
 
+def test_a_body_that_faces_minus_z_is_refused(truth):
+    """Left and right would swap on a body registered the wrong way round: a body turned to face
+    -Z is refused with the fix."""
+    v, f = other_topology(truth.vertices, truth.faces, faces_kept=0.5)
+    turned = Body(vertices=v * [-1.0, 1.0, -1.0], faces=f, name="turned")
+    with pytest.raises(RegistrationError, match="faces -Z") as err:
+        register_body(turned, RegistrationConfig(steps=16), use_cache=False)
+    assert "180 degrees" in err.value.fix
+
+
 @pytest.mark.parametrize("scale, up, message", [(100.0, 1, "Bolt works in metres"), (1.0, 2, "lies along Z")])
 def test_a_body_in_centimetres_or_z_up_is_refused_at_the_boundary(truth, tmp_path, scale, up, message):
     from bolt.cli_args import load_body

@@ -42,6 +42,14 @@ POSED_BONES = (
     )),
 )
 
+#: Steps of the probe that tells which way the mesh faces, and how much better (smaller) the
+#: data term of Anny turned round must be to call the mesh turned round [-].  Measured on a man,
+#: a woman in a T-pose, a child and a short heavy woman (decimated Anny bodies): turned round /
+#: facing +Z after 15 steps was 2.4-7.4 for the bodies facing +Z, 0.19-0.45 for the same bodies
+#: turned to face -Z.
+FACING_PROBE_STEPS = 15
+FACING_MARGIN = 0.7
+
 #: Two separate parts of a mesh, each at least 0.8 × its height, whose centres stand farther
 #: apart than this [m] (about a torso's depth) are two people.
 SEPARATE_PEOPLE_M = 0.25
@@ -148,7 +156,7 @@ def register_body(given: Body, config: RegistrationConfig = RegistrationConfig()
     _check_one_person(given)
     target_v = np.asarray(given.vertices, dtype=np.float64)
     target_f = np.asarray(given.faces, dtype=np.int64)
-    fit = _parametric_fit(target_v, target_f, config)
+    fit = _parametric_fit(target_v, target_f, config, given)
     t1 = time.perf_counter()
     faces = anny_faces()
     registered, trusted = _offset_field(fit["vertices"], faces, target_v, target_f, config)
@@ -289,7 +297,7 @@ def _face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
 
 
-def _parametric_fit(target_v: np.ndarray, target_f: np.ndarray, config: RegistrationConfig) -> dict:
+def _parametric_fit(target_v: np.ndarray, target_f: np.ndarray, config: RegistrationConfig, given: Body) -> dict:
     import roma
     import torch
     from scipy.spatial import cKDTree
@@ -331,41 +339,61 @@ def _parametric_fit(target_v: np.ndarray, target_f: np.ndarray, config: Registra
             err = abs(float(v[:, 2].max() - v[:, 2].min()) - height)
             best = (err, float(h)) if best is None or err < best[0] else best
     start["height"] = best[1]
-    pheno_logit = torch.tensor([math.log(x / (1 - x)) for x in start.values()], dtype=DT,
-                               requires_grad=True)
-    rotvec = torch.zeros(len(bones), 3, dtype=DT, requires_grad=True)
-    global_rotvec = torch.zeros(3, dtype=DT, requires_grad=True)
-    shift = torch.zeros(3, dtype=DT, requires_grad=True)
-    with torch.no_grad():
-        v0 = forward(pheno_logit, rotvec, global_rotvec, shift)[0].numpy()
-        c0 = 0.5 * (target_v.min(axis=0) + target_v.max(axis=0))
-        cv = 0.5 * (v0.min(axis=0) + v0.max(axis=0))
-        shift[:] = torch.tensor([c0[0] - cv[0], target_v[:, 1].min() - v0[:, 1].min(), c0[2] - cv[2]])
-    optim = torch.optim.Adam([
-        {"params": [pheno_logit], "lr": config.phenotype_rate},
-        {"params": [rotvec, global_rotvec], "lr": config.learning_rate},
-        {"params": [shift], "lr": 0.003},
-    ])
     scale = 0.01  # distances in centimetres
-    for step in range(config.steps):
-        optim.zero_grad()
-        v, *_ = forward(pheno_logit, rotvec if step >= config.pose_from else rotvec.detach() * 0, global_rotvec, shift)
-        vn = v.detach().numpy().astype(np.float64)
-        # Anny -> surface (a fixed sample of Anny's vertices), point to plane, facing the same way
-        d2, face, point = _closest(vn[own], target_v, target_f, tree)
-        normal = target_n[face]
-        anny_n = _vertex_normals(vn, faces)[own]
-        agree = (np.einsum("ij,ij->i", normal, anny_n) > 0.5).astype(np.float64)
-        r1 = ((v[own_t] - torch.tensor(point, dtype=DT)) * torch.tensor(normal, dtype=DT)).sum(1)
-        # surface -> Anny, point to point
-        _, nearest = cKDTree(vn).query(sample)
-        r2 = (v[torch.tensor(nearest)] - sample_t).norm(dim=1)
-        loss = (torch.tensor(agree) * _huber(r1 / scale, config.huber / scale)).mean() + \
-            _huber(r2 / scale, config.huber / scale).mean()
-        if step >= config.pose_from:
-            loss = loss + config.pose_weight * (rotvec ** 2).sum()
-        loss.backward()
-        optim.step()
+
+    def descend(yaw: float, steps: int):
+        """Gradient steps from Anny standing at the mesh's centre turned ``yaw`` about +Y:
+        the parameters and the data term of every step."""
+        pheno_logit = torch.tensor([math.log(x / (1 - x)) for x in start.values()], dtype=DT, requires_grad=True)
+        rotvec = torch.zeros(len(bones), 3, dtype=DT, requires_grad=True)
+        global_rotvec = torch.tensor([0.0, yaw, 0.0], dtype=DT, requires_grad=True)
+        shift = torch.zeros(3, dtype=DT, requires_grad=True)
+        with torch.no_grad():
+            v0 = forward(pheno_logit, rotvec, global_rotvec, shift)[0].numpy()
+            c0 = 0.5 * (target_v.min(axis=0) + target_v.max(axis=0))
+            cv = 0.5 * (v0.min(axis=0) + v0.max(axis=0))
+            shift[:] = torch.tensor([c0[0] - cv[0], target_v[:, 1].min() - v0[:, 1].min(), c0[2] - cv[2]])
+        optim = torch.optim.Adam([
+            {"params": [pheno_logit], "lr": config.phenotype_rate},
+            {"params": [rotvec, global_rotvec], "lr": config.learning_rate},
+            {"params": [shift], "lr": 0.003},
+        ])
+        data = []
+        for step in range(steps):
+            optim.zero_grad()
+            posed = step >= config.pose_from
+            v, *_ = forward(pheno_logit, rotvec if posed else rotvec.detach() * 0, global_rotvec, shift)
+            vn = v.detach().numpy().astype(np.float64)
+            # Anny -> surface (a fixed sample of Anny's vertices), point to plane, facing the same way
+            d2, face, point = _closest(vn[own], target_v, target_f, tree)
+            normal = target_n[face]
+            anny_n = _vertex_normals(vn, faces)[own]
+            agree = (np.einsum("ij,ij->i", normal, anny_n) > 0.5).astype(np.float64)
+            r1 = ((v[own_t] - torch.tensor(point, dtype=DT)) * torch.tensor(normal, dtype=DT)).sum(1)
+            # surface -> Anny, point to point
+            _, nearest = cKDTree(vn).query(sample)
+            r2 = (v[torch.tensor(nearest)] - sample_t).norm(dim=1)
+            loss = (torch.tensor(agree) * _huber(r1 / scale, config.huber / scale)).mean() + \
+                _huber(r2 / scale, config.huber / scale).mean()
+            data.append(float(loss.detach()))
+            if posed:
+                loss = loss + config.pose_weight * (rotvec ** 2).sum()
+            loss.backward()
+            optim.step()
+        return (pheno_logit, rotvec, global_rotvec, shift), data
+
+    # which way the mesh faces: a few steps from Anny turned round tell a body that faces -Z
+    _, back = descend(math.pi, FACING_PROBE_STEPS)
+    (pheno_logit, rotvec, global_rotvec, shift), data = descend(0.0, config.steps)
+    front = data[FACING_PROBE_STEPS - 1]
+    if back[-1] < FACING_MARGIN * front:
+        raise RegistrationError(
+            f"the body faces -Z: Anny turned round fits it better after {FACING_PROBE_STEPS} steps "
+            f"(data term {back[-1]:.3g} against {front:.3g} facing +Z)",
+            file=given.file, element=f"body {given.name!r}",
+            fix="turn the body 180 degrees about +Y so that it faces +Z (glTF's forward), or export it "
+                "with +Z forward",
+        )
     with torch.no_grad():
         v, bone_poses, rot, phenotype = forward(pheno_logit, rotvec, global_rotvec, shift)
     return {
