@@ -23,7 +23,8 @@ LAYER_COLORS = ((0.20, 0.42, 0.80), (0.85, 0.45, 0.15), (0.25, 0.65, 0.35), (0.6
 
 @click.command()
 @click.option("--body", "body_spec", required=True, metavar="BODY",
-              help="A body preset name (see `bolt body --list`) or a body file (.glb, .obj).")
+              help="A body preset name (see `bolt body --list`) or a body file (.glb, .obj; one of another "
+                   "topology is registered to Anny first).")
 @click.option("--garment", "garment_paths", multiple=True, required=True, metavar="GARMENT",
               type=click.Path(dir_okay=False, path_type=Path),
               help="A garment file (.bolt.json or OBJ with pattern UVs); repeat for an outfit.")

@@ -207,7 +207,8 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
 @click.argument("pattern", required=False)
 @click.option("--list", "list_", is_flag=True, help="List the library garments and exit.")
 @click.option("--body", "body_spec", default="female-average", show_default=True, metavar="BODY",
-              help="A body preset name or a body file (.glb, .obj).")
+              help="A body preset name or a body file (.glb, .obj; one of another topology is registered "
+                   "to Anny first, docs/bodies.md).")
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
               help="Output garment file (.bolt.json); a PNG and report.json are written beside it.")
 @click.option("--edge-length", default=0.015, show_default=True, help="Target mesh edge length [m].")

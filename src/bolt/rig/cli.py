@@ -19,7 +19,8 @@ def _strongest_joints(result, joint_count: int, count: int = 3) -> list[int]:
 
 @click.command("rig")
 @click.option("--body", "body_spec", required=True, metavar="PRESET|FILE",
-              help="A body preset name (see `bolt body --list`) or a rigged body file (.glb, .obj).")
+              help="A body preset name (see `bolt body --list`) or a body file (.glb, .obj; one of another "
+                   "topology is registered to Anny first and keeps its own rig if it has one).")
 @click.option("--garment", "garment_paths", multiple=True, required=True,
               type=click.Path(dir_okay=False, path_type=Path),
               help="A garment draped on that body (.bolt.json or .obj with pattern vt); repeatable, inner layer first.")
