@@ -94,6 +94,27 @@ def tube():
 
 
 @pytest.fixture(scope="session")
+def foreign_truth():
+    """An Anny man, the truth behind the body of another topology below."""
+    from bolt.bodies import make_body
+
+    return make_body({"gender": 0.3, "weight": 0.65, "height": 0.45, "muscle": 0.6}, name="truth")
+
+
+@pytest.fixture(scope="session")
+def foreign_mesh(foreign_truth):
+    """``foreign_truth`` as a body of another topology: decimated to 60 % of its faces, with a
+    fin at the face (a non-manifold edge), in single precision (as a GLB keeps it), so that the
+    registration tests and the fit onto it as a GLB register the same mesh (once: the suite's
+    registration cache)."""
+    from bolt.bodies.synthetic import other_topology
+    from meshes import with_a_fin
+
+    v, f = with_a_fin(*other_topology(foreign_truth.vertices, foreign_truth.faces, faces_kept=0.6))
+    return v.astype(np.float32).astype(np.float64), f
+
+
+@pytest.fixture(scope="session")
 def female_body():
     from bolt.bodies import make_preset
 

@@ -18,16 +18,18 @@ MEAN, P99 = 0.003, 0.015
 
 
 @pytest.fixture(scope="module")
-def truth():
-    from bolt.bodies import make_body
-
-    return make_body({"gender": 0.3, "weight": 0.65, "height": 0.45, "muscle": 0.6}, name="truth")
+def truth(foreign_truth):
+    return foreign_truth
 
 
 @pytest.fixture(scope="module")
-def decimated(truth):
-    v, f = other_topology(truth.vertices, truth.faces, faces_kept=0.6)
-    given = Body(vertices=v, faces=f, name="decimated")
+def decimated_mesh(foreign_mesh):
+    return foreign_mesh
+
+
+@pytest.fixture(scope="module")
+def decimated(decimated_mesh):
+    given = Body(vertices=decimated_mesh[0], faces=decimated_mesh[1], name="decimated", split_nonmanifold=True)
     return given, register_body(given)
 
 
@@ -190,22 +192,15 @@ def test_a_body_in_centimetres_or_z_up_is_refused_at_the_boundary(truth, tmp_pat
         load_body(str(path))
 
 
-def _with_a_fin(v, f):
-    """``v, f`` with one more face on an existing edge (three faces on it): a small fin 2 mm out."""
-    a, b = f[0, 0], f[0, 1]
-    n = np.cross(v[f[0, 1]] - v[f[0, 0]], v[f[0, 2]] - v[f[0, 0]])
-    tip = 0.5 * (v[a] + v[b]) + 0.002 * n / np.linalg.norm(n)
-    return np.vstack([v, tip]), np.vstack([f, [b, a, len(v)]])
-
-
 def test_a_non_manifold_body_is_split_not_refused_and_the_surface_is_unchanged():
     import trimesh
 
     from bolt.model import NonManifoldError
     from bolt.model.mesh import edge_topology
+    from meshes import with_a_fin
 
     box = trimesh.creation.box(extents=(0.5, 1.7, 0.3))
-    v, f = _with_a_fin(np.asarray(box.vertices) + [0.0, 0.85, 0.0], np.asarray(box.faces))
+    v, f = with_a_fin(np.asarray(box.vertices) + [0.0, 0.85, 0.0], np.asarray(box.faces))
     with pytest.raises(NonManifoldError, match="shared by 3 faces"):
         Body(vertices=v, faces=f)
     body = Body(vertices=v, faces=f, split_nonmanifold=True)
@@ -215,9 +210,9 @@ def test_a_non_manifold_body_is_split_not_refused_and_the_surface_is_unchanged()
     assert np.allclose(body.vertices[body.faces], v[f])  # every face where it was
 
 
-def test_bolt_register_writes_the_rigged_scan_and_its_report(decimated, tmp_path):
-    """The command on an OBJ with a non-manifold spot: it warns, splits it, registers, and
-    writes a rigged GLB that reads back with the same vertices."""
+def test_bolt_register_writes_the_rigged_scan_and_its_report(decimated, decimated_mesh, tmp_path):
+    """The command on an OBJ with a non-manifold spot: it warns, splits it, registers (the same
+    mesh as the fixture's, so from the cache), and writes a rigged GLB and the report."""
     import json
 
     from click.testing import CliRunner
@@ -225,15 +220,14 @@ def test_bolt_register_writes_the_rigged_scan_and_its_report(decimated, tmp_path
     from bolt.cli import main
     from bolt.io import read_body_glb
 
-    given, _ = decimated
-    v, f = _with_a_fin(given.vertices, given.faces)
+    v, f = decimated_mesh
     path = tmp_path / "scan.obj"
-    path.write_text("".join(f"v {a:.9g} {b:.9g} {c:.9g}\n" for a, b, c in v) +
+    path.write_text("".join(f"v {float(a)!r} {float(b)!r} {float(c)!r}\n" for a, b, c in v) +
                     "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f))
     res = CliRunner().invoke(main, ["register", str(path), "--out", str(tmp_path / "scan.glb")])
     assert res.exit_code == 0, res.output
     assert "1 edges were shared by more than two faces" in res.output  # the warning
     body = read_body_glb(tmp_path / "scan.glb")
-    assert body.is_rigged and body.vertex_count == len(v) + 3
+    assert body.is_rigged and body.vertex_count == decimated[0].vertex_count == len(v) + 3
     report = json.loads((tmp_path / "scan.report.json").read_text())
-    assert report["given_to_registered"]["body"]["mean"] <= MEAN
+    assert report["cached"] and report["given_to_registered"] == decimated[1].report["given_to_registered"]

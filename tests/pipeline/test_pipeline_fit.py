@@ -157,15 +157,17 @@ def test_a_target_anny_cannot_be_registered_to_is_refused_by_validate(small_outf
     assert "more than one person" in report["stages"]["validate"]["error"]["message"]
 
 
-def _foreign_rig(body):
-    """``body`` decimated to another topology (weights from each vertex's birth vertex), its
-    joints renamed and re-ordered as another tool would have them."""
-    import igl
+def _foreign_rig(truth, mesh):
+    """``mesh`` (``truth`` as another topology) rigged with ``truth``'s skin (each vertex takes
+    its nearest truth vertex's weights), its joints renamed and re-ordered as another tool would
+    have them, its non-manifold spot split."""
+    from scipy.spatial import cKDTree
 
     from bolt.model import Body, Skeleton
 
-    v, f, _, birth = igl.decimate(body.vertices, body.faces, int(0.6 * len(body.faces)))
-    sk = body.skeleton
+    v, f = mesh
+    birth = cKDTree(truth.vertices).query(v)[1]
+    sk = truth.skeleton
     depth = np.zeros(sk.joint_count, dtype=int)
     for j, p in enumerate(sk.parents):
         depth[j] = 0 if p < 0 else depth[p] + 1
@@ -175,18 +177,20 @@ def _foreign_rig(body):
     parents = np.array([-1 if sk.parents[j] < 0 else new_index[sk.parents[j]] for j in order])
     skeleton = Skeleton(joint_names=tuple(f"rig:{sk.joint_names[j]}" for j in order), parents=parents,
                         bind_matrices=sk.bind_matrices[order])
-    return Body(vertices=v, faces=f, skeleton=skeleton, skin_joints=new_index[body.skin_joints[birth]],
-                skin_weights=body.skin_weights[birth], name="scan")
+    return Body(vertices=v, faces=f, skeleton=skeleton, skin_joints=new_index[truth.skin_joints[birth]],
+                skin_weights=truth.skin_weights[birth], name="scan", split_nonmanifold=True)
 
 
 def test_a_target_of_another_topology_with_its_own_rig_is_dressed_clean_and_keeps_its_rig(
-        small_outfit, female_body, tmp_path):
-    """#17: a rigged GLB of another topology (another tool's joint names and order) as the
-    target: registered, transferred onto through its reference, draped against its own mesh,
-    rigged from its own skin; every gate passes and the character keeps its skeleton."""
+        small_outfit, foreign_truth, foreign_mesh, tmp_path):
+    """#17: a rigged GLB of another topology (another tool's joint names and order, a man where
+    the outfit was sewn on a woman) as the target: registered, transferred onto through its
+    reference, draped against its own mesh, rigged from its own skin; every gate passes and the
+    character keeps its skeleton.  (The mesh is the registration tests' one: after them, its
+    registration comes from the suite's cache.)"""
     from bolt.io import read_body_glb, write_body_glb
 
-    target = _foreign_rig(female_body)
+    target = _foreign_rig(foreign_truth, foreign_mesh)
     write_body_glb(tmp_path / "scan.glb", target)
     out = tmp_path / "char"
     res = _fit(["--source", "female-average", "--outfit", str(small_outfit / "outfit.yaml"),
