@@ -173,7 +173,7 @@ def test_a_body_that_faces_minus_z_is_refused(truth):
     v, f = other_topology(truth.vertices, truth.faces, faces_kept=0.5)
     turned = Body(vertices=v * [-1.0, 1.0, -1.0], faces=f, name="turned")
     with pytest.raises(RegistrationError, match="faces -Z") as err:
-        register_body(turned, RegistrationConfig(steps=16), use_cache=False)
+        register_body(turned, use_cache=False)  # refused after the probe, not after the whole fit
     assert "180 degrees" in err.value.fix
 
 

@@ -341,9 +341,9 @@ def _parametric_fit(target_v: np.ndarray, target_f: np.ndarray, config: Registra
     start["height"] = best[1]
     scale = 0.01  # distances in centimetres
 
-    def descend(yaw: float, steps: int):
+    def descend(yaw: float, steps: int, check=None):
         """Gradient steps from Anny standing at the mesh's centre turned ``yaw`` about +Y:
-        the parameters and the data term of every step."""
+        the parameters and the data term of every step; ``check(data)`` is called after each."""
         pheno_logit = torch.tensor([math.log(x / (1 - x)) for x in start.values()], dtype=DT, requires_grad=True)
         rotvec = torch.zeros(len(bones), 3, dtype=DT, requires_grad=True)
         global_rotvec = torch.tensor([0.0, yaw, 0.0], dtype=DT, requires_grad=True)
@@ -380,20 +380,24 @@ def _parametric_fit(target_v: np.ndarray, target_f: np.ndarray, config: Registra
                 loss = loss + config.pose_weight * (rotvec ** 2).sum()
             loss.backward()
             optim.step()
+            if check is not None:
+                check(data)
         return (pheno_logit, rotvec, global_rotvec, shift), data
 
     # which way the mesh faces: a few steps from Anny turned round tell a body that faces -Z
     _, back = descend(math.pi, FACING_PROBE_STEPS)
-    (pheno_logit, rotvec, global_rotvec, shift), data = descend(0.0, config.steps)
-    front = data[FACING_PROBE_STEPS - 1]
-    if back[-1] < FACING_MARGIN * front:
-        raise RegistrationError(
-            f"the body faces -Z: Anny turned round fits it better after {FACING_PROBE_STEPS} steps "
-            f"(data term {back[-1]:.3g} against {front:.3g} facing +Z)",
-            file=given.file, element=f"body {given.name!r}",
-            fix="turn the body 180 degrees about +Y so that it faces +Z (glTF's forward), or export it "
-                "with +Z forward",
-        )
+
+    def facing(data):  # decided as soon as the fit facing +Z has made as many steps
+        if len(data) == FACING_PROBE_STEPS and back[-1] < FACING_MARGIN * data[-1]:
+            raise RegistrationError(
+                f"the body faces -Z: Anny turned round fits it better after {FACING_PROBE_STEPS} steps "
+                f"(data term {back[-1]:.3g} against {data[-1]:.3g} facing +Z)",
+                file=given.file, element=f"body {given.name!r}",
+                fix="turn the body 180 degrees about +Y so that it faces +Z (glTF's forward), or export it "
+                    "with +Z forward",
+            )
+
+    (pheno_logit, rotvec, global_rotvec, shift), _ = descend(0.0, config.steps, facing)
     with torch.no_grad():
         v, bone_poses, rot, phenotype = forward(pheno_logit, rotvec, global_rotvec, shift)
     return {
