@@ -46,8 +46,9 @@ def anny_model():
     return anny.Anny(local_changes="default")
 
 
+@functools.lru_cache(maxsize=1)
 def anny_faces() -> np.ndarray:
-    """Anny's triangles (every Anny body shares them), read-only."""
+    """Anny's triangles (every Anny body shares them), read-only, built once per process."""
     faces = anny_model().get_triangular_faces().cpu().numpy().astype(np.int64)
     faces.setflags(write=False)
     return faces

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..model import Body, BoltInputError, Skeleton, limit_influences
+from ..model.mesh import vertex_normals
 
 #: Bones whose rotation the parametric fit solves for (the rest follow their parents).
 POSED_BONES = (
@@ -159,7 +160,7 @@ def register_body(given: Body, config: RegistrationConfig = RegistrationConfig()
     fit = _parametric_fit(target_v, target_f, config, given)
     t1 = time.perf_counter()
     faces = anny_faces()
-    registered, trusted = _offset_field(fit["vertices"], faces, target_v, target_f, config)
+    registered, trusted = _offset_field(fit["vertices"], faces, target_v, target_f, _rim_faces(given), config)
     t2 = time.perf_counter()
     joints, weights = anny_skin()
     region = _regions(joints, weights)
@@ -242,13 +243,11 @@ def _cache_write(key: str, vertices: np.ndarray, bind: np.ndarray, report: dict)
 def _check_one_person(given: Body) -> None:
     """Refuse a mesh with two or more separate parts as tall as a person whose centres stand
     apart (a scan of a group); a limb or a head modelled apart, or a shell over the body, pass."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from ..model.mesh import connected_groups
 
-    v, f = given.vertices, given.faces
-    n = len(v)
-    graph = coo_matrix((np.ones(3 * len(f)), (f.ravel(), np.roll(f, 1, axis=1).ravel())), shape=(n, n))
-    count, label = connected_components(graph, directed=False)
+    v = given.vertices
+    _, label = np.unique(connected_groups(given.topology[0], len(v)), return_inverse=True)
+    count = int(label.max()) + 1
     if count < 2:
         return
     height = float(np.ptp(v[:, 1]))
@@ -367,7 +366,7 @@ def _parametric_fit(target_v: np.ndarray, target_f: np.ndarray, config: Registra
             # Anny -> surface (a fixed sample of Anny's vertices), point to plane, facing the same way
             d2, face, point = _closest(vn[own], target_v, target_f, tree)
             normal = target_n[face]
-            anny_n = _vertex_normals(vn, faces)[own]
+            anny_n = vertex_normals(vn, faces)[own]
             agree = (np.einsum("ij,ij->i", normal, anny_n) > 0.5).astype(np.float64)
             r1 = ((v[own_t] - torch.tensor(point, dtype=DT)) * torch.tensor(normal, dtype=DT)).sum(1)
             # surface -> Anny, point to point
@@ -423,12 +422,6 @@ def _huber(r, delta: float):
     return (a <= delta) * 0.5 * r ** 2 + (a > delta) * delta * (a - 0.5 * delta)
 
 
-def _vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    from ..model.mesh import vertex_normals
-
-    return vertex_normals(v, f)
-
-
 def _laplacian(faces: np.ndarray, n: int):
     """The uniform graph Laplacian I - D⁻¹A of a triangle mesh (sparse, n × n)."""
     from scipy.sparse import coo_matrix, diags, identity
@@ -442,7 +435,7 @@ def _laplacian(faces: np.ndarray, n: int):
 
 
 def _offset_field(vertices: np.ndarray, faces: np.ndarray, target_v: np.ndarray, target_f: np.ndarray,
-                  config: RegistrationConfig):
+                  rim: np.ndarray, config: RegistrationConfig):
     """Anny's fitted vertices moved onto the given surface by a smooth offset field.
 
     Returns:
@@ -456,7 +449,6 @@ def _offset_field(vertices: np.ndarray, faces: np.ndarray, target_v: np.ndarray,
     lap = _laplacian(faces, n)
     smooth = (lap.T @ lap).tocsc()
     target_n = _face_normals(target_v, target_f)
-    rim = _rim_faces(target_f)
     tree = _tree(target_v, target_f)
     x = vertices.copy()
     trusted = np.zeros(n, dtype=bool)
@@ -465,7 +457,7 @@ def _offset_field(vertices: np.ndarray, faces: np.ndarray, target_v: np.ndarray,
         gap = point - x
         dist = np.sqrt(d2)
         along = np.abs(np.einsum("ij,ij->i", gap, target_n[face])) >= 0.9 * np.maximum(dist, 1e-12)
-        facing = np.einsum("ij,ij->i", _vertex_normals(x, faces), target_n[face]) > 0.5
+        facing = np.einsum("ij,ij->i", vertex_normals(x, faces), target_n[face]) > 0.5
         trusted = (dist < config.trust) & facing & (~rim[face] | along | (dist < 1e-4))
         w = diags(trusted.astype(np.float64))
         solve = splu((w + stiffness * smooth).tocsc())
@@ -473,12 +465,10 @@ def _offset_field(vertices: np.ndarray, faces: np.ndarray, target_v: np.ndarray,
     return x, trusted
 
 
-def _rim_faces(faces: np.ndarray) -> np.ndarray:
-    """Faces with an edge on an open boundary (the rim of a hole)."""
-    from ..model.mesh import edge_topology
-
-    edges, edge_faces, _ = edge_topology(faces)
-    rim = np.zeros(len(faces), dtype=bool)
+def _rim_faces(body: Body) -> np.ndarray:
+    """Faces of ``body`` with an edge on an open boundary (the rim of a hole)."""
+    edge_faces = body.topology[1]
+    rim = np.zeros(len(body.faces), dtype=bool)
     rim[edge_faces[edge_faces[:, 1] < 0, 0]] = True
     return rim
 

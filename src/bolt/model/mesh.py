@@ -144,6 +144,14 @@ def check_areas(points: np.ndarray, faces: np.ndarray, *, what: str, file: str |
         )
 
 
+def _half_edges(faces: np.ndarray):
+    """The faces' half-edges (v0,v1), (v1,v2), (v2,v0), all faces' first edges first: the unique
+    undirected edges, each half-edge's edge, each edge's face count, each half-edge's face."""
+    half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    edges, inverse, counts = np.unique(np.sort(half, axis=1), axis=0, return_inverse=True, return_counts=True)
+    return edges, inverse.reshape(-1), counts, np.tile(np.arange(len(faces)), 3)
+
+
 def edge_topology(faces: np.ndarray, *, file: str | None = None):
     """Unique undirected edges and their adjacent faces.
 
@@ -155,11 +163,7 @@ def edge_topology(faces: np.ndarray, *, file: str | None = None):
     Raises:
         NonManifoldError: an edge is shared by more than two faces.
     """
-    half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    face_of = np.tile(np.arange(len(faces)), 3)
-    key = np.sort(half, axis=1)
-    edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
+    edges, inverse, counts, face_of = _half_edges(faces)
     if (counts > 2).any():
         e = _first(counts > 2)
         users = np.flatnonzero(inverse == e) % len(faces)
@@ -190,11 +194,7 @@ def split_nonmanifold(faces: np.ndarray, vertex_count: int) -> tuple[np.ndarray,
         ``vertex_count`` are themselves, then the copies), and how many edges were split.
     """
     faces = np.asarray(faces, dtype=np.int64).copy()
-    half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    key = np.sort(half, axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    face_of = np.tile(np.arange(len(faces)), 3)
+    _, inverse, counts, face_of = _half_edges(faces)
     order = np.argsort(inverse, kind="stable")
     rank = np.empty(len(order), dtype=np.int64)  # 0, 1, 2, ... among the faces of the same edge
     starts = np.searchsorted(inverse[order], inverse[order])
