@@ -142,7 +142,8 @@ def test_a_second_registration_of_the_same_mesh_is_read_from_the_cache(decimated
     given, reg = decimated
     assert not reg.report["cached"]
     again = register_body(given)
-    assert again.report["cached"] and again.report["seconds"]["total"] < reg.report["seconds"]["total"]
+    assert again.report["cached"]  # no fit ran: the stages' seconds are the first registration's
+    assert again.report["seconds"]["parametric"] == reg.report["seconds"]["parametric"]
     assert np.array_equal(again.fitted.vertices, reg.fitted.vertices)
     assert np.array_equal(again.body.skin_weights, reg.body.skin_weights)
     assert again.body.landmarks.keys() == reg.body.landmarks.keys()
