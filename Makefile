@@ -7,6 +7,9 @@ PYTHON ?= python3
 # numpy<2, so it gets its own environment (tests/io/test_blender.py runs it in a subprocess)
 BLENDER_VENV ?= .venv-blender
 BLENDER_STAMP := $(BLENDER_VENV)/.bpy-installed
+# the suite runs in this many pytest-xdist workers, one test file per worker at a time (module
+# fixtures are built once); 2 on 2 cores took 551 s against 849-929 s in one process
+TEST_WORKERS ?= 2
 
 .PHONY: setup demo test clean
 
@@ -31,7 +34,7 @@ demo: $(STAMP)
 	$(VENV)/bin/bolt demo --out bolt-demo
 
 test: $(STAMP) $(BLENDER_STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 clean:
 	rm -rf $(VENV) $(BLENDER_VENV) tools/gltf-validator/node_modules tools/threejs/node_modules bolt-demo

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 
 import numpy as np
@@ -10,7 +12,9 @@ import pytest
 
 # registrations of bodies of another topology are cached on disk (bolt.bodies.register): the
 # suite keeps its own, so that every run registers what it tests
+# (each pytest-xdist worker its own), removed when the run ends
 os.environ["BOLT_CACHE_DIR"] = tempfile.mkdtemp(prefix="bolt-test-cache-")
+atexit.register(shutil.rmtree, os.environ["BOLT_CACHE_DIR"], ignore_errors=True)
 
 from bolt.model import FABRICS, Garment, Panel, Seam
 
@@ -181,3 +185,13 @@ def torso_tube(body, nu: int = 60, nv: int = 16, offset: float = 0.012, squeeze:
     seam = Seam(np.array([idx(0, j) for j in range(nv)]), np.array([idx(nu - 1, j) for j in range(nv)]), name="back")
     return Garment(name=name, vertices=verts, pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
                    panels=(Panel("body", "body", FABRICS[fabric]),), seams=(seam,), layer=layer)
+
+
+def pytest_configure(config):
+    """Under pytest-xdist, build Anny's on-disk cache once in the controller before the workers
+    start: Anny writes it in place, so two workers building it at once could read a half-written
+    file."""
+    if getattr(config, "workerinput", None) is None and config.getoption("numprocesses", None):
+        from bolt.bodies.anny_adapter import anny_model
+
+        anny_model()
