@@ -3,7 +3,7 @@
 Garments keep their 2D pattern coordinates [m] as ``vt`` (one per vertex, same index) and their
 panels as groups (``g panel-name``).  The parser is Bolt's own: general-purpose loaders merge
 duplicate vertices, drop NaN vertices or re-triangulate, and Bolt must refuse such data with a
-message instead (see MEASURED.md on trimesh's ``process=True``).
+message instead (trimesh's ``process=True`` silently drops NaN vertices, for one).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from ..model import Garment, Panel, PatternError, Seam, tol
 from .pattern import Pattern, PatternPanel, SeamSide, path_length
 
 #: Ratio of the mean edge length triangle produces to the edge of an equilateral triangle of
-#: the area bound (MEASURED.md: ~20 % shorter), used to pick the area bound.
+#: the area bound (measured: ~20 % shorter), used to pick the area bound.
 EDGE_SHRINK = 0.8
 #: Gap between panels in the garment's 2D layout [m].
 LAYOUT_GAP = 0.05

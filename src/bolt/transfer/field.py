@@ -524,7 +524,7 @@ def _mv(matrix: wps.BsrMatrix, x: wp.array, y: wp.array | None = None, alpha: fl
 
 def _operator(matrix: wps.BsrMatrix, matvec, device) -> LinearOperator:
     """A LinearOperator over 3-vectors; on CPU given one explicit batch, which keeps Warp's CG
-    dot products fast there (MEASURED.md: 10–20× otherwise)."""
+    dot products fast there (measured: 10–20× slower otherwise)."""
     n = matrix.nrow * 3
     offsets = wp.array([0, n], dtype=int, device=device) if device.is_cpu else None
     return LinearOperator(matrix.shape, matrix.dtype, device, matvec, batch_offsets=offsets)
