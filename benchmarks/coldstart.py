@@ -2,9 +2,11 @@
 
 A fresh machine compiles every Warp module Bolt and warp.fem use on first use (then caches them
 in ``~/.cache/warp``).  This script points the cache at a new, empty folder, fits the demo outfit
-onto one target twice in one process and prints the per-stage times of both characters, the
-difference (what the first run pays once) and every module compiled, slowest first, with its
-compile time as Warp reports it.
+onto one target twice in one process and prints the per-stage times of both characters (the
+first row, ``kernels``, is :func:`bolt.warmup.compile_kernels`: Bolt's modules compiled side by
+side before the stages), the difference (what the first run pays once) and every module
+compiled, slowest first, with its compile time as Warp reports it (modules compiled at once
+each report their own wall time, so the times overlap).
 
     .venv/bin/python benchmarks/coldstart.py [--target child] [--top 15]
 
@@ -39,7 +41,8 @@ for k in range(2):
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as d:
         report = fit_character(target, items, Path(d) / "out", FitConfig()).report
-    runs.append({"total": time.perf_counter() - t, "stages": {s: v["seconds"] for s, v in report["stages"].items()}})
+    stages = {"kernels": report["kernels_seconds"], **{s: v["seconds"] for s, v in report["stages"].items()}}
+    runs.append({"total": time.perf_counter() - t, "stages": stages})
 print("RESULT " + json.dumps(runs), flush=True)
 """
 

@@ -41,7 +41,7 @@ import numpy as np
 import warp as wp
 
 from ..model import BoltInputError, Garment
-from . import kernels
+from . import cg_kernels, contact_kernels, kernels
 from .field import CollisionField
 
 
@@ -650,13 +650,13 @@ class ClothSolver:
         wp.launch(kernels.vertex_kernel, dim=self.vertex_count, device=d,
                   inputs=[cl, p, c, x, self._x_step, self._y, int(inertia), a] + out)
         if inertia and self._self_mesh is not None and self.self_contacts:
-            wp.launch(kernels.self_contact_kernel, dim=min(self.self_contacts, c.point.shape[0]), device=d,
+            wp.launch(contact_kernels.self_contact_kernel, dim=min(self.self_contacts, c.point.shape[0]), device=d,
                       inputs=[cl, p, c, x, a] + out)
         if inertia and self._ec is not None and self.edge_contacts:
-            wp.launch(kernels.edge_contact_kernel, dim=self.edge_contacts, device=d,
+            wp.launch(contact_kernels.edge_contact_kernel, dim=self.edge_contacts, device=d,
                       inputs=[cl, p, c, self._ec, x, a] + out)
         if assemble and self._has_pins:
-            wp.launch(kernels.pin_kernel, dim=self.nnz_blocks, device=d,
+            wp.launch(contact_kernels.pin_kernel, dim=self.nnz_blocks, device=d,
                       inputs=[self._pin_block, self._values, self._grad, self._pinned_node])
         return float(self._energy.numpy()[0])
 
@@ -675,25 +675,25 @@ class ClothSolver:
             return 0
         w, parts, chunk = self._cg, self._cg["parts"], self._cg_chunk
         P, state, limit = self._cg_parts, self._cg["state"], cfg.cg_iterations
-        wp.launch(kernels.invert_diagonal_kernel, dim=n, device=d, inputs=[self._values, self._node_diag, w["inv"]])
-        wp.launch(kernels.cg_init_kernel, dim=P, device=d,
+        wp.launch(cg_kernels.invert_diagonal_kernel, dim=n, device=d, inputs=[self._values, self._node_diag, w["inv"]])
+        wp.launch(cg_kernels.cg_init_kernel, dim=P, device=d,
                   inputs=[self._grad, w["inv"], w["r"], w["z"], w["p"], self._dx, n, chunk, parts])
-        wp.launch(kernels.cg_start_kernel, dim=1, device=d, inputs=[parts, cfg.cg_tolerance**2, limit, state])
+        wp.launch(cg_kernels.cg_start_kernel, dim=1, device=d, inputs=[parts, cfg.cg_tolerance**2, limit, state])
         launched = 0
         while True:
             for _ in range(min(self._cg_check, limit - launched)):
-                wp.launch(kernels.cg_spmv_kernel, dim=n, device=d,
+                wp.launch(cg_kernels.cg_spmv_kernel, dim=n, device=d,
                           inputs=[state, self._indptr_wp, self._indices_wp, self._values, w["p"], w["ap"]])
-                wp.launch(kernels.cg_pap_kernel, dim=P, device=d, inputs=[state, w["p"], w["ap"], n, chunk, parts])
-                wp.launch(kernels.cg_alpha_kernel, dim=1, device=d, inputs=[parts, state])
-                wp.launch(kernels.cg_update_kernel, dim=P, device=d,
+                wp.launch(cg_kernels.cg_pap_kernel, dim=P, device=d, inputs=[state, w["p"], w["ap"], n, chunk, parts])
+                wp.launch(cg_kernels.cg_alpha_kernel, dim=1, device=d, inputs=[parts, state])
+                wp.launch(cg_kernels.cg_update_kernel, dim=P, device=d,
                           inputs=[state, w["p"], w["ap"], w["inv"], self._dx, w["r"], w["z"], n, chunk, parts])
-                wp.launch(kernels.cg_beta_kernel, dim=1, device=d, inputs=[parts, limit, state])
-                wp.launch(kernels.cg_direction_kernel, dim=n, device=d, inputs=[state, w["z"], w["p"]])
+                wp.launch(cg_kernels.cg_beta_kernel, dim=1, device=d, inputs=[parts, limit, state])
+                wp.launch(cg_kernels.cg_direction_kernel, dim=n, device=d, inputs=[state, w["z"], w["p"]])
                 launched += 1
             scalars = state.numpy()  # the one read-back, every few iterations
-            if scalars[kernels.CG_ACTIVE] == 0.0 or launched >= limit:
-                return int(scalars[kernels.CG_ITERATIONS])
+            if scalars[cg_kernels.CG_ACTIVE] == 0.0 or launched >= limit:
+                return int(scalars[cg_kernels.CG_ITERATIONS])
 
     def _relax(self, factor: float) -> None:
         """Shrink the Levenberg–Marquardt term by ``factor``, to zero once it is below ½."""
@@ -711,7 +711,7 @@ class ClothSolver:
             self.cg_iterations += self._solve()
             for _ in range(c.touch_passes if self.collider is not None else 0):
                 self._found.zero_()
-                wp.launch(kernels.predict_touch_kernel, dim=V, device=d,
+                wp.launch(contact_kernels.predict_touch_kernel, dim=V, device=d,
                           inputs=[self._dx, self._cl.node_of, self._c, self.x, self._x_step, c.contact_margin,
                                   self._found])
                 if int(self._found.numpy()[0]) == 0:
@@ -731,17 +731,17 @@ class ClothSolver:
             for _ in range(c.filter_passes):
                 self._scale.fill_(1.0)
                 if self.collider is not None:
-                    wp.launch(kernels.contact_filter_kernel, dim=V, device=d,
+                    wp.launch(contact_kernels.contact_filter_kernel, dim=V, device=d,
                               inputs=[self._dx, self._cl.node_of, self._node_size, self._c, self.x, self._x_step,
                                       c.contact_slack, self._scale])
                 if self.self_contacts:
-                    wp.launch(kernels.self_filter_kernel, dim=self.self_contacts, device=d,
+                    wp.launch(contact_kernels.self_filter_kernel, dim=self.self_contacts, device=d,
                               inputs=[self._cl, p, self._c, self.x, self._dx, c.contact_slack, self._scale])
                 if self.edge_contacts:
-                    wp.launch(kernels.edge_filter_kernel, dim=self.edge_contacts, device=d,
+                    wp.launch(contact_kernels.edge_filter_kernel, dim=self.edge_contacts, device=d,
                               inputs=[self._cl, p, self._c, self._ec, self.x, self._dx, c.contact_slack,
                                       self._scale])
-                wp.launch(kernels.clamp_kernel, dim=self.node_count, device=d,
+                wp.launch(contact_kernels.clamp_kernel, dim=self.node_count, device=d,
                           inputs=[self._dx, self._scale, c.max_step_move])
             if float(np.sum(grad * self._dx.numpy())) > -noise:
                 # what the contacts let through is no descent: the cloth rests against them (a
@@ -751,7 +751,7 @@ class ClothSolver:
             wp.copy(self._x0, self.x)
             alpha = 1.0
             for _ in range(c.line_search_steps):
-                wp.launch(kernels.apply_kernel, dim=V, device=d,
+                wp.launch(contact_kernels.apply_kernel, dim=V, device=d,
                           inputs=[self._x0, self._dx, self._cl.node_of, alpha, self.x])
                 if self._evaluate(self.x, assemble=False) <= e0 + noise:
                     shrink = 0.1 if alpha == 1.0 else 0.5
@@ -786,12 +786,12 @@ class ClothSolver:
         while True:
             self._c.count.zero_()
             if c.self_collision:
-                wp.launch(kernels.detect_self_kernel, dim=V, device=d,
+                wp.launch(contact_kernels.detect_self_kernel, dim=V, device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, self._seam_group, self._near_groups,
                                   self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._vertex_panel,
                                   int(c.self_collision_scope == "panel"), self._c])
             if self._c.obstacle.shape[0]:
-                wp.launch(kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
+                wp.launch(contact_kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
                                   self._c])
             found = int(self._c.count.numpy()[0])
@@ -806,12 +806,12 @@ class ClothSolver:
         while True:
             ec.count.zero_()
             if self._edge_search.shape[0]:
-                wp.launch(kernels.detect_edge_kernel, dim=self._edge_search.shape[0], device=d,
+                wp.launch(contact_kernels.detect_edge_kernel, dim=self._edge_search.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._seam_group, self._near_groups, self._edge_search,
                                   self.self_radius + 2.0 * ahead, self.self_radius + 0.002, self._vertex_panel,
                                   int(c.self_collision_scope == "panel"), ec])
             if ec.obstacle_edges.shape[0]:
-                wp.launch(kernels.detect_obstacle_edge_kernel, dim=ec.obstacle_edges.shape[0], device=d,
+                wp.launch(contact_kernels.detect_obstacle_edge_kernel, dim=ec.obstacle_edges.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, c.obstacle_radius + 2.0 * ahead, self._c, ec])
             found = int(ec.count.numpy()[0])
             if found <= ec.pair.shape[0]:
@@ -821,12 +821,12 @@ class ClothSolver:
     def step(self) -> tuple[float, float, int]:
         """One implicit Euler step; returns (moving fraction, largest move [m], self-contacts)."""
         c, d, V = self.config, self.device, self.vertex_count
-        wp.launch(kernels.begin_step_kernel, dim=V, device=d,
+        wp.launch(contact_kernels.begin_step_kernel, dim=V, device=d,
                   inputs=[self.x, self.v, c.dt, wp.vec3(*c.gravity), self._cl.pinned],
                   outputs=[self._x_step, self._y])
         if self.collider is not None:
             self.collider.query_wp(self.x, self._distance, self._c.normal)
-            wp.launch(kernels.body_depth_kernel, dim=V, device=d,
+            wp.launch(contact_kernels.body_depth_kernel, dim=V, device=d,
                       inputs=[self._distance, self._cl.radius], outputs=[self._c.depth])
             self._c.touch.zero_()
         self.self_contacts = 0
@@ -843,7 +843,7 @@ class ClothSolver:
             self._newton_iteration()
         self._moved.zero_()
         self._largest.zero_()
-        wp.launch(kernels.end_step_kernel, dim=V, device=d,
+        wp.launch(contact_kernels.end_step_kernel, dim=V, device=d,
                   inputs=[self.x, self._x_step, c.dt, 1.0 - c.damping, c.settle_move],
                   outputs=[self.v, self._moved, self._largest])
         moved, self._last_move = int(self._moved.numpy()[0]), float(self._largest.numpy()[0])

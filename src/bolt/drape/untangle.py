@@ -33,7 +33,7 @@ from scipy.sparse import csgraph
 from ..metrics import self_intersections
 from ..metrics.geometry import StaticMesh
 from ..model import BoltInputError, Garment
-from . import kernels
+from . import untangle_kernels
 from .field import CollisionField
 from .solver import ClothSolver, contact_clearance
 
@@ -148,7 +148,7 @@ def untangle(
             edge = wp.zeros(6 * len(pairs), dtype=wp.vec3i, device=device)
             edge_normal = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
             point = wp.zeros(6 * len(pairs), dtype=wp.vec3d, device=device)
-            wp.launch(kernels.crossings_kernel, dim=len(pairs), device=device,
+            wp.launch(untangle_kernels.crossings_kernel, dim=len(pairs), device=device,
                       inputs=[w_pairs, w_x, w_tri, w_group, bx, bt, bg, b_moves], outputs=[edge, edge_normal, point])
             found.append((w_pairs, bx, bt, bg, b_moves, edge, edge_normal, point))
         region_move, fallback = graph.pocket_moves(
@@ -157,11 +157,11 @@ def untangle(
         move.assign(region_move)
         grad.zero_()
         for (w_pairs, bx, bt, bg, b_moves, edge, _, point), active in zip(found, fallback):
-            wp.launch(kernels.icm_kernel, dim=w_pairs.shape[0], device=device,
+            wp.launch(untangle_kernels.icm_kernel, dim=w_pairs.shape[0], device=device,
                       inputs=[w_pairs, w_x, w_tri, w_group, bx, bt, bg, b_moves, arr(active.astype(np.int32), int),
                               edge, point],
                       outputs=[grad, grad])
-        wp.launch(kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, grad, step],
+        wp.launch(untangle_kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, grad, step],
                   outputs=[y, moved])
         new = y.numpy()
         if collider is not None:
@@ -215,7 +215,7 @@ class _Graph:
 
     def pocket_moves(self, x, crossings, step: float):
         """Moves of the pockets, and per set of pairs whether contour minimization must handle
-        each pair.  ``crossings``: per set of pairs, :func:`bolt.drape.kernels.crossings_kernel`'s
+        each pair.  ``crossings``: per set of pairs, :func:`bolt.drape.untangle_kernels.crossings_kernel`'s
         edge records [6n, 3] and normals [6n, 3], and whether mesh b is the garment itself.
 
         Each crossing edge of the garment (an edge through a triangle of an intersecting pair) is
@@ -223,7 +223,7 @@ class _Graph:
         closes round one of them: the smaller, the pocket that went through, moves as one towards
         the far side of the triangles its cut edges pierce.  Pairs with no such edge (a contour
         that ends in the cloth, or a fold smaller than a triangle) are left to contour
-        minimization (:func:`bolt.drape.kernels.icm_kernel`)."""
+        minimization (:func:`bolt.drape.untangle_kernels.icm_kernel`)."""
         records = []  # per set: the garment's crossing edges (others -1), normals
         for e, n, b_is_garment in crossings:
             e = e.astype(np.int64)

@@ -187,8 +187,10 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report
     from .meshing import mesh_pattern
+    from ..warmup import compile_kernels
     from .wearable import check_wearable
 
+    compile_kernels(device)  # a fresh machine compiles them side by side, not one by one
     t0 = time.perf_counter()
     placed, info = mesh_pattern(pattern, edge_length=edge_length, body=body)
     mesh_s = time.perf_counter() - t0

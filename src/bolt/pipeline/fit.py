@@ -251,8 +251,13 @@ def fit_character(target: Body, items: list[OutfitItem], out: str | Path, config
 
 def _fit_into(work: Path, target: Body, items: list[OutfitItem], config: FitConfig, *, name: str,
               progress: Progress | None, failed: Path) -> FitResult:
+    from ..warmup import compile_kernels
+
     report = _Report(work, name)
     report.data["target"] = target.name
+    t0 = time.perf_counter()
+    compile_kernels(config.transfer.device)  # a fresh machine compiles them side by side, not one by one
+    report.data["kernels_seconds"] = round(time.perf_counter() - t0, 3)
     state = _State(target=target, items=list(items), config=config)
     tell = progress or (lambda stage, detail: None)
 
