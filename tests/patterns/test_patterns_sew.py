@@ -74,7 +74,10 @@ def test_sew_command_lists_and_writes(tmp_path):
     g = read_garment(out)
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["garment"] == g.name and report["penetration"]["count"] == 0
+    assert report["edge_length_m"] == 0.035 and abs(report["median_edge_m"] / 0.035 - 1) < 0.1  # over --quality
     assert (tmp_path / "skirt.png").stat().st_size > 1000
+    res = runner.invoke(main, ["sew", "skirt", "--out", str(out), "--quality", "ultra"])
+    assert res.exit_code == 2 and "draft" in res.output  # the choices
 
 
 def test_sew_command_refuses_an_unknown_pattern(tmp_path):

@@ -48,6 +48,10 @@ def test_fit_writes_a_rigged_character_with_patterns_renders_and_report(small_ou
     assert list(report["stages"]) == ["validate", "proxy", "transfer", "refit", "drape", "restore", "rig",
                                       "export"]
     assert all(s["seconds"] >= 0 and isinstance(s["warnings"], list) for s in report["stages"].values())
+    # the default quality (standard, 1.5 cm cloth), the cell given, and the 4 cm garments named
+    assert report["resolution"]["quality"] == "standard" and report["resolution"]["cell_size_m"] == 0.04
+    assert set(report["resolution"]["coarser_garments"]) == {"t-shirt", "hi-vis-vest"}
+    assert sum("coarser than standard" in w for w in report["stages"]["validate"]["warnings"]) == 2
     # the GLB holds the body and both garments on one skeleton, at the draped garments' sizes
     scene = read_glb(out / "character.glb")
     sizes = sorted(len(m.vertices) for m in scene.meshes)

@@ -186,8 +186,8 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     (:func:`body_holds`), then lets go."""
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report
-    from .meshing import mesh_pattern
     from ..warmup import compile_kernels
+    from .meshing import mesh_pattern
     from .wearable import check_wearable
 
     compile_kernels(device)  # a fresh machine compiles them side by side, not one by one
@@ -213,12 +213,15 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
                    "to Anny first, docs/bodies.md).")
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
               help="Output garment file (.bolt.json); a PNG and report.json are written beside it.")
-@click.option("--edge-length", default=0.015, show_default=True, help="Target mesh edge length [m].")
+@click.option("--quality", "quality_name", type=click.Choice(["draft", "standard", "high"]), default="standard",
+              show_default=True, help="Cloth edges of 2.5, 1.5 or 1.0 cm (bolt.quality).")
+@click.option("--edge-length", type=float, default=None,
+              help="Target mesh edge length [m]; overrides --quality.")
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE",
               help="A library garment option, e.g. ease=0.12 (repeatable).")
 @click.option("--layer", type=int, help="Override the garment's layer number.")
 @click.option("--no-gates", is_flag=True, help="Report the quality gates but do not judge (exit 0).")
-def command(pattern, list_, body_spec, out, edge_length, options, layer, no_gates):
+def command(pattern, list_, body_spec, out, quality_name, edge_length, options, layer, no_gates):
     """Sew a pattern onto a body: PATTERN is a library name, a pattern file or a GarmentCode JSON.
 
     \b
@@ -236,6 +239,10 @@ def command(pattern, list_, body_spec, out, edge_length, options, layer, no_gate
         return
     if not pattern or out is None:
         raise click.UsageError("give PATTERN and --out (or --list)")
+    if edge_length is None:
+        from ..quality import quality
+
+        edge_length = quality(quality_name).edge_length
     failures = run_reporting_errors(_run, pattern, body_spec, out, edge_length, options, layer, not no_gates)
     if failures:
         import sys
@@ -274,6 +281,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     from ..cli_args import check_body_spec, load_body
     from ..io import write_garment, write_text_atomic
     from ..metrics.gates import QualityGates, check_gates
+    from ..quality import median_edge_length
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
     from .meshing import check_edge_length
     from .wearable import UnwearableError
@@ -303,6 +311,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     png = target.with_name(target.name.split(".")[0] + (".failed" if failures else "") + ".png")
     save_png(png, np.concatenate(views, axis=1))
     report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,
+              "edge_length_m": edge_length, "median_edge_m": round(median_edge_length(g.pattern, g.triangles), 4),
               "seconds": round(time.perf_counter() - t0, 3), **sewn.report,
               "quality": {"judged": gates.enabled, "passed": not failures, "failures": [str(f) for f in failures]}}
     report_path = out.with_name("report.failed.json" if failures else "report.json")

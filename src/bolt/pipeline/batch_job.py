@@ -29,7 +29,8 @@ def fit_job(spec: dict, out_dir: Path) -> dict:
     Bad input is raised as the input error itself, so the batch quarantines the job at once
     instead of retrying it.  A character that breaks a quality gate after the retry ladder is
     still written (to look at), and its result says ``quality.passed: false`` with the gates it
-    broke: the batch report counts it as failed, never as good.  Settings: ``cell_size`` [m],
+    broke: the batch report counts it as failed, never as good.  Settings: ``quality``
+    (``draft``, ``standard``, ``high``: :mod:`bolt.quality`), ``cell_size`` [m] (over the quality's),
     ``max_steps``, ``render_height`` [px], ``gates: false`` to report without judging.
     """
     import json
@@ -43,7 +44,8 @@ def fit_job(spec: dict, out_dir: Path) -> dict:
     quiet_warp()
     out_dir = Path(out_dir)
     settings = spec.get("settings", {})
-    config = with_overrides(FitConfig(), cell_size=settings.get("cell_size"), max_steps=settings.get("max_steps"),
+    config = with_overrides(FitConfig(), quality=settings.get("quality"), cell_size=settings.get("cell_size"),
+                            max_steps=settings.get("max_steps"),
                             render_height=settings.get("render_height"), judge=settings.get("gates") is not False)
     failed = failed_folder(out_dir)
     try:

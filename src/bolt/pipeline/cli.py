@@ -36,14 +36,18 @@ def _fail(err: BaseException) -> None:
               help="The body to dress: a preset, a rigged .glb, or any body mesh (.glb/.obj of another "
                    "topology is registered to Anny first, docs/bodies.md).")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
+@click.option("--quality", "quality_name", type=click.Choice(["draft", "standard", "high"]), default="standard",
+              show_default=True, help="Transfer cells of 3, 2 or 1.5 cm, for garments sewn at 2.5, 1.5 or 1.0 cm "
+                                      "(bolt.quality); a garment meshed coarser is named in the report.")
 @click.option("--cell-size", type=click.FloatRange(min=0.005, max=0.2), default=None,
-              help="Transfer grid cell [m] (default 0.02).")
+              help="Transfer grid cell [m]; overrides --quality.")
 @click.option("--max-steps", type=click.IntRange(min=1), default=None,
               help="Drape step budget per layer (default 300).")
 @click.option("--render-height", type=click.IntRange(min=16, max=8192), default=640, show_default=True,
               help="PNG height [px].")
 @click.option("--no-gates", is_flag=True, help="Report the quality gates but do not judge (no retry, exit 0).")
-def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps, render_height, no_gates):
+def fit_command(source_spec, outfit_path, target_spec, out, quality_name, cell_size, max_steps, render_height,
+                no_gates):
     """Fit an OUTFIT from its source body onto --target and write the rigged character.
 
     \b
@@ -67,8 +71,8 @@ def fit_command(source_spec, outfit_path, target_spec, out, cell_size, max_steps
     from .fit import STAGES, FitConfig, FitError, fit_character, with_overrides
     from .outfit import load_outfit_items
 
-    config = with_overrides(FitConfig(), cell_size=cell_size, max_steps=max_steps, render_height=render_height,
-                            judge=not no_gates)
+    config = with_overrides(FitConfig(), quality=quality_name, cell_size=cell_size, max_steps=max_steps,
+                            render_height=render_height, judge=not no_gates)
     try:
         check_output_folder(out)
         target, items = _load_or_report(source_spec, outfit_path, target_spec, out, config, load_outfit_items)

@@ -28,10 +28,11 @@ def demo_config(quick: bool = False) -> FitConfig:
     """The demo's settings: 2.5 cm transfer cells, 200 drape steps per layer, 640 px renders
     (chosen so that four characters fit in 15 minutes on 2 CPU cores); ``quick``: 4 cm cells,
     40 steps, 240 px."""
+    # the demo outfit ships sewn at 2.5 cm: draft resolution (bolt.quality), with finer cells
     if quick:
-        config = with_overrides(FitConfig(), cell_size=0.04, max_steps=40, render_height=240)
+        config = with_overrides(FitConfig(), quality="draft", cell_size=0.04, max_steps=40, render_height=240)
     else:
-        config = with_overrides(FitConfig(), cell_size=0.025, max_steps=200, render_height=640)
+        config = with_overrides(FitConfig(), quality="draft", cell_size=0.025, max_steps=200, render_height=640)
     return dataclasses.replace(config, usd_format="usda")
 
 

@@ -105,6 +105,9 @@ class FitConfig:
             (:class:`bolt.metrics.gates.QualityGates`, defaults in docs/quality.md).
         retry: the attempts made after the first while a gate fails, in order; each one's
             changes are relative to this config.  An empty tuple: no retry.
+        quality: the resolution preset (:mod:`bolt.quality`) the transfer cell was taken from
+            (:func:`with_overrides`) and the outfit's garments are compared with: one meshed
+            coarser is named in the validate stage's warnings.
     """
 
     transfer: TransferConfig = TransferConfig()
@@ -116,8 +119,12 @@ class FitConfig:
     use_proxy: bool = True
     gates: QualityGates = QualityGates()
     retry: tuple[RetryStep, ...] = DEFAULT_RETRY_LADDER
+    quality: str = "standard"
 
     def __post_init__(self) -> None:
+        from ..quality import quality
+
+        quality(self.quality)  # a typo fails here
         if not (isinstance(self.render_height, int) and self.render_height >= 16):
             raise BoltInputError(f"render height {self.render_height!r} is not a whole number of pixels >= 16",
                                  element="render_height", fix="give e.g. 640")
@@ -344,6 +351,7 @@ class _State:
     def run_validate(self, report: _Report, tell) -> None:
         from ..bodies.anny_adapter import limbs_crossing
         from ..model import Outfit, SkinWeightError, check_same_topology, transfer_body
+        from ..quality import coarser_garments, quality
 
         if not self.items:
             raise BoltInputError("the outfit has no garments", fix="list at least one garment")
@@ -359,6 +367,14 @@ class _State:
                                      element=err.element, fix=err.fix) from err
             if not item.garment.seams:
                 report.warn("validate", f"{item.garment.name}: no seams (each panel drapes on its own)")
+        preset = quality(self.config.quality)
+        coarser = coarser_garments([i.garment for i in self.items], preset)
+        report.data["resolution"] = {"quality": preset.name, "edge_length_m": preset.edge_length,
+                                     "cell_size_m": self.config.transfer.cell_size, "coarser_garments": coarser}
+        for name, edge in coarser.items():
+            report.warn("validate", f"{name}: meshed at {edge * 100:.1f} cm edges, coarser than {preset.name}'s "
+                                    f"{preset.edge_length * 100:.1f} cm (a fit keeps the outfit's triangles: sew "
+                                    f"it at --quality {preset.name})")
         crossing = limbs_crossing(self.target)
         for key, part in (("legs", "its legs cross each other"), ("arms", "an arm crosses its torso")):
             if crossing[key]:
@@ -636,10 +652,17 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640, view
     return out
 
 
-def with_overrides(config: FitConfig, *, cell_size: float | None = None, max_steps: int | None = None,
-                   render_height: int | None = None, judge: bool = True) -> FitConfig:
+def with_overrides(config: FitConfig, *, quality: str | None = None, cell_size: float | None = None,
+                   max_steps: int | None = None, render_height: int | None = None, judge: bool = True) -> FitConfig:
     """``config`` with the command-line overrides that are given (None keeps the default);
-    ``judge=False`` reports the quality gates without judging (no gate fails, no retry)."""
+    ``quality`` takes the preset's transfer cell (:mod:`bolt.quality`), and an explicit
+    ``cell_size`` wins over it; ``judge=False`` reports the quality gates without judging (no
+    gate fails, no retry)."""
+    if quality is not None:
+        from ..quality import quality as preset
+
+        config = dataclasses.replace(config, quality=quality, transfer=dataclasses.replace(
+            config.transfer, cell_size=preset(quality).cell_size))
     if not judge:
         config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
     if cell_size is not None:
