@@ -28,3 +28,19 @@ def test_front_view_shows_plus_x_on_the_right():
     red = np.flatnonzero((row[:, 0] > row[:, 2] + 40))
     blue = np.flatnonzero((row[:, 2] > row[:, 0] + 40))
     assert red.max() < blue.min()
+
+
+def test_shading_follows_the_vertex_normals_not_the_facets():
+    """A coarse sphere (80 triangles) shades smoothly: along a row, neighbouring pixels differ by
+    a few levels, where the same triangles unwelded (each face its own vertices: flat shading)
+    jump by tens at every edge."""
+    sphere = trimesh.creation.icosphere(subdivisions=1, radius=1.0)
+    v, f = np.asarray(sphere.vertices), np.asarray(sphere.faces)
+    unwelded = (v[f].reshape(-1, 3), np.arange(3 * len(f)).reshape(-1, 3))
+
+    def largest_step(mesh):
+        row = render([(*mesh, (0.8, 0.8, 0.8))], height=200).astype(float).mean(axis=2)[100]
+        return np.abs(np.diff(row[row < 250])).max()
+
+    smooth, flat = largest_step((v, f)), largest_step(unwelded)
+    assert smooth <= 8 and flat >= 30, (smooth, flat)

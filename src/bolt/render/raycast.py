@@ -1,7 +1,8 @@
 """Headless images by ray casting triangle meshes with Warp (CPU or CUDA).
 
-Orthographic camera, soft shading: a key light, a fill light and sky/ground ambient, so shapes
-read clearly without a GPU or a display.
+Orthographic camera, soft shading of the vertex normals (smooth: a 2.5 cm garment reads as cloth,
+not as its facets): a key light, a fill light and sky/ground ambient, so shapes read clearly
+without a GPU or a display.
 """
 
 from __future__ import annotations
@@ -12,11 +13,14 @@ import numpy as np
 import warp as wp
 
 from ..model.appearance import BODY_RGB
+from ..model.mesh import vertex_normals
 
 
 @wp.kernel
 def raycast_kernel(
     mesh: wp.uint64,
+    indices: wp.array(dtype=wp.int32),
+    vertex_normal: wp.array(dtype=wp.vec3),
     face_color: wp.array(dtype=wp.vec3),
     origin: wp.vec3,
     right: wp.vec3,
@@ -29,17 +33,25 @@ def raycast_kernel(
     # outputs
     image: wp.array(dtype=wp.vec3),
 ):
-    """One orthographic ray per pixel; Lambert key + fill + hemisphere ambient shading."""
+    """One orthographic ray per pixel; Lambert key + fill + hemisphere ambient shading of the
+    vertex normals interpolated at the hit (smooth shading: the surface, not its triangles)."""
     tid = wp.tid()
     px = tid % width
     py = tid // width
-    start = origin + right * ((float(px) + 0.5 - 0.5 * float(width)) * pixel) + up * ((0.5 * float(height) - float(py) - 0.5) * pixel)
+    start = (origin + right * ((float(px) + 0.5 - 0.5 * float(width)) * pixel)
+             + up * ((0.5 * float(height) - float(py) - 0.5) * pixel))
     q = wp.mesh_query_ray(mesh, start, forward, 1.0e6)
     color = background
     if q.result:
-        n = wp.normalize(q.normal)
-        if wp.dot(n, forward) > 0.0:
-            n = -n
+        face_n = wp.normalize(q.normal)
+        # the vertices' normals at the hit, with mesh_eval_position's barycentric convention
+        n = (vertex_normal[indices[3 * q.face]] * q.u + vertex_normal[indices[3 * q.face + 1]] * q.v
+             + vertex_normal[indices[3 * q.face + 2]] * (1.0 - q.u - q.v))
+        if wp.dot(n, face_n) <= 0.0 or wp.length(n) < 1.0e-6:
+            n = face_n  # a fold sharper than the normals can follow
+        n = wp.normalize(n)
+        if wp.dot(face_n, forward) > 0.0:
+            n = -n  # the side of a sheet (cloth) that faces the camera
         key = wp.normalize(-forward + up * 0.8 + right * 0.5)
         fill = wp.normalize(-forward - right * 0.7 + up * 0.1)
         diffuse = 0.62 * wp.max(wp.dot(n, key), 0.0) + 0.22 * wp.max(wp.dot(n, fill), 0.0)
@@ -87,16 +99,18 @@ def render(meshes: list[tuple[np.ndarray, np.ndarray, tuple[float, float, float]
     offsets = np.cumsum([0] + [len(m[0]) for m in meshes])[:-1]
     faces = np.concatenate([np.asarray(m[1]) + o for m, o in zip(meshes, offsets)])
     colors = np.concatenate([np.tile(np.asarray(m[2], np.float32), (len(m[1]), 1)) for m in meshes])
+    normals = np.concatenate([vertex_normals(np.asarray(m[0], np.float64), np.asarray(m[1])) for m in meshes])
     sx, sy, sz = points @ right, points @ up, points @ forward
     span_x, span_y = np.ptp(sx), np.ptp(sy)
     pixel = span_y * (1 + 2 * margin) / height
     width = max(8, int(np.ceil(span_x * (1 + 2 * margin) / pixel)))
     centre = right * (sx.min() + sx.max()) / 2 + up * (sy.min() + sy.max()) / 2 + forward * (sz.min() - 1.0)
-    mesh = wp.Mesh(points=wp.array(points.astype(np.float32), dtype=wp.vec3, device=v),
-                   indices=wp.array(faces.astype(np.int32).reshape(-1), dtype=wp.int32, device=v))
+    indices = wp.array(faces.astype(np.int32).reshape(-1), dtype=wp.int32, device=v)
+    mesh = wp.Mesh(points=wp.array(points.astype(np.float32), dtype=wp.vec3, device=v), indices=indices)
     image = wp.zeros(width * height, dtype=wp.vec3, device=v)
     wp.launch(raycast_kernel, dim=width * height,
-              inputs=[mesh.id, wp.array(colors, dtype=wp.vec3, device=v), wp.vec3(*centre), wp.vec3(*right),
+              inputs=[mesh.id, indices, wp.array(normals.astype(np.float32), dtype=wp.vec3, device=v),
+                      wp.array(colors, dtype=wp.vec3, device=v), wp.vec3(*centre), wp.vec3(*right),
                       wp.vec3(*up), wp.vec3(*forward), float(pixel), width, height, wp.vec3(*background)],
               outputs=[image], device=v)
     rgb = np.clip(image.numpy().reshape(height, width, 3), 0.0, 1.0)
