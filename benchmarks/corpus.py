@@ -91,7 +91,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
          drift_steps: int = 0) -> None:
     """Import, sew and measure one design on the pickled body; write the record to ``result``.
     ``sew``: SewConfig overrides, ``key=value,...`` (see :func:`sew_config`); ``drift_steps``:
-    the steps of the drift check (:func:`drift`)."""
+    the steps of the drift check (:func:`bolt.patterns.sew.drift_check`)."""
     t_start = time.perf_counter()
     import resource
     import traceback
@@ -101,7 +101,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
     from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift
     from bolt.model import BoltInputError
     from bolt.patterns import read_garmentcode
-    from bolt.patterns.sew import sew_pattern
+    from bolt.patterns.sew import drift_check, sew_pattern
 
     with open(body_pickle, "rb") as fh:
         body = pickle.load(fh)
@@ -155,7 +155,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "gates_failed": [GATE_NAMES.get(f.gate, f.gate) for f in broken],
         })
         if drift_steps:
-            rec.update(drift(g, body, sew_config(sew), drift_steps))
+            rec.update(drift_check(g, body, sew_config(sew), drift_steps))
         if render is not None:
             from bolt.render import BODY_COLOR, GARMENT_COLOR, save_png
             from bolt.render import render as draw
@@ -180,26 +180,6 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
     tmp = result.with_suffix(".tmp")
     tmp.write_text(json.dumps(rec))
     os.replace(tmp, result)
-
-
-def drift(garment, body, config, steps: int) -> dict:
-    """The drift check: how far [mm] the sewn garment's vertices move in ``steps`` more steps of
-    the sewing's last settling (its cloth settings, the body and the floor as colliders, the
-    body's vertices as obstacles), from rest: median, p99 and max, and the simulated time [s].
-    A garment at rest does not move; one still sliding down the body does (continuing the
-    sewing's own solver gives the same numbers: it carries no velocity past its settling)."""
-    import numpy as np
-
-    from bolt.drape.solver import ClothSolver
-    from bolt.patterns.sew import sewing_colliders
-
-    field, obstacles, _ = sewing_colliders(body)
-    run = ClothSolver(garment, field, config.cloth, obstacles=obstacles).run(max_steps=steps, until=lambda _: False)
-    moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
-    return {"drift_steps": steps, "drift_s": round(steps * config.cloth.dt, 2),
-            "drift_median_mm": round(float(np.median(moved)) * 1000, 2),
-            "drift_p99_mm": round(float(np.percentile(moved, 99)) * 1000, 2),
-            "drift_max_mm": round(float(moved.max()) * 1000, 2)}
 
 
 # -- the driver -----------------------------------------------------------------------------------

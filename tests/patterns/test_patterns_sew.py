@@ -13,7 +13,7 @@ from bolt.metrics import mesh_intersections
 from bolt.model import UnitsError
 from bolt.patterns import Pattern, PatternPanel, PatternSeam, Placement, SeamSide, build_pattern, line, read_pattern
 from bolt.patterns.pattern_file import pattern_to_dict
-from bolt.patterns.sew import sew_pattern
+from bolt.patterns.sew import drift_check, sew_pattern
 
 
 @pytest.mark.parametrize("name", ["t-shirt", "skirt"])
@@ -64,7 +64,7 @@ def test_library_garment_sews_onto_the_average_bodies(name, body_name, request):
     assert rep["self_intersections"] == 0
 
 
-def test_sew_command_lists_and_writes(tmp_path):
+def test_sew_command_lists_and_writes(tmp_path, female_body):
     runner = CliRunner()
     res = runner.invoke(main, ["sew", "--list"])
     assert res.exit_code == 0 and "hi-vis-vest" in res.output and "trousers" in res.output
@@ -75,6 +75,11 @@ def test_sew_command_lists_and_writes(tmp_path):
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["garment"] == g.name and report["penetration"]["count"] == 0
     assert report["edge_length_m"] == 0.035 and abs(report["median_edge_m"] / 0.035 - 1) < 0.1  # over --quality
+    # the drift check: 1 s more of the settling moves the sewn skirt by under 1 mm (p99), at rest;
+    # the same skirt let go 5 cm higher is seen moving
+    assert report["drift"]["drift_s"] == 1.0 and report["drift"]["drift_p99_mm"] <= 1.0, report["drift"]
+    lifted = drift_check(g.with_vertices(g.vertices + [0.0, 0.05, 0.0]), female_body)
+    assert lifted["drift_p99_mm"] > 5.0, lifted
     assert (tmp_path / "skirt.png").stat().st_size > 1000
     res = runner.invoke(main, ["sew", "skirt", "--out", str(out), "--quality", "ultra"])
     assert res.exit_code == 2 and "draft" in res.output  # the choices

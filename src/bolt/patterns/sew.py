@@ -205,6 +205,35 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     return SewnGarment(result.garment, report, placed)
 
 
+#: Steps of the drift check (:func:`drift_check`): 1 s of simulated time at the default step.
+DRIFT_STEPS = 30
+
+
+def drift_check(garment: Garment, body: Body, config=None, steps: int = DRIFT_STEPS, device=None) -> dict:
+    """Is the sewn ``garment`` at rest?  How far [mm] its vertices move in ``steps`` more steps of
+    the sewing's settling (``config``'s cloth settings; the body and the floor as colliders, the
+    body's vertices as obstacles), from rest: median, p99 and max, and the simulated time [s].
+
+    The sewing stops when few vertices move more than a few millimetres a step, which is not
+    equilibrium: a garment still sliding down the body, or chattering in a fold, moves on
+    (docs/quality.md, *Not at rest*).  Continuing the sewing's own solver gives the same numbers:
+    it carries no velocity past its settling."""
+    import numpy as np
+
+    from ..drape.sewing import SewConfig
+    from ..drape.solver import ClothSolver
+
+    config = config or SewConfig()
+    field, obstacles, _ = sewing_colliders(body, device=device)
+    run = ClothSolver(garment, field, config.cloth, obstacles=obstacles, device=device).run(
+        max_steps=steps, until=lambda _: False)
+    moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
+    return {"drift_steps": steps, "drift_s": round(steps * config.cloth.dt, 2),
+            "drift_median_mm": round(float(np.median(moved)) * 1000, 2),
+            "drift_p99_mm": round(float(np.percentile(moved, 99)) * 1000, 2),
+            "drift_max_mm": round(float(moved.max()) * 1000, 2)}
+
+
 @click.command()
 @click.argument("pattern", required=False)
 @click.option("--list", "list_", is_flag=True, help="List the library garments and exit.")
@@ -312,7 +341,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     save_png(png, np.concatenate(views, axis=1))
     report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,
               "edge_length_m": edge_length, "median_edge_m": round(median_edge_length(g.pattern, g.triangles), 4),
-              "seconds": round(time.perf_counter() - t0, 3), **sewn.report,
+              "seconds": round(time.perf_counter() - t0, 3), **sewn.report, "drift": drift_check(g, body),
               "quality": {"judged": gates.enabled, "passed": not failures, "failures": [str(f) for f in failures]}}
     report_path = out.with_name("report.failed.json" if failures else "report.json")
     write_text_atomic(report_path, json.dumps(report, indent=2))
