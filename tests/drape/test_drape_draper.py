@@ -9,7 +9,7 @@ import trimesh
 from tests.conftest import tube_garment
 
 from bolt.drape import ClothConfig, CollisionField, FieldConfig
-from bolt.drape.draper import DrapeConfig, drape, layer_order
+from bolt.drape.draper import DrapeConfig, drape, drift, layer_order
 from bolt.metrics import mesh_intersections
 from bolt.model import BoltInputError
 
@@ -51,8 +51,35 @@ def test_two_layers_started_interpenetrating_end_ordered(bar):
         assert r["self_intersections"] == 0
         assert r["seam_gap_max_m"] < 1e-3
         assert r["simulation"]["settled"]
+        assert r["drift"]["drift_steps"] == 30  # measured, not bounded: the tube still slides (below)
     for g in result.garments:
         assert np.isfinite(g.vertices).all()
+
+
+def test_the_drift_check_sees_a_sheet_at_rest_still_and_a_falling_one_move():
+    """A flat sheet settled on a table moves 0 mm in the check's 1 s; the same sheet let go 5 cm
+    above it falls (48 mm).  (A drape's "settled" is not that rest: the tubes on the bar above
+    still slide p99 15-26 mm in the check, which is what its report shows.)"""
+    from tests.conftest import grid_panel
+
+    from bolt.drape import ClothSolver
+    from bolt.drape.solver import contact_clearance
+    from bolt.model import FABRICS, Garment, Panel
+
+    table = trimesh.creation.box(extents=[1.0, 0.2, 1.0])
+    table.apply_translation([0.0, -0.1, 0.0])  # its top at y = 0
+    uv, tris, _ = grid_panel(0.4, 0.4, 17, 17)
+    sheet = Garment(name="sheet", vertices=np.stack([uv[:, 0] - 0.2, np.zeros(len(uv)), 0.2 - uv[:, 1]], axis=1),
+                    pattern=uv, triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                    panels=(Panel("p", "body", FABRICS["cotton-jersey"]),))
+    cloth = ClothConfig()
+    field = CollisionField([(np.asarray(table.vertices), np.asarray(table.faces))])
+    start = sheet.vertices + [0.0, float(contact_clearance(sheet, cloth).max()), 0.0]
+    rest = ClothSolver(sheet.with_vertices(start), field, cloth).run(max_steps=60).positions
+    still = drift(sheet.with_vertices(rest), field, cloth, 30)
+    assert still["drift_p99_mm"] <= 0.1 and still["drift_s"] == 1.0, still
+    falling = drift(sheet.with_vertices(rest + [0.0, 0.05, 0.0]), field, cloth, 30)
+    assert falling["drift_median_mm"] > 30.0, falling
 
 
 def test_layer_order_is_stable_and_names_are_unique():

@@ -52,6 +52,8 @@ def test_fit_writes_a_rigged_character_with_patterns_renders_and_report(small_ou
     assert report["resolution"]["quality"] == "standard" and report["resolution"]["cell_size_m"] == 0.04
     assert set(report["resolution"]["coarser_garments"]) == {"t-shirt", "hi-vis-vest"}
     assert sum("coarser than standard" in w for w in report["stages"]["validate"]["warnings"]) == 2
+    # each layer's drift check (1 s more of its drape from where it stopped)
+    assert all(report["garments"][g]["drape"]["drift"]["drift_s"] == 1.0 for g in ("t-shirt", "hi-vis-vest"))
     # the GLB holds the body and both garments on one skeleton, at the draped garments' sizes
     scene = read_glb(out / "character.glb")
     sizes = sorted(len(m.vertices) for m in scene.meshes)

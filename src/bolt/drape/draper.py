@@ -42,6 +42,12 @@ class DrapeConfig:
             (with ``body_obstacles``) the body (:func:`bolt.drape.untangle.untangle_and_settle`;
             ``rounds=0`` turns it off).  On the demo's child the t-shirt otherwise kept 8 cloth
             triangles crossed by the body and 1 vertex inside it.
+        drift_steps: the drift check after each layer: this many more steps of its solver from
+            its draped state, at rest, against the same colliders; its report's ``drift`` says
+            how far the vertices moved (median, p99, max in mm).  The stopping rule ("settled":
+            few vertices moving more than a few mm a step) is not equilibrium, and this says how
+            far from it the layer stopped.  Measured only: the draped garment is the one before
+            the check.  0 turns it off.
     """
 
     cloth: ClothConfig = ClothConfig()
@@ -49,6 +55,7 @@ class DrapeConfig:
     body_obstacles: bool = True
     floor: bool = True
     untangle: UntangleConfig = UntangleConfig()
+    drift_steps: int = 30
 
 
 @dataclass
@@ -109,6 +116,19 @@ def _untangle_pieces(draped: Garment, collider, body_field, frozen, config: Drap
     x[index] = result.positions
     return draped.with_vertices(x), {"pieces": True, "pushed_out": int((distance < clearance).sum()),
                                      **result.summary()}
+
+
+def drift(garment: Garment, collider, cloth: ClothConfig, steps: int, *, obstacles=None, device=None) -> dict:
+    """How far [mm] ``garment``'s vertices move in ``steps`` more steps of ``cloth``'s solver
+    from rest against ``collider`` (and ``obstacles``): median, p99 and max, and the simulated
+    time [s].  A garment at rest does not move; one still sliding, or chattering in a fold, does."""
+    run = ClothSolver(garment, collider, cloth, obstacles=obstacles, device=device).run(
+        max_steps=steps, until=lambda _: False)
+    moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
+    return {"drift_steps": steps, "drift_s": round(steps * cloth.dt, 2),
+            "drift_median_mm": round(float(np.median(moved)) * 1000, 2),
+            "drift_p99_mm": round(float(np.percentile(moved, 99)) * 1000, 2),
+            "drift_max_mm": round(float(moved.max()) * 1000, 2)}
 
 
 def layer_order(garments: list[Garment]) -> list[Garment]:
@@ -186,6 +206,9 @@ def drape(body: Body, garments: list[Garment], config: DrapeConfig = DrapeConfig
         report = garment_report(draped, body, frozen, device=device)
         report["simulation"] = sim.summary()
         report["untangling"] = rounds
+        if config.drift_steps:
+            report["drift"] = drift(simulated.with_vertices(positions), collider, config.cloth, config.drift_steps,
+                                    obstacles=obstacles, device=device)
         result.layers.append(LayerResult(draped, sim, report, simulated.with_vertices(positions), t_restore))
         frozen.append(draped)
         faces = outward_faces(draped.vertices, draped.triangles, draped.triangle_panel, body_field)

@@ -218,20 +218,12 @@ def drift_check(garment: Garment, body: Body, config=None, steps: int = DRIFT_ST
     equilibrium: a garment still sliding down the body, or chattering in a fold, moves on
     (docs/quality.md, *Not at rest*).  Continuing the sewing's own solver gives the same numbers:
     it carries no velocity past its settling."""
-    import numpy as np
-
+    from ..drape.draper import drift
     from ..drape.sewing import SewConfig
-    from ..drape.solver import ClothSolver
 
     config = config or SewConfig()
     field, obstacles, _ = sewing_colliders(body, device=device)
-    run = ClothSolver(garment, field, config.cloth, obstacles=obstacles, device=device).run(
-        max_steps=steps, until=lambda _: False)
-    moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
-    return {"drift_steps": steps, "drift_s": round(steps * config.cloth.dt, 2),
-            "drift_median_mm": round(float(np.median(moved)) * 1000, 2),
-            "drift_p99_mm": round(float(np.percentile(moved, 99)) * 1000, 2),
-            "drift_max_mm": round(float(moved.max()) * 1000, 2)}
+    return drift(garment, field, config.cloth, steps, obstacles=obstacles, device=device)
 
 
 @click.command()
