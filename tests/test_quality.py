@@ -26,7 +26,7 @@ def test_the_presets_mesh_to_their_edge_lengths(name, female_body):
     counts = []
     for preset in QUALITIES.values():
         garment, _ = mesh_pattern(pattern, edge_length=preset.edge_length)
-        edge = median_edge_length(garment.pattern, garment.triangles)
+        edge = median_edge_length(garment)
         assert abs(edge / preset.edge_length - 1.0) < 0.10, (preset.name, edge)
         counts.append(garment.vertex_count)
     assert counts == sorted(counts) and len(set(counts)) == 3

@@ -45,30 +45,27 @@ DEFAULT_QUALITY = "standard"
 COARSER = 1.25
 
 
-def quality(name: str | None) -> Quality:
-    """The preset called ``name`` (None: :data:`DEFAULT_QUALITY`)."""
-    name = DEFAULT_QUALITY if name is None else name
+def quality(name: str) -> Quality:
+    """The preset called ``name``."""
     if name not in QUALITIES:
         raise BoltInputError(f"quality {name!r} is not known", element="quality",
                              fix=f"use one of {', '.join(QUALITIES)}")
     return QUALITIES[name]
 
 
-def median_edge_length(vertices: np.ndarray, triangles: np.ndarray) -> float:
-    """Median length [m] of the triangles' sides (an interior edge counts twice) of a mesh in
-    3D or of a pattern in 2D."""
-    v, t = np.asarray(vertices, dtype=np.float64), np.asarray(triangles)
-    sides = np.concatenate([v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 1]], v[t[:, 0]] - v[t[:, 2]]])
-    return float(np.median(np.linalg.norm(sides, axis=1)))
+def median_edge_length(garment) -> float:
+    """Median length [m] of a garment's edges in its pattern (2D, rest lengths: a stretched drape
+    does not count)."""
+    edges = garment.topology[0]
+    return float(np.median(np.linalg.norm(garment.pattern[edges[:, 0]] - garment.pattern[edges[:, 1]], axis=1)))
 
 
 def coarser_garments(garments, preset: Quality) -> dict[str, float]:
-    """The garments meshed coarser than ``preset`` (median edge over :data:`COARSER` × its edge
-    length): ``{name: median edge [m]}``.  Their pattern lengths, not their 3D ones, are
-    measured, so a stretched drape does not count."""
+    """The garments meshed coarser than ``preset`` (:func:`median_edge_length` over
+    :data:`COARSER` × its edge length): ``{name: median edge [m]}``."""
     out = {}
     for g in garments:
-        edge = median_edge_length(g.pattern, g.triangles)
+        edge = median_edge_length(g)
         if edge > COARSER * preset.edge_length:
             out[g.name] = round(edge, 4)
     return out

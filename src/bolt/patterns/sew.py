@@ -19,6 +19,7 @@ import click
 
 from ..cli_args import run_reporting_errors
 from ..model import Body, Garment
+from ..quality import DEFAULT_QUALITY, QUALITIES
 from .garmentcode import GC_ARMSCYE_DEPTH, GC_BUST_HEIGHT, GC_NECK_HEIGHT, GC_NECK_WIDTH, GC_SHOULDER_WIDTH
 
 
@@ -234,7 +235,7 @@ def drift_check(garment: Garment, body: Body, config=None, steps: int = DRIFT_ST
                    "to Anny first, docs/bodies.md).")
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
               help="Output garment file (.bolt.json); a PNG and report.json are written beside it.")
-@click.option("--quality", "quality_name", type=click.Choice(["draft", "standard", "high"]), default="standard",
+@click.option("--quality", "quality_name", type=click.Choice(list(QUALITIES)), default=DEFAULT_QUALITY,
               show_default=True, help="Cloth edges of 2.5, 1.5 or 1.0 cm (bolt.quality).")
 @click.option("--edge-length", type=float, default=None,
               help="Target mesh edge length [m]; overrides --quality.")
@@ -332,7 +333,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     png = target.with_name(target.name.split(".")[0] + (".failed" if failures else "") + ".png")
     save_png(png, np.concatenate(views, axis=1))
     report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,
-              "edge_length_m": edge_length, "median_edge_m": round(median_edge_length(g.pattern, g.triangles), 4),
+              "edge_length_m": edge_length, "median_edge_m": round(median_edge_length(g), 4),
               "seconds": round(time.perf_counter() - t0, 3), **sewn.report, "drift": drift_check(g, body),
               "quality": {"judged": gates.enabled, "passed": not failures, "failures": [str(f) for f in failures]}}
     report_path = out.with_name("report.failed.json" if failures else "report.json")

@@ -24,16 +24,15 @@ def _median_time(fn, runs: int):
 def survey_row(pattern, body, *, edge_length: float = 0.015, runs: int = 3) -> dict:
     """Mesh ``pattern`` flat and placed around ``body``; the numbers of one table row."""
     from ..metrics import body_penetration, mesh_intersections, self_intersections
+    from ..quality import median_edge_length
     from .meshing import mesh_pattern
 
     t_mesh, (flat, _) = _median_time(lambda: mesh_pattern(pattern, edge_length=edge_length), runs)
     t_all, (placed, _) = _median_time(lambda: mesh_pattern(pattern, edge_length=edge_length, body=body), runs)
-    edges = flat.topology[0]
-    lengths = np.linalg.norm(flat.pattern[edges[:, 0]] - flat.pattern[edges[:, 1]], axis=1)
     gaps = [np.linalg.norm(placed.vertices[s.side_a] - placed.vertices[s.side_b], axis=1).max() for s in placed.seams]
     return {
         "panels": len(pattern.panels), "seams": len(pattern.seams), "vertices": flat.vertex_count,
-        "median_edge_cm": 100 * float(np.median(lengths)), "mesh_ms": 1000 * t_mesh,
+        "median_edge_cm": 100 * median_edge_length(flat), "mesh_ms": 1000 * t_mesh,
         "mesh_and_place_ms": 1000 * t_all,
         "inside": body_penetration(body.vertices, body.faces, placed.vertices).count,
         "intersections": len(mesh_intersections(placed.vertices, placed.triangles, body.vertices, body.faces)),

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from ..quality import DEFAULT_QUALITY, QUALITIES
+
 EXIT_INTERNAL, EXIT_INPUT, EXIT_OUTPUT, EXIT_QUALITY = 1, 3, 4, 6
 
 
@@ -36,7 +38,7 @@ def _fail(err: BaseException) -> None:
               help="The body to dress: a preset, a rigged .glb, or any body mesh (.glb/.obj of another "
                    "topology is registered to Anny first, docs/bodies.md).")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
-@click.option("--quality", "quality_name", type=click.Choice(["draft", "standard", "high"]), default="standard",
+@click.option("--quality", "quality_name", type=click.Choice(list(QUALITIES)), default=DEFAULT_QUALITY,
               show_default=True, help="Transfer cells of 3, 2 or 1.5 cm, for garments sewn at 2.5, 1.5 or 1.0 cm "
                                       "(bolt.quality); a garment meshed coarser is named in the report.")
 @click.option("--cell-size", type=click.FloatRange(min=0.005, max=0.2), default=None,

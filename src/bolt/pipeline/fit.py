@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 
+from .. import quality as presets
 from ..cli_args import (
     check_output_folder,
     safe_name,  # noqa: F401  (re-exported: the gallery and demo use it)
@@ -119,12 +120,10 @@ class FitConfig:
     use_proxy: bool = True
     gates: QualityGates = QualityGates()
     retry: tuple[RetryStep, ...] = DEFAULT_RETRY_LADDER
-    quality: str = "standard"
+    quality: str = presets.DEFAULT_QUALITY
 
     def __post_init__(self) -> None:
-        from ..quality import quality
-
-        quality(self.quality)  # a typo fails here
+        presets.quality(self.quality)  # a typo fails here
         if not (isinstance(self.render_height, int) and self.render_height >= 16):
             raise BoltInputError(f"render height {self.render_height!r} is not a whole number of pixels >= 16",
                                  element="render_height", fix="give e.g. 640")
@@ -351,7 +350,6 @@ class _State:
     def run_validate(self, report: _Report, tell) -> None:
         from ..bodies.anny_adapter import limbs_crossing
         from ..model import Outfit, SkinWeightError, check_same_topology, transfer_body
-        from ..quality import coarser_garments, quality
 
         if not self.items:
             raise BoltInputError("the outfit has no garments", fix="list at least one garment")
@@ -367,8 +365,8 @@ class _State:
                                      element=err.element, fix=err.fix) from err
             if not item.garment.seams:
                 report.warn("validate", f"{item.garment.name}: no seams (each panel drapes on its own)")
-        preset = quality(self.config.quality)
-        coarser = coarser_garments([i.garment for i in self.items], preset)
+        preset = presets.quality(self.config.quality)
+        coarser = presets.coarser_garments([i.garment for i in self.items], preset)
         report.data["resolution"] = {"quality": preset.name, "edge_length_m": preset.edge_length,
                                      "cell_size_m": self.config.transfer.cell_size, "coarser_garments": coarser}
         for name, edge in coarser.items():
@@ -659,10 +657,8 @@ def with_overrides(config: FitConfig, *, quality: str | None = None, cell_size: 
     ``cell_size`` wins over it; ``judge=False`` reports the quality gates without judging (no
     gate fails, no retry)."""
     if quality is not None:
-        from ..quality import quality as preset
-
         config = dataclasses.replace(config, quality=quality, transfer=dataclasses.replace(
-            config.transfer, cell_size=preset(quality).cell_size))
+            config.transfer, cell_size=presets.quality(quality).cell_size))
     if not judge:
         config = dataclasses.replace(config, gates=dataclasses.replace(config.gates, enabled=False), retry=())
     if cell_size is not None:
