@@ -1,7 +1,8 @@
 """GarmentCode corpus benchmark: every design of tests/data/garmentcode/corpus sewn onto bodies.
 
     .venv/bin/python benchmarks/corpus.py [--bodies female-average,male-average,obese-2]
-        [--designs 01016,skirt] [--edge 0.015] [--timeout 600] [--jobs 1] [--sew KEY=VALUE,...] [--out DIR]
+        [--designs 01016,skirt] [--edge 0.015] [--timeout 600] [--jobs 1] [--sew KEY=VALUE,...] [--no-retry]
+        [--out DIR]
 
 Each body is built once (in this process) and handed to the designs by a pickle; each design is
 imported (``read_garmentcode(spec, body=body)``), meshed, placed and sewn by
@@ -88,10 +89,11 @@ def sew_config(overrides: str):
 
 
 def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path | None, sew: str = "",
-         drift_steps: int = 0) -> None:
+         drift_steps: int = 0, retry: bool = True) -> None:
     """Import, sew and measure one design on the pickled body; write the record to ``result``.
     ``sew``: SewConfig overrides, ``key=value,...`` (see :func:`sew_config`); ``drift_steps``:
-    the steps of the drift check (:func:`bolt.patterns.sew.drift_check`)."""
+    the steps of the drift check (:func:`bolt.patterns.sew.drift_check`); ``retry``: sew a garment
+    left tangled again (:data:`bolt.patterns.sew.SEW_RETRY`), or not."""
     t_start = time.perf_counter()
     import resource
     import traceback
@@ -113,7 +115,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
         rec["seams"] = len(pattern.seams)
         rec["stage"] = "sew"
         t0 = time.perf_counter()
-        sewn = sew_pattern(pattern, body, edge_length=edge, config=sew_config(sew))
+        sewn = sew_pattern(pattern, body, edge_length=edge, config=sew_config(sew), **({} if retry else {"retry": ()}))
         rec["seconds"] = round(time.perf_counter() - t0, 2)
         rep, g = sewn.report, sewn.garment
         sw = rep["sewing"]
@@ -143,6 +145,8 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "untangle_pairs_after": rounds[-1]["pairs_after"] if rounds else 0,
             "untangle_seconds": round(sw["untangle_seconds"], 2),
             "untangle_share": sw["untangle_share"],
+            "attempts": len(rep["attempts"]),
+            "attempt": rep["attempt"],
             "strain_warp_mean": round(rep["strain"]["warp_mean"], 3),
             "strain_weft_mean": round(rep["strain"]["weft_mean"], 3),
             "finite": bool(np.isfinite(g.vertices).all()),
@@ -253,7 +257,7 @@ def run_body(body_name: str, chosen: list[dict], args, out: Path | None, scratch
             result = scratch / f"{body_name}-{d['design']}.json"
             cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(d["spec"]), "--body-pickle",
                    str(body_pickle), "--edge", str(args.edge), "--result", str(result), "--sew", args.sew,
-                   "--drift-steps", str(args.drift_steps)]
+                   "--drift-steps", str(args.drift_steps)] + ([] if args.retry else ["--no-retry"])
             if renders:
                 cmd += ["--render", str(renders / f"{d['design']}.png")]
             log = open(scratch / f"{body_name}-{d['design']}.log", "wb")  # noqa: SIM115
@@ -310,6 +314,9 @@ def summary(records: list[dict]) -> dict:
         # the drift check (reported, not a gate): designs whose vertices still move, p99 > 5 mm
         "drift_over_5mm": sum(r.get("drift_p99_mm", 0.0) > 5.0 for r in sewn),
         "passed_drift_over_5mm": sum(r["pass"] and r.get("drift_p99_mm", 0.0) > 5.0 for r in sewn),
+        # sewn again by bolt.patterns.sew.SEW_RETRY, and of those kept from the retry
+        "retried": sum(r.get("attempts", 1) > 1 for r in sewn),
+        "kept_retry": sum(r.get("attempt", "as configured") != "as configured" for r in sewn),
     }
 
 
@@ -353,6 +360,9 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1, help="designs sewn at once")
     ap.add_argument("--out", type=Path, help="folder for results.json/csv, renders and contact sheets")
     ap.add_argument("--sew", default="", help="SewConfig overrides, key=value,... (e.g. closing_gravity=1.0)")
+    ap.add_argument("--no-retry", dest="retry", action="store_false",
+                    help="do not sew a garment left tangled again (bolt.patterns.sew.SEW_RETRY), "
+                         "to compare --sew settings alone")
     ap.add_argument("--drift-steps", type=int, default=30,
                     help="steps of the drift check after sewing (0: none); reported, not a gate")
     # the worker's own arguments (internal)
@@ -362,7 +372,8 @@ def main() -> None:
     ap.add_argument("--render", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        work(args.worker, args.body_pickle, args.edge, args.result, args.render, args.sew, args.drift_steps)
+        work(args.worker, args.body_pickle, args.edge, args.result, args.render, args.sew, args.drift_steps,
+             args.retry)
         return
     if args.jobs < 1 or args.timeout <= 0:
         ap.error("--jobs must be >= 1 and --timeout > 0")
@@ -394,7 +405,8 @@ def main() -> None:
         print(f"{body_name}: {s['passed']} of {s['designs']} pass; sewn {s['sewn']}, refused {s['refused']}, "
               f"timed out {s['timeout']}, errors {s['error']}; median {s['median_s']} s, max {s['max_s']} s "
               f"(sewn designs), over 120 s: {s['over_120_s']}; failures {s['failure_counts']}; still moving "
-              f"(drift p99 > 5 mm): {s['drift_over_5mm']}, of them passing: {s['passed_drift_over_5mm']}")
+              f"(drift p99 > 5 mm): {s['drift_over_5mm']}, of them passing: {s['passed_drift_over_5mm']}; sewn again "
+              f"(SEW_RETRY): {s['retried']}, kept from the retry: {s['kept_retry']}")
     print(f"total {time.perf_counter() - t0:.0f} s")
 
 

@@ -30,14 +30,18 @@ closing had crossed it); it now checks it again after the settling."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 import pytest
 
 from bolt.drape.sewing import SewConfig
+from bolt.drape.untangle import UntangleConfig
+from bolt.metrics import self_intersections
 from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift
 from bolt.patterns import read_garmentcode
-from bolt.patterns.sew import sew_pattern
+from bolt.patterns.sew import SEW_RETRY, sew_pattern
 from bolt.patterns.wearable import WEARABLE_STRETCH
 
 CORPUS = Path(__file__).resolve().parent.parent / "data" / "garmentcode" / "corpus"
@@ -55,6 +59,7 @@ def test_a_clean_corpus_design_sews_clean_where_the_design_puts_it(design, femal
     metrics = {**report, "simulation": {"settled": report["sewing"]["settling"]["settled"]}}
     failures = check_gates(metrics, QualityGates(require_settled=True), garment=design, shifts=top)
     assert failures == [], [str(f) for f in failures]
+    assert [a["name"] for a in report["attempts"]] == ["as configured"]  # clean: not sewn again
     # shut by the simulation; a seam the body holds open by less than release_gap is snapped
     assert report["sewing"]["gap_before_snap_m"] <= SewConfig().release_gap
     assert all(not c["closed"] or c["cloth_m"] * WEARABLE_STRETCH >= c["body_m"] for c in report["girths"])
@@ -69,3 +74,32 @@ def test_where_the_body_holds_a_seam_open_it_closes_without_it(female_body):
     sewing = sew_pattern(pattern, female_body, edge_length=0.03).report["sewing"]
     assert any("held a seam" in note for note in sewing["notes"]), sewing["notes"]
     assert sewing["gap_before_snap_m"] <= 1e-3
+
+
+def test_a_sewing_left_tangled_is_sewn_again_and_the_cleaner_attempt_kept(female_body):
+    """rand_s01134 (a lapel top) sewn at 3 cm with no untangling keeps the folds its closing
+    passed through the cloth (154 self-intersecting pairs); the retry, here with the untangling
+    on, sews it again from its placement, and the clean attempt is the one returned and
+    reported, both attempts' counts in the report."""
+    design = "rand_s01134"
+    pattern = read_garmentcode(CORPUS / design / f"{design}_specification.json", body=female_body).pattern
+    sewn = sew_pattern(pattern, female_body, edge_length=0.03, config=SewConfig(untangle=UntangleConfig(rounds=0)),
+                       retry=(("untangling on", {"untangle": UntangleConfig()}),))
+    report = sewn.report
+    first, second = report["attempts"]
+    assert first["name"] == "as configured" and first["self_intersections"] > 0
+    assert second["name"] == "untangling on" and second["changes"]["untangle"]["rounds"] == UntangleConfig().rounds
+    assert report["attempt"] == "untangling on"
+    assert report["self_intersections"] == second["self_intersections"] == 0
+    assert report["body_intersections"] == second["body_intersections"] == 0
+    assert self_intersections(sewn.garment.vertices, sewn.garment.triangles,
+                              vertex_group=sewn.garment.seam_group_of).shape[0] == 0  # the kept garment
+    json.dumps(report)  # bolt sew writes it as report.json
+
+
+def test_the_default_retry_changes_the_sewing():
+    """Each rung of SEW_RETRY is a real change of the default SewConfig (a rung equal to the
+    configuration is skipped, so a no-op rung would never run)."""
+    assert SEW_RETRY
+    for _, changes in SEW_RETRY:
+        assert dataclasses.replace(SewConfig(), **changes) != SewConfig()

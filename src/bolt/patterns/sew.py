@@ -169,8 +169,31 @@ def sewing_colliders(body: Body, *, floor: bool = True, body_obstacles: bool = T
     return field, obstacles, [(body.vertices, body.faces)]
 
 
+#: The sewing's retry (beyond the paper): a garment that still intersects itself or the body after
+#: its untangling rounds is sewn again from its placement with cloth–cloth contact within each
+#: panel while the seams close (``SewConfig.sew_self_collision = "panel"``), and the attempt with
+#: fewer intersections is kept.  Not the default, by measurement on the GarmentCode corpus at
+#: 1.5 cm on female-average (benchmarks/corpus.py --sew sew_self_collision=panel): it passes
+#: rand_s01183, whose flaring back panel the closing without contact folds through itself
+#: (1,733 pairs within it after closing, 104 left after untangling; with contact none), but it
+#: stalls the seams of others (a sleeve's cap held off its armhole by the panel's own contacts,
+#: then snapped shut through the torso): 9 of 40 designs fail against 7 without it.
+SEW_RETRY: tuple[tuple[str, dict], ...] = (("cloth contact within each panel while the seams close",
+                                            {"sew_self_collision": "panel"}),)
+
+
+def _plain(changes: dict) -> dict:
+    """``changes`` as JSON can hold them (a nested config as its fields)."""
+    return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in changes.items()}
+
+
+def _tangled(report: dict) -> int:
+    """Cloth vertices inside the body, triangles crossed by it and self-intersecting pairs."""
+    return report["penetration"]["count"] + report["body_intersections"] + report["self_intersections"]
+
+
 def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
-                floor: bool = True, holds: bool = True, device=None) -> SewnGarment:
+                floor: bool = True, holds: bool = True, retry=SEW_RETRY, device=None) -> SewnGarment:
     """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
 
     A pattern too small for the body is refused before the simulation
@@ -184,7 +207,12 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     stands on to the colliders (:func:`bolt.drape.field.floor_slab`), as a drape has it.  ``holds``
     holds the pattern's held edges (:class:`~bolt.patterns.pattern.Hold`, e.g. a GarmentCode
     waistband) at their landmarks while the seams close and the garment first settles
-    (:func:`body_holds`), then lets go."""
+    (:func:`body_holds`), then lets go.
+
+    ``retry``: (name, SewConfig changes) tried in order while the sewn garment is inside, crossed
+    by or intersecting itself (:data:`SEW_RETRY`; empty: none); each attempt sews from the
+    placement again, and the one with the fewest of those is kept.  The report's ``attempts``
+    lists every attempt's counts and seconds, ``attempt`` names the one kept."""
     from ..drape.sewing import SewConfig, sew
     from ..metrics import garment_report
     from ..warmup import compile_kernels
@@ -197,10 +225,25 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
     mesh_s = time.perf_counter() - t0
     girths = check_wearable(placed, body)  # a pattern too small for the body costs no simulation
     field, obstacles, fixed = sewing_colliders(body, floor=floor, body_obstacles=body_obstacles, device=device)
-    result = sew(placed, field, config or SewConfig(), obstacles=obstacles, fixed=fixed,
-                 holds=body_holds(pattern, placed, info, body) if holds else None, device=device)
-    report = garment_report(result.garment, body, device=device)
+    held = body_holds(pattern, placed, info, body) if holds else None
+    config = config or SewConfig()
+    best, attempts = None, []
+    for name, changes in (("as configured", {}), *retry):
+        tried = dataclasses.replace(config, **changes)
+        if changes and tried == config:
+            continue
+        result = sew(placed, field, tried, obstacles=obstacles, fixed=fixed, holds=held, device=device)
+        report = garment_report(result.garment, body, device=device)
+        attempts.append({"name": name, "changes": _plain(changes), "inside": report["penetration"]["count"],
+                         "body_intersections": report["body_intersections"],
+                         "self_intersections": report["self_intersections"], "seconds": round(result.seconds, 3)})
+        if best is None or _tangled(report) < _tangled(best[1]):
+            best = (result, report, name)
+        if _tangled(report) == 0:
+            break
+    result, report, kept = best
     report["sewing"] = result.summary()
+    report["attempts"], report["attempt"] = attempts, kept
     report["mesh_seconds"] = round(mesh_s, 3)
     report["girths"] = [dataclasses.asdict(c) for c in girths]
     return SewnGarment(result.garment, report, placed)
