@@ -103,7 +103,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
     from bolt.metrics.gates import QualityGates, check_gates, hanging_opening_shift
     from bolt.model import BoltInputError
     from bolt.patterns import read_garmentcode
-    from bolt.patterns.sew import drift_check, sew_pattern
+    from bolt.patterns.sew import SEW_RETRY, drift_check, sew_pattern
 
     with open(body_pickle, "rb") as fh:
         body = pickle.load(fh)
@@ -115,7 +115,7 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
         rec["seams"] = len(pattern.seams)
         rec["stage"] = "sew"
         t0 = time.perf_counter()
-        sewn = sew_pattern(pattern, body, edge_length=edge, config=sew_config(sew), **({} if retry else {"retry": ()}))
+        sewn = sew_pattern(pattern, body, edge_length=edge, config=sew_config(sew), retry=SEW_RETRY if retry else ())
         rec["seconds"] = round(time.perf_counter() - t0, 2)
         rep, g = sewn.report, sewn.garment
         sw = rep["sewing"]

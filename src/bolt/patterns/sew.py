@@ -19,7 +19,7 @@ import click
 
 from ..cli_args import run_reporting_errors
 from ..model import Body, Garment
-from ..quality import DEFAULT_QUALITY, QUALITIES
+from ..quality import DEFAULT_QUALITY, QUALITIES, median_edge_length, quality
 from .garmentcode import GC_ARMSCYE_DEPTH, GC_BUST_HEIGHT, GC_NECK_HEIGHT, GC_NECK_WIDTH, GC_SHOULDER_WIDTH
 
 
@@ -187,11 +187,6 @@ def _plain(changes: dict) -> dict:
     return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in changes.items()}
 
 
-def _tangled(report: dict) -> int:
-    """Cloth vertices inside the body, triangles crossed by it and self-intersecting pairs."""
-    return report["penetration"]["count"] + report["body_intersections"] + report["self_intersections"]
-
-
 def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None, body_obstacles: bool = True,
                 floor: bool = True, holds: bool = True, retry=SEW_RETRY, device=None) -> SewnGarment:
     """Mesh, place and sew ``pattern`` on ``body``; the report holds the metrics module's figures.
@@ -234,14 +229,16 @@ def sew_pattern(pattern, body: Body, *, edge_length: float = 0.015, config=None,
             continue
         result = sew(placed, field, tried, obstacles=obstacles, fixed=fixed, holds=held, device=device)
         report = garment_report(result.garment, body, device=device)
-        attempts.append({"name": name, "changes": _plain(changes), "inside": report["penetration"]["count"],
-                         "body_intersections": report["body_intersections"],
-                         "self_intersections": report["self_intersections"], "seconds": round(result.seconds, 3)})
-        if best is None or _tangled(report) < _tangled(best[1]):
-            best = (result, report, name)
-        if _tangled(report) == 0:
+        # cloth vertices inside the body, triangles crossed by it, self-intersecting pairs
+        counts = {"inside": report["penetration"]["count"], "body_intersections": report["body_intersections"],
+                  "self_intersections": report["self_intersections"]}
+        attempts.append({"name": name, "changes": _plain(changes), **counts, "seconds": round(result.seconds, 3)})
+        tangled = sum(counts.values())
+        if best is None or tangled < best[3]:
+            best = (result, report, name, tangled)
+        if tangled == 0:
             break
-    result, report, kept = best
+    result, report, kept, _ = best
     report["sewing"] = result.summary()
     report["attempts"], report["attempt"] = attempts, kept
     report["mesh_seconds"] = round(mesh_s, 3)
@@ -305,8 +302,6 @@ def command(pattern, list_, body_spec, out, quality_name, edge_length, options, 
     if not pattern or out is None:
         raise click.UsageError("give PATTERN and --out (or --list)")
     if edge_length is None:
-        from ..quality import quality
-
         edge_length = quality(quality_name).edge_length
     failures = run_reporting_errors(_run, pattern, body_spec, out, edge_length, options, layer, not no_gates)
     if failures:
@@ -346,7 +341,6 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     from ..cli_args import check_body_spec, load_body
     from ..io import write_garment, write_text_atomic
     from ..metrics.gates import QualityGates, check_gates
-    from ..quality import median_edge_length
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
     from .meshing import check_edge_length
     from .wearable import UnwearableError
