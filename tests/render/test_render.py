@@ -44,3 +44,39 @@ def test_shading_follows_the_vertex_normals_not_the_facets():
 
     smooth, flat = largest_step((v, f)), largest_step(unwelded)
     assert smooth <= 8 and flat >= 30, (smooth, flat)
+
+
+def _floor_scene(lift: float):
+    """A 20 cm box standing ``lift`` [m] above the floor at y = 0."""
+    box = trimesh.creation.box(extents=(0.2, 0.2, 0.2))
+    v = np.asarray(box.vertices) + [0.0, 0.1 + lift, 0.0]
+    return [(v, np.asarray(box.faces), (0.8, 0.3, 0.3))]
+
+
+def _floor_pixels(img: np.ndarray) -> np.ndarray:
+    """Brightness of the grey floor's pixels (not the background's white, not the red box)."""
+    img = img.astype(float)
+    grey = (np.ptp(img, axis=2) < 12) & (img.mean(axis=2) < 250)
+    return np.where(grey, img.mean(axis=2), np.nan)
+
+
+def test_ground_draws_the_floor_with_a_contact_shadow():
+    """With ``ground`` the camera looks down on a floor disc.  A box lifted beyond the shadow's
+    reach leaves it evenly lit (its rim fades into the background, so only lighter there); the
+    same box standing on it darkens the floor just in front of its bottom edge well below that."""
+    from bolt.render.raycast import SHADOW_REACH
+
+    assert (render(_floor_scene(0.0), height=200)[-1] == 255).all()  # no floor without ``ground``
+    lifted = _floor_pixels(render(_floor_scene(SHADOW_REACH + 0.3), height=400, ground=0.0))
+    assert np.isfinite(lifted).sum() > 100
+    unshaded = np.nanmin(lifted)
+    assert np.nanpercentile(lifted, 25) - unshaded < 2  # most of the disc at one level: no shadow
+
+    img = render(_floor_scene(0.0), height=200, ground=0.0).astype(int)
+    floor = _floor_pixels(img)
+    w = img.shape[1]
+    red = np.flatnonzero(img[:, w // 2, 0] > img[:, w // 2, 2] + 60)
+    column = floor[red.max():, w // 2]
+    near = column[np.isfinite(column)][0]  # the floor just in front of the box's bottom edge
+    assert near < unshaded - 20, (near, unshaded)
+    assert np.nanmax(floor) > unshaded - 2  # and the floor farther out is unshaded

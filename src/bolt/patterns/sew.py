@@ -365,8 +365,9 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     failures = check_gates(sewn.report, gates, garment=g.name)
     target = _failed_path(out) if failures else out
     write_garment(target, g)
+    # on the floor the sewing stands the body on, with the shadow: a hem on the ground shows
     views = [render([(body.vertices, body.faces, BODY_COLOR), (g.vertices, g.triangles, GARMENT_COLOR)], view=v,
-                    height=640) for v in ("front", "side", "back")]
+                    height=640, ground=float(body.vertices[:, 1].min())) for v in ("front", "side", "back")]
     png = target.with_name(target.name.split(".")[0] + (".failed" if failures else "") + ".png")
     save_png(png, np.concatenate(views, axis=1))
     report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,

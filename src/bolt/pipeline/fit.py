@@ -626,7 +626,7 @@ def garment_colors(garments: list[Garment]) -> list[np.ndarray]:
 def render_views(body: Body, garments: list[Garment], *, height: int = 640, views=("front", "side", "back"),
                  supersample: int = 2) -> dict[str, np.ndarray]:
     """Front/side/back images [H, W, 3] uint8 of the body in its garments, each garment in its
-    own colour.
+    own colour, standing on the floor (the drape's, at the body's soles) with its shadow.
 
     The renderer colours per mesh, so each garment is split into one mesh per colour.  Each view
     is cast at ``supersample`` times the height and filtered down (Lanczos), which smooths the
@@ -642,7 +642,7 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640, view
             meshes.append((g.vertices, g.triangles[mask], tuple(float(c) for c in color)))
     out = {}
     for v in views:
-        big = render(meshes, view=v, height=height * supersample)
+        big = render(meshes, view=v, height=height * supersample, ground=float(body.vertices[:, 1].min()))
         if supersample > 1:
             w = max(1, round(big.shape[1] / supersample))
             big = np.asarray(Image.fromarray(big).resize((w, height), Image.LANCZOS))
