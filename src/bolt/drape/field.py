@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from ..model.body import floor_height
 from ..model.mesh import as_points, as_triangles
 from . import kernels
 
@@ -53,7 +54,8 @@ def floor_slab(body_vertices: np.ndarray, margin: float = 1.5, depth: float = 10
     v = np.asarray(body_vertices, dtype=np.float64)
     lo, hi = v.min(axis=0), v.max(axis=0)
     x0, x1, z0, z1 = lo[0] - margin, hi[0] + margin, lo[2] - margin, hi[2] + margin
-    y1, y0 = lo[1], lo[1] - depth
+    y1 = floor_height(v)
+    y0 = y1 - depth
     corners = np.array([[x, y, z] for y in (y0, y1) for z in (z0, z1) for x in (x0, x1)])
     # corner index = 4·top + 2·back + right; each face wound outwards
     quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]

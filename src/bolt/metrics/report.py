@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import Body, Garment
-from ..model.body import skin_weight_problems
+from ..model.body import floor_height, skin_weight_problems
 from .cloth import seam_gaps, seam_length_mismatch, strain_summary
 from .geometry import body_penetration, mesh_intersections, self_intersections
 
@@ -32,7 +32,7 @@ def garment_report(garment: Garment, body: Body | None = None, lower: list[Garme
     :data:`FLOOR_BAND` of the body's soles), self- and lower-layer intersections, seams and strain."""
     out: dict = {"vertices": garment.vertex_count, "triangles": len(garment.triangles)}
     if body is not None:
-        floor = float(np.asarray(body.vertices)[:, 1].min())
+        floor = floor_height(body.vertices)
         out["on_floor"] = int((np.asarray(garment.vertices)[:, 1] < floor + FLOOR_BAND).sum())
         out["penetration"] = body_penetration(body.vertices, body.faces, garment.vertices, device=device).summary()
         out["body_intersections"] = int(len(mesh_intersections(garment.vertices, garment.triangles, body.vertices,

@@ -342,6 +342,13 @@ class Body:
 _AXES = "XYZ"
 
 
+def floor_height(body_vertices: np.ndarray) -> float:
+    """The height [m] of the ground a body stands on: its lowest point (the soles).  The floor
+    the drape and the sewing collide with (:func:`bolt.drape.field.floor_slab`), the ``on_floor``
+    metric and the renders' floor all stand here."""
+    return float(np.asarray(body_vertices, dtype=np.float64)[:, 1].min())
+
+
 def _check_body_units(v: np.ndarray, file: str | None) -> None:
     """Raise UnitsError for a body that is not in metres or not +Y up, with the factor to apply."""
     extent = v.max(axis=0) - v.min(axis=0)

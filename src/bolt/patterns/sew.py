@@ -341,6 +341,7 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     from ..cli_args import check_body_spec, load_body
     from ..io import write_garment, write_text_atomic
     from ..metrics.gates import QualityGates, check_gates
+    from ..model.body import floor_height
     from ..render import BODY_COLOR, GARMENT_COLOR, render, save_png
     from .meshing import check_edge_length
     from .wearable import UnwearableError
@@ -366,8 +367,9 @@ def _run(pattern_spec, body_spec, out: Path, edge_length, options, layer, judge:
     target = _failed_path(out) if failures else out
     write_garment(target, g)
     # on the floor the sewing stands the body on, with the shadow: a hem on the ground shows
+    ground = floor_height(body.vertices)
     views = [render([(body.vertices, body.faces, BODY_COLOR), (g.vertices, g.triangles, GARMENT_COLOR)], view=v,
-                    height=640, ground=float(body.vertices[:, 1].min())) for v in ("front", "side", "back")]
+                    height=640, ground=ground) for v in ("front", "side", "back")]
     png = target.with_name(target.name.split(".")[0] + (".failed" if failures else "") + ".png")
     save_png(png, np.concatenate(views, axis=1))
     report = {"pattern": pattern_spec, "body": body.name, "garment": g.name, "layer": g.layer,

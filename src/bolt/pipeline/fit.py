@@ -30,6 +30,7 @@ from ..drape import ClothConfig
 from ..drape.draper import DrapeConfig
 from ..metrics.gates import CONTACT_GATES, GATES, GateFailure, QualityGates, check_gates, opening_shifts
 from ..model import Body, BoltError, BoltInputError, Garment
+from ..model.body import floor_height
 from ..rig import RigConfig
 from ..transfer import RefitConfig, TransferConfig
 
@@ -640,9 +641,9 @@ def render_views(body: Body, garments: list[Garment], *, height: int = 640, view
         for color in np.unique(colors, axis=0):
             mask = (colors == color).all(axis=1)
             meshes.append((g.vertices, g.triangles[mask], tuple(float(c) for c in color)))
-    out = {}
+    out, ground = {}, floor_height(body.vertices)
     for v in views:
-        big = render(meshes, view=v, height=height * supersample, ground=float(body.vertices[:, 1].min()))
+        big = render(meshes, view=v, height=height * supersample, ground=ground)
         if supersample > 1:
             w = max(1, round(big.shape[1] / supersample))
             big = np.asarray(Image.fromarray(big).resize((w, height), Image.LANCZOS))
