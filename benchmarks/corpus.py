@@ -140,6 +140,8 @@ def work(spec: Path, body_pickle: Path, edge: float, result: Path, render: Path 
             "mesh_seconds": rep["mesh_seconds"],
             "closing_steps": sw["closing"]["steps"],
             "settling_steps": sw["settling"]["steps"],
+            "at_rest": sw["settling"].get("at_rest"),
+            "rest_steps": sw["settling"].get("rest_steps", 0),
             "untangle_rounds": len(rounds),
             "untangle_pairs_before": rounds[0]["pairs_before"] if rounds else 0,
             "untangle_pairs_after": rounds[-1]["pairs_after"] if rounds else 0,
@@ -313,6 +315,8 @@ def summary(records: list[dict]) -> dict:
         "failure_counts": dict(sorted(counts.items(), key=lambda kv: -kv[1])),
         # the drift check (reported, not a gate): designs whose vertices still move, p99 > 5 mm
         "drift_over_5mm": sum(r.get("drift_p99_mm", 0.0) > 5.0 for r in sewn),
+        "drift_over_1mm": sum(r.get("drift_p99_mm", 0.0) > 1.0 for r in sewn),
+        "at_rest": sum(bool(r.get("at_rest")) for r in sewn),
         "passed_drift_over_5mm": sum(r["pass"] and r.get("drift_p99_mm", 0.0) > 5.0 for r in sewn),
         # sewn again by bolt.patterns.sew.SEW_RETRY, and of those kept from the retry
         "retried": sum(r.get("attempts", 1) > 1 for r in sewn),
@@ -405,7 +409,8 @@ def main() -> None:
         print(f"{body_name}: {s['passed']} of {s['designs']} pass; sewn {s['sewn']}, refused {s['refused']}, "
               f"timed out {s['timeout']}, errors {s['error']}; median {s['median_s']} s, max {s['max_s']} s "
               f"(sewn designs), over 120 s: {s['over_120_s']}; failures {s['failure_counts']}; still moving "
-              f"(drift p99 > 5 mm): {s['drift_over_5mm']}, of them passing: {s['passed_drift_over_5mm']}; sewn again "
+              f"(drift p99 > 5 mm): {s['drift_over_5mm']}, of them passing: {s['passed_drift_over_5mm']}; drift p99 "
+              f"> 1 mm: {s['drift_over_1mm']}; at rest: {s['at_rest']}; sewn again "
               f"(SEW_RETRY): {s['retried']}, kept from the retry: {s['kept_retry']}")
     print(f"total {time.perf_counter() - t0:.0f} s")
 

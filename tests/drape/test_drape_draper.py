@@ -51,15 +51,30 @@ def test_two_layers_started_interpenetrating_end_ordered(bar):
         assert r["self_intersections"] == 0
         assert r["seam_gap_max_m"] < 1e-3
         assert r["simulation"]["settled"]
-        assert r["drift"]["drift_steps"] == 30  # measured, not bounded: the tube still slides (below)
+        assert r["drift"]["drift_steps"] == 30  # measured; bounded for one layer below
     for g in result.garments:
         assert np.isfinite(g.vertices).all()
 
 
+def test_a_drape_ends_at_rest(bar):
+    """A tube hung on a bar: "settled" (few vertices moving more than 3 mm a step) stops while it
+    still slides round the bar, p99 26 mm in the drift check's 1 s; the rest phase that ends the
+    drape steps on until it is at rest, and then the check moves it p99 0.2 mm (bound 1 mm, as
+    #16 asks of every drape)."""
+    tube = horizontal(tube_garment(radius=0.085, height=0.3, nu=25, nv=13, name="tube", layer=0))
+    cloth = ClothConfig(max_steps=150)
+    at_rest = drape(bar, [tube], DrapeConfig(cloth=cloth, floor=False)).report()["garments"][0]
+    assert at_rest["simulation"]["at_rest"] and at_rest["simulation"]["rest_steps"] > 0
+    assert at_rest["drift"]["drift_p99_mm"] <= 1.0, at_rest["drift"]
+    settled = drape(bar, [tube], DrapeConfig(cloth=dataclasses.replace(cloth, rest_steps=0),
+                                            floor=False)).report()["garments"][0]
+    assert settled["simulation"]["settled"] and settled["simulation"]["at_rest"] is None
+    assert settled["drift"]["drift_p99_mm"] > 5.0, settled["drift"]
+
+
 def test_the_drift_check_sees_a_sheet_at_rest_still_and_a_falling_one_move():
     """A flat sheet settled on a table moves 0 mm in the check's 1 s; the same sheet let go 5 cm
-    above it falls (48 mm).  (A drape's "settled" is not that rest: the tubes on the bar above
-    still slide p99 15-26 mm in the check, which is what its report shows.)"""
+    above it falls (48 mm)."""
     from tests.conftest import grid_panel
 
     from bolt.drape import ClothSolver

@@ -148,6 +148,8 @@ def test_bad_config_is_refused():
         ClothConfig(cg_parts=-1)
     with pytest.raises(BoltInputError, match="cg_check_every"):
         ClothConfig(cg_check_every=2.5)
+    with pytest.raises(BoltInputError, match="rest_steps"):
+        ClothConfig(rest_steps=-1)
 
 
 @pytest.mark.parametrize("parts, check", [(0, 0), (7, 5)])
@@ -278,6 +280,41 @@ def test_obstacle_edges_keep_a_ridge_from_cutting_the_cloth():
     assert fell.positions()[:, 1].max() < -0.01
     with pytest.raises(BoltInputError, match="obstacle edge"):
         ClothSolver(g, field, cfg, obstacles=(ridge, up, np.array([[0, 2]])))
+
+
+def test_body_points_beside_the_cloth_do_not_push_it():
+    """With ``obstacle_cone`` (the rest phase's model) an obstacle pair acts along the collision
+    field's normal, so only a point beneath a face (or within 2 mm of it) is one.  A sheet resting on a floor, with body points level with it
+    4-8 mm beyond its edge (a torso's vertices beside a sleeve), rests exactly where it rests
+    without them; paired as if beneath the sheet, they read 1 mm deep and lift its edge.  A point
+    just under the sheet is still paired and holds it up."""
+    uv, tris, _ = grid_panel(0.1, 0.1, 6, 6)
+    sheet = Garment(name="sheet", vertices=np.stack([uv[:, 0], np.full(len(uv), 0.004), uv[:, 1]], 1), pattern=uv,
+                    triangles=tris, triangle_panel=np.zeros(len(tris), int),
+                    panels=(Panel("p", "body", FABRICS["denim"]),))
+    floor = trimesh.creation.box(extents=(2.0, 0.1, 2.0))
+    floor.apply_translation([0.0, -0.05, 0.0])  # its top face at y = 0
+    field = CollisionField([(floor.vertices, floor.faces)])
+    cfg = ClothConfig(max_steps=40, min_steps=40, self_collision=True)
+    alone = ClothSolver(sheet, field, cfg)
+    alone.run()
+    rest = alone.positions()
+    z = np.linspace(0.0, 0.1, 6)
+    beside = np.concatenate([np.stack([np.full(6, 0.1 + gap), np.full(6, rest[:, 1].mean()), z], 1)
+                             for gap in (0.004, 0.008)])
+    up = np.tile([0.0, 1.0, 0.0], (12, 1))
+    cone = dataclasses.replace(cfg, obstacle_cone=True)
+    s = ClothSolver(sheet.with_vertices(rest), field, cone, obstacles=(beside, up))
+    s.run()
+    assert np.abs(s.positions() - rest).max() < 1e-4, np.abs(s.positions() - rest).max()
+    pushed = ClothSolver(sheet.with_vertices(rest), field, cfg, obstacles=(beside, up))
+    pushed.run()
+    assert np.abs(pushed.positions() - rest).max() > 2e-4  # without the rule they lift its edge
+    # a ridge point 1 mm under the middle of the sheet's rest height: a real obstacle
+    under = np.array([[0.05, rest[:, 1].mean() - 0.0005, 0.05]])
+    held = ClothSolver(sheet.with_vertices(rest), field, cone, obstacles=(under, np.array([[0.0, 1.0, 0.0]])))
+    held.step()
+    assert held.self_contacts > 0
 
 
 def _open_tube_round_a_cylinder(*, along, radius, length, n_u, ease, off, centre, label, n_v=9):

@@ -222,3 +222,26 @@ def test_a_crumpled_sheet_comes_out_clean_by_libigl_corner_folds_included(seed):
     assert r.pairs_before == len(pairs) and r.pairs_after == 0
     _, left, _ = igl.predicates.find_self_intersections(r.positions, tris.astype(np.int64))
     assert len(left) == 0
+
+
+def test_a_rest_phase_that_would_tangle_the_cloth_is_not_kept(monkeypatch):
+    """The rest phase ends a settling only where it leaves no more intersecting pairs than it
+    found: a rest phase that (here, by stand-in) pokes the pocket's bump through the sheet is
+    dropped, the settled positions are returned as they were, and the run says it is not at
+    rest instead of claiming it."""
+    import bolt.drape.untangle as untangle_module
+    from bolt.drape import ClothConfig, SimulationResult
+    from bolt.drape.field import floor_slab
+    from bolt.drape.untangle import untangle_and_settle
+
+    clear = tent_through_sheet(peak=-0.004)  # the bump's top 4 mm under the sheet
+    crossed = tent_through_sheet(peak=0.02).vertices
+    assert len(self_intersections(clear.vertices, clear.triangles)) == 0
+    assert len(self_intersections(crossed, clear.triangles)) > 0
+    floor = CollisionField([floor_slab(np.array([[0.0, -0.1, 0.0], [0.1, 1.0, 0.1]]))])
+    settled = SimulationResult(positions=clear.vertices.copy(), steps=5, settled=True, seconds=0.0)
+    monkeypatch.setattr(untangle_module, "come_to_rest", lambda *a, **k: SimulationResult(
+        positions=crossed, steps=4, settled=True, seconds=0.0))
+    run, rounds, x = untangle_and_settle(clear, settled, floor, ClothConfig(), UntangleConfig())
+    assert rounds == [] and np.array_equal(x, clear.vertices)
+    assert run.at_rest is False and run.rest_steps == 0 and run.steps == 5

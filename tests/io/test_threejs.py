@@ -36,8 +36,8 @@ def in_threejs(path: Path) -> dict:
 
 
 def test_threejs_loads_and_poses_the_character_as_bolt_does(tmp_path, female_body):
-    from bolt.io.glb import write_character_glb
     from bolt.io import read_garment
+    from bolt.io.glb import write_character_glb
     from bolt.rig import transfer_weights
     from bolt.rig.pose import JointRotation, Pose, skin_points, skinning_matrices
 

@@ -180,9 +180,16 @@ def detect_edge_kernel(
                 ec.normal[j] = n
 
 
+#: An obstacle pair (a body vertex and a cloth face, a body edge and a cloth edge) acts along the
+#: collision field's normal, so it is kept only where the two lie that way from each other (within
+#: 45°), not side by side, unless they are this close [m]: beside a face, a body vertex's depth
+#: along the normal says nothing about how near it is, and the pair would throw the cloth.
+POKE_DISTANCE = wp.constant(0.002)
+
+
 @wp.kernel
 def detect_obstacle_edge_kernel(
-    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), radius: float, c: Contacts, ec: EdgeContacts,
+    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), radius: float, cone: int, c: Contacts, ec: EdgeContacts,
 ):
     """Obstacle edges (the body's ridges) closer than ``radius`` to a cloth edge: the cloth's
     vertices are kept out of the body by the field and the body's vertices off the cloth's faces
@@ -206,7 +213,8 @@ def detect_obstacle_edge_kernel(
             a1 = x[fv[1]]
             st = closest_on_segments(a0, a1, b0, b1)
             delta = (a0 + (a1 - a0) * st[0]) - (b0 + (b1 - b0) * st[1])
-            if wp.length(delta) >= radius:
+            dist = wp.length(delta)
+            if dist >= radius:
                 continue
             # the cloth belongs on the outer side of the body: the field's gradient at the cloth
             # edge's closest point
@@ -215,6 +223,9 @@ def detect_obstacle_edge_kernel(
             if ln < 1.0e-6:
                 continue
             if wp.dot(c.obstacle_normal[ob[0]] + c.obstacle_normal[ob[1]], n) <= 0.0:
+                continue
+            # over the ridge, not beside it (as for the points)
+            if cone == 1 and wp.dot(delta, n) < 0.7 * dist * ln and dist > POKE_DISTANCE:
                 continue
             k = wp.atomic_add(ec.count, 0, 1)
             if k < cap:
@@ -322,7 +333,8 @@ def edge_filter_kernel(
 
 @wp.kernel
 def detect_obstacle_kernel(
-    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), radius: float, c: Contacts,
+    mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), radius: float, cone: int,
+    c: Contacts,
 ):
     """Frozen lower-layer vertices closer than ``radius`` to a cloth triangle: the field keeps the
     cloth's vertices out of the lower layer, these pairs keep the lower layer's vertices from
@@ -351,6 +363,12 @@ def detect_obstacle_kernel(
         # only a surface facing the way the cloth rests on it is beneath the cloth: an arm beside
         # a torso garment faces the garment and is not an obstacle of it
         if wp.dot(c.obstacle_normal[j], n) <= 0.0:
+            continue
+        # the pair acts along the normal: it holds a point beneath the face, not one beside it (a
+        # torso vertex level with a sleeve's edge) or beyond it, whose depth along the normal says
+        # nothing about how near it is
+        beneath = -wp.dot(delta, n) / ln
+        if cone == 1 and beneath < 0.7 * dist and dist > POKE_DISTANCE:
             continue
         k = wp.atomic_add(c.count, 0, 1)
         if k < cap:

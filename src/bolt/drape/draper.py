@@ -18,7 +18,7 @@ from ..metrics import garment_report
 from ..model import Body, BoltInputError, Garment
 from ..model.mesh import edge_topology, vertex_normals
 from .field import CollisionField, FieldConfig, floor_slab, outward_faces
-from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance
+from .solver import ClothConfig, ClothSolver, SimulationResult, contact_clearance, rest_model
 from .untangle import UntangleConfig, untangle, untangle_and_settle
 
 
@@ -45,9 +45,10 @@ class DrapeConfig:
         drift_steps: the drift check after each layer: this many more steps of its solver from
             its draped state, at rest, against the same colliders; its report's ``drift`` says
             how far the vertices moved (median, p99, max in mm).  The stopping rule ("settled":
-            few vertices moving more than a few mm a step) is not equilibrium, and this says how
-            far from it the layer stopped.  Measured only: the draped garment is the one before
-            the check.  0 turns it off.
+            few vertices moving more than a few mm a step) is not equilibrium; the rest phase
+            after it (``ClothConfig.rest_steps``; the report's ``simulation.at_rest``) steps on
+            until the layer is at rest, and this says, independently, whether it is.  Measured
+            only: the draped garment is the one before the check.  0 turns it off.
     """
 
     cloth: ClothConfig = ClothConfig()
@@ -120,9 +121,11 @@ def _untangle_pieces(draped: Garment, collider, body_field, frozen, config: Drap
 
 def drift(garment: Garment, collider, cloth: ClothConfig, steps: int, *, obstacles=None, device=None) -> dict:
     """How far [mm] ``garment``'s vertices move in ``steps`` more steps of ``cloth``'s solver
-    from rest against ``collider`` (and ``obstacles``): median, p99 and max, and the simulated
-    time [s].  A garment at rest does not move; one still sliding, or chattering in a fold, does."""
-    run = ClothSolver(garment, collider, cloth, obstacles=obstacles, device=device).run(
+    from rest against ``collider`` (and ``obstacles``), in the contact model a garment comes to
+    rest in (:func:`~bolt.drape.solver.rest_model`): median, p99 and max, and
+    the simulated time [s].  A garment at rest does not move; one still sliding, or chattering in
+    a fold, does."""
+    run = ClothSolver(garment, collider, rest_model(cloth), obstacles=obstacles, device=device).run(
         max_steps=steps, until=lambda _: False)
     moved = np.linalg.norm(run.positions - garment.vertices, axis=1)
     return {"drift_steps": steps, "drift_s": round(steps * cloth.dt, 2),

@@ -34,6 +34,7 @@ equilibrium test is GarmentCode's: fewer than 1.5 % of vertices moving more than
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -69,6 +70,15 @@ class ClothConfig:
         obstacle_radius: clearance [m] of the cloth's faces from obstacle points (the body's and
             the lower layers' vertices); below the collision field's offset, so that cloth
             resting on the field is not also pushed by its obstacles.
+        obstacle_cone: pair an obstacle (a body vertex and a cloth face, a body edge and a cloth
+            edge) only where the two lie along the collision field's normal, within 45°, or closer
+            than 2 mm (``contact_kernels.POKE_DISTANCE``).  A pair's depth is measured along that
+            normal, so a body point level with a face's edge, beside it, reads as touching or
+            1-10 mm deep and throws the cloth: chatter that never comes to rest (rand_s01007:
+            84 such pairs found in one step, holding 151 mJ).  On in the rest phase and the drift
+            check (:func:`come_to_rest`), where it lets garments come to rest; off before, by
+            measurement: on throughout, 2 of the 40 corpus designs that pass without it failed
+            (docs/quality.md, *Chatter*).
         self_stiffness: cloth–cloth penalty [N/m³].
         self_collision_scope: ``"all"`` cloth–cloth pairs, or ``"panel"``: only pairs within one
             panel (sewing, where panels must slide past each other to their seams but a
@@ -111,6 +121,15 @@ class ClothConfig:
         settle_move: a vertex moving more than this in a step is still moving [m] (3 mm).
         settle_fraction: the drape has settled when fewer than this fraction moves [-] (1.5 %)
             for ``settle_steps`` steps in a row.
+        rest_move, rest_fraction, rest_steps: the rest phase (:func:`come_to_rest`) that ends a
+            sewing or a layer's drape: it steps on until fewer than ``rest_fraction`` of the
+            vertices move more than ``rest_move`` [m] a step, ``settle_steps`` steps in a row, at
+            most ``rest_steps`` steps (0: no rest phase).  "Settled" stops at a few mm a step,
+            which is not equilibrium: on the GarmentCode corpus at 1.5 cm a settled garment went
+            on to move p99 2-46 mm in 30 more steps (rand_s01171: 46 mm); from the rest phase's
+            end, 0.00-0.07 mm, after 6-68 steps (1-11 s) on 5 of 5 dresses and skirts measured.
+            Kept for the end only, by measurement: the same thresholds on every settling run
+            (the untangling's too) doubled the corpus's median sewing time.
     """
 
     dt: float = 1.0 / 30.0
@@ -126,6 +145,7 @@ class ClothConfig:
     self_collision: bool = True
     self_radius: float = 0.003
     obstacle_radius: float = 0.001
+    obstacle_cone: bool = False
     self_stiffness: float = 2.5e6
     edge_contact: str = "boundary"
     self_collision_scope: str = "all"
@@ -150,6 +170,9 @@ class ClothConfig:
     settle_move: float = 0.003
     settle_fraction: float = 0.015
     settle_steps: int = 3
+    rest_move: float = 3.0e-5
+    rest_fraction: float = 0.01
+    rest_steps: int = 120
 
     def __post_init__(self) -> None:
         if self.rest_curvature not in ("flat", "initial"):
@@ -168,6 +191,9 @@ class ClothConfig:
             if not getattr(self, name) > 0:
                 raise BoltInputError(f"{name} must be positive", element="ClothConfig",
                                      fix=f"give a positive {name}")
+        if not (isinstance(self.rest_steps, int) and self.rest_steps >= 0):
+            raise BoltInputError(f"rest_steps {self.rest_steps!r} is not a whole number >= 0", element="ClothConfig",
+                                 fix="give 0 (no rest phase) or a step budget such as 120")
         if not 0.0 <= self.damping < 1.0:
             raise BoltInputError("damping must be in [0, 1)", element="ClothConfig",
                                  fix="0.9 removes 90 % of the velocity per step (the paper's value)")
@@ -245,6 +271,9 @@ class SimulationResult:
         max_move: per step, the largest vertex displacement [m].
         self_contacts: per step, cloth–cloth contact pairs found.
         contact_growths: times the contact arrays were enlarged (no contact is ever dropped).
+        at_rest: whether the rest phase (:func:`come_to_rest`) that ended it came to rest; None
+            when none ran.
+        rest_steps: the rest phase's steps (included in ``steps``).
     """
 
     positions: np.ndarray
@@ -255,13 +284,19 @@ class SimulationResult:
     max_move: list[float] = field(default_factory=list)
     self_contacts: list[int] = field(default_factory=list)
     contact_growths: int = 0
+    at_rest: bool | None = None
+    rest_steps: int = 0
 
-    def append(self, more: "SimulationResult") -> None:
+    def append(self, more: "SimulationResult", rest: bool = False) -> None:
         """Take ``more``, a run that went on from this one's end, into this one: its steps,
-        time, per-step series, final positions and whether it settled."""
+        time, per-step series, final positions and whether it settled (``rest``: ``more`` is
+        the rest phase, whose criterion says whether it is at rest; settled stays as it was)."""
         self.positions = more.positions
         self.steps += more.steps
-        self.settled = more.settled
+        if rest:
+            self.at_rest, self.rest_steps = more.settled, self.rest_steps + more.steps
+        else:
+            self.settled = more.settled
         self.seconds += more.seconds
         self.moving_fraction.extend(more.moving_fraction)
         self.max_move.extend(more.max_move)
@@ -272,6 +307,8 @@ class SimulationResult:
         return {
             "steps": self.steps,
             "settled": self.settled,
+            "at_rest": self.at_rest,
+            "rest_steps": self.rest_steps,
             "seconds": round(self.seconds, 3),
             "final_moving_fraction": self.moving_fraction[-1] if self.moving_fraction else None,
             "final_max_move_m": self.max_move[-1] if self.max_move else None,
@@ -793,7 +830,7 @@ class ClothSolver:
             if self._c.obstacle.shape[0]:
                 wp.launch(contact_kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
-                                  self._c])
+                                  int(c.obstacle_cone), self._c])
             found = int(self._c.count.numpy()[0])
             if found <= self._c.point.shape[0]:
                 return found
@@ -812,7 +849,8 @@ class ClothSolver:
                                   int(c.self_collision_scope == "panel"), ec])
             if ec.obstacle_edges.shape[0]:
                 wp.launch(contact_kernels.detect_obstacle_edge_kernel, dim=ec.obstacle_edges.shape[0], device=d,
-                          inputs=[self._self_mesh.id, self.x, c.obstacle_radius + 2.0 * ahead, self._c, ec])
+                          inputs=[self._self_mesh.id, self.x, c.obstacle_radius + 2.0 * ahead,
+                                  int(c.obstacle_cone), self._c, ec])
             found = int(ec.count.numpy()[0])
             if found <= ec.pair.shape[0]:
                 return found
@@ -897,6 +935,25 @@ class ClothSolver:
         xs = wp.array(np.asarray(x, np.float32), dtype=wp.vec3, device=self.device)
         self._evaluate(xs, assemble=True, inertia=False)
         return self._grad.numpy().astype(np.float64)
+
+
+def rest_model(config: ClothConfig) -> ClothConfig:
+    """``config`` with the contact model a garment ends at rest in, and the drift check measures it
+    in: every cloth edge against every other (``edge_contact="all"``, the untangling's settling
+    has it; the settling before has the open borders' only, which is faster) and obstacle pairs
+    along the normal only (``obstacle_cone``).  A garment that came to rest held by the
+    untangling's edge pairs moved p99 4.2 mm, max 17 mm in a drift check without them and
+    0.00 mm with them (rand_s01025 at 1.5 cm)."""
+    return dataclasses.replace(config, edge_contact="all", obstacle_cone=True)
+
+
+def come_to_rest(garment: Garment, collider, config: ClothConfig, *, obstacles=None, device=None) -> SimulationResult:
+    """The rest phase: ``garment`` (settled) stepped on until at rest by ``config``'s rest
+    thresholds (``rest_move``, ``rest_fraction``, at most ``rest_steps`` steps) in the
+    :func:`rest_model`; the result's ``settled`` says whether it came to rest."""
+    rest = dataclasses.replace(rest_model(config), settle_move=config.rest_move, settle_fraction=config.rest_fraction,
+                               max_steps=config.rest_steps, min_steps=min(config.settle_steps, config.rest_steps))
+    return ClothSolver(garment, collider, rest, obstacles=obstacles, device=device).run()
 
 
 def contact_clearance(garment: Garment, config: ClothConfig) -> np.ndarray:

@@ -35,7 +35,7 @@ from ..metrics.geometry import StaticMesh
 from ..model import BoltInputError, Garment
 from . import untangle_kernels
 from .field import CollisionField
-from .solver import ClothSolver, contact_clearance
+from .solver import ClothSolver, come_to_rest, contact_clearance
 
 
 @dataclass(frozen=True)
@@ -273,8 +273,12 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
     neighbours, which contact leaves out), a last untangling without settling follows: its
     moves are a few steps long.
 
-    Returns the last settling run, one summary per round (empty when nothing intersected) and the
-    final positions."""
+    Then the rest phase (:func:`~bolt.drape.solver.come_to_rest`, unless ``cloth.rest_steps`` is
+    0) steps the garment on until it is at rest; its result is kept where it intersects no more
+    than before (else the run's ``at_rest`` is False).
+
+    Returns the last settling run (the rest phase appended), one summary per round (empty when
+    nothing intersected) and the final positions."""
     static = [StaticMesh(v, f, device=device) for v, f in fixed]
 
     def pairs(x) -> int:
@@ -301,4 +305,14 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
                         device=device)
         rounds.append({"settled": False, **last.summary()})
         positions = last.positions
+    if cloth.rest_steps:
+        # the rest phase (the settling stops at a few mm a step); kept only where it leaves no
+        # more intersecting pairs than it found
+        rest = come_to_rest(garment.with_vertices(positions), collider, cloth, obstacles=obstacles, device=device)
+        before = pairs(positions)
+        if pairs(rest.positions) <= before:
+            settled.append(rest, rest=True)
+            positions = rest.positions
+        else:
+            settled.at_rest = False
     return settled, rounds, positions

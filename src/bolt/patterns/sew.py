@@ -255,10 +255,12 @@ def drift_check(garment: Garment, body: Body, config=None, steps: int = DRIFT_ST
     the sewing's settling (``config``'s cloth settings; the body and the floor as colliders, the
     body's vertices as obstacles), from rest: median, p99 and max, and the simulated time [s].
 
-    The sewing stops when few vertices move more than a few millimetres a step, which is not
-    equilibrium: a garment still sliding down the body, or chattering in a fold, moves on
-    (docs/quality.md, *Not at rest*).  Continuing the sewing's own solver gives the same numbers:
-    it carries no velocity past its settling."""
+    The sewing's settling stops when few vertices move more than a few millimetres a step, which
+    is not equilibrium; its rest phase then steps on until fewer than 1 % of the vertices move
+    0.03 mm a step (the report's ``sewing.settling.at_rest``), and this check says,
+    independently, whether the garment stays where it is (docs/quality.md, *Not at rest*).  It
+    runs the contact model the rest phase ends in (every edge).  Continuing the sewing's own
+    solver gives the same numbers: it carries no velocity past its settling."""
     from ..drape.draper import drift
     from ..drape.sewing import SewConfig
 

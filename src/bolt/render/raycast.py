@@ -20,7 +20,6 @@ import warp as wp
 from ..model.appearance import BODY_RGB
 from ..model.mesh import vertex_normals
 
-
 #: How far above the floor [m] a mesh still shades it (the shadow fades out with that distance).
 SHADOW_REACH = wp.constant(0.6)
 
