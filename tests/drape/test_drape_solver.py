@@ -283,8 +283,9 @@ def test_obstacle_edges_keep_a_ridge_from_cutting_the_cloth():
 
 
 def test_body_points_beside_the_cloth_do_not_push_it():
-    """With ``obstacle_cone`` (the rest phase's model) an obstacle pair acts along the collision
-    field's normal, so only a point beneath a face (or within 2 mm of it) is one.  A sheet resting on a floor, with body points level with it
+    """With ``obstacle_cone`` (the rest phase's model) an obstacle pair of the body's surface acts
+    along the collision field's normal, so only a point beneath a face (or within 2 mm of it) is
+    one.  A sheet resting on a floor, with body points level with it
     4-8 mm beyond its edge (a torso's vertices beside a sleeve), rests exactly where it rests
     without them; paired as if beneath the sheet, they read 1 mm deep and lift its edge.  A point
     just under the sheet is still paired and holds it up."""
@@ -303,13 +304,18 @@ def test_body_points_beside_the_cloth_do_not_push_it():
     beside = np.concatenate([np.stack([np.full(6, 0.1 + gap), np.full(6, rest[:, 1].mean()), z], 1)
                              for gap in (0.004, 0.008)])
     up = np.tile([0.0, 1.0, 0.0], (12, 1))
+    ridges = np.array([[r * 6 + k, r * 6 + k + 1] for r in range(2) for k in range(5)])  # the body's surface
     cone = dataclasses.replace(cfg, obstacle_cone=True)
-    s = ClothSolver(sheet.with_vertices(rest), field, cone, obstacles=(beside, up))
+    s = ClothSolver(sheet.with_vertices(rest), field, cone, obstacles=(beside, up, ridges))
     s.run()
     assert np.abs(s.positions() - rest).max() < 1e-4, np.abs(s.positions() - rest).max()
-    pushed = ClothSolver(sheet.with_vertices(rest), field, cfg, obstacles=(beside, up))
-    pushed.run()
-    assert np.abs(pushed.positions() - rest).max() > 2e-4  # without the rule they lift its edge
+    for obstacles in ((beside, up, ridges), (beside, up)):
+        # without the rule, and for lone points (a lower layer's vertices, which keep every pair),
+        # they lift its edge
+        pushed = ClothSolver(sheet.with_vertices(rest), field, cfg if len(obstacles) == 3 else cone,
+                             obstacles=obstacles)
+        pushed.run()
+        assert np.abs(pushed.positions() - rest).max() > 2e-4
     # a ridge point 1 mm under the middle of the sheet's rest height: a real obstacle
     under = np.array([[0.05, rest[:, 1].mean() - 0.0005, 0.05]])
     held = ClothSolver(sheet.with_vertices(rest), field, cone, obstacles=(under, np.array([[0.0, 1.0, 0.0]])))

@@ -334,7 +334,7 @@ def edge_filter_kernel(
 @wp.kernel
 def detect_obstacle_kernel(
     mesh: wp.uint64, x: wp.array(dtype=wp.vec3), tri: wp.array(dtype=wp.vec3i), radius: float, cone: int,
-    c: Contacts,
+    on_surface: wp.array(dtype=int), c: Contacts,
 ):
     """Frozen lower-layer vertices closer than ``radius`` to a cloth triangle: the field keeps the
     cloth's vertices out of the lower layer, these pairs keep the lower layer's vertices from
@@ -368,7 +368,7 @@ def detect_obstacle_kernel(
         # torso vertex level with a sleeve's edge) or beyond it, whose depth along the normal says
         # nothing about how near it is
         beneath = -wp.dot(delta, n) / ln
-        if cone == 1 and beneath < 0.7 * dist and dist > POKE_DISTANCE:
+        if cone == 1 and on_surface[j] == 1 and beneath < 0.7 * dist and dist > POKE_DISTANCE:
             continue
         k = wp.atomic_add(c.count, 0, 1)
         if k < cap:

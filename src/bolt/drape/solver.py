@@ -70,9 +70,11 @@ class ClothConfig:
         obstacle_radius: clearance [m] of the cloth's faces from obstacle points (the body's and
             the lower layers' vertices); below the collision field's offset, so that cloth
             resting on the field is not also pushed by its obstacles.
-        obstacle_cone: pair an obstacle (a body vertex and a cloth face, a body edge and a cloth
-            edge) only where the two lie along the collision field's normal, within 45°, or closer
-            than 2 mm (``contact_kernels.POKE_DISTANCE``).  A pair's depth is measured along that
+        obstacle_cone: pair an obstacle of the body's surface (a vertex that an obstacle edge
+            joins and a cloth face, an obstacle edge and a cloth edge) only where the two lie along
+            the collision field's normal, within 45°, or closer than 2 mm
+            (``contact_kernels.POKE_DISTANCE``).  Not the lone points (a lower layer's vertices):
+            with them too, the demo's vest came to rest through the t-shirt under it (6 pairs).  A pair's depth is measured along that
             normal, so a body point level with a face's edge, beside it, reads as touching or
             1-10 mm deep and throws the cloth: chatter that never comes to rest (rand_s01007:
             84 such pairs found in one step, holding 151 mJ).  On in the rest phase and the drift
@@ -571,6 +573,11 @@ class ClothSolver:
                                  element=f"garment {g.name!r}", fix="give one outward normal per obstacle point")
         ct.obstacle = arr(points.astype(np.float32), wp.vec3)
         ct.obstacle_normal = arr(normals.astype(np.float32), wp.vec3)
+        # the points an obstacle edge joins (the body's surface) take the obstacle_cone rule; lone
+        # points (a lower layer's vertices) do not
+        on_surface = np.zeros(len(points), dtype=np.int32)
+        on_surface[obstacle_edges.reshape(-1)] = 1
+        self._on_surface = arr(on_surface, int)
         self._c = ct
         self._distance = wp.zeros(V, dtype=float, device=d)
         self._found = wp.zeros(1, dtype=int, device=d)
@@ -830,7 +837,7 @@ class ClothSolver:
             if self._c.obstacle.shape[0]:
                 wp.launch(contact_kernels.detect_obstacle_kernel, dim=self._c.obstacle.shape[0], device=d,
                           inputs=[self._self_mesh.id, self.x, self._cl.tri, c.obstacle_radius + 2.0 * ahead,
-                                  int(c.obstacle_cone), self._c])
+                                  int(c.obstacle_cone), self._on_surface, self._c])
             found = int(self._c.count.numpy()[0])
             if found <= self._c.point.shape[0]:
                 return found
