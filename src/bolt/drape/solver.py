@@ -73,14 +73,14 @@ class ClothConfig:
         obstacle_cone: pair an obstacle of the body's surface (a vertex that an obstacle edge
             joins and a cloth face, an obstacle edge and a cloth edge) only where the two lie along
             the collision field's normal, within 45°, or closer than 2 mm
-            (``contact_kernels.POKE_DISTANCE``).  Not the lone points (a lower layer's vertices):
-            with them too, the demo's vest came to rest through the t-shirt under it (6 pairs).  A pair's depth is measured along that
-            normal, so a body point level with a face's edge, beside it, reads as touching or
-            1-10 mm deep and throws the cloth: chatter that never comes to rest (rand_s01007:
-            84 such pairs found in one step, holding 151 mJ).  On in the rest phase and the drift
-            check (:func:`come_to_rest`), where it lets garments come to rest; off before, by
-            measurement: on throughout, 2 of the 40 corpus designs that pass without it failed
-            (docs/quality.md, *Chatter*).
+            (``contact_kernels.POKE_DISTANCE``).  A pair's depth is measured along that normal, so
+            a body point level with a face's edge, beside it, reads as touching or 1-10 mm deep
+            and throws the cloth: chatter that never comes to rest (rand_s01007: 84 such pairs
+            found in one step, holding 151 mJ).  Not the lone points (a lower layer's vertices):
+            with them too, the demo's vest came to rest through the t-shirt under it (6 pairs).
+            On in the rest phase and the drift check (:func:`rest_model`), where it lets garments
+            come to rest; off before, by measurement: on throughout, 2 of the 40 corpus designs
+            that pass without it failed (docs/quality.md, *Chatter*).
         self_stiffness: cloth–cloth penalty [N/m³].
         self_collision_scope: ``"all"`` cloth–cloth pairs, or ``"panel"``: only pairs within one
             panel (sewing, where panels must slide past each other to their seams but a

@@ -288,14 +288,16 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
     rounds = []
     settle_cfg = dataclasses.replace(cloth, edge_contact=config.edge_contact)
     clearance = contact_clearance(garment, cloth)
+    known = None  # the intersecting pairs at the positions returned, where a round counted them
     for _ in range(config.rounds):
         result = untangle(garment, settled.positions, collider=collider, clearance=clearance, fixed=fixed,
                           config=config, device=device)
         if result.pairs_before == 0:
+            known = 0
             break
         settled = ClothSolver(garment.with_vertices(result.positions), collider, settle_cfg, obstacles=obstacles,
                               device=device).run()
-        after = pairs(settled.positions)
+        known = after = pairs(settled.positions)
         rounds.append({**result.summary(), "settling_steps": settled.steps, "pairs_after_settling": after})
         if after == 0 or after >= result.pairs_before:  # done, or a round that gains nothing
             break
@@ -304,12 +306,12 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
         last = untangle(garment, positions, collider=collider, clearance=clearance, fixed=fixed, config=config,
                         device=device)
         rounds.append({"settled": False, **last.summary()})
-        positions = last.positions
+        positions, known = last.positions, last.pairs_after
     if cloth.rest_steps:
         # the rest phase (the settling stops at a few mm a step); kept only where it leaves no
         # more intersecting pairs than it found
         rest = come_to_rest(garment.with_vertices(positions), collider, cloth, obstacles=obstacles, device=device)
-        before = pairs(positions)
+        before = pairs(positions) if known is None else known
         if pairs(rest.positions) <= before:
             settled.append(rest, rest=True)
             positions = rest.positions
