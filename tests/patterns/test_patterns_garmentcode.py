@@ -486,3 +486,42 @@ def test_stitches_run_as_garmentcode_sews_them_and_pinch_no_edge():
         assert _pinched_sides(pattern) == [], spec.name
         checked += 1
     assert checked == 40
+
+
+def test_kabsch_recovers_a_rigid_motion():
+    """Closed form: points moved by a known rotation and translation give them back."""
+    from bolt.patterns.placement import _kabsch
+
+    rng = np.random.default_rng(3)
+    src = rng.normal(size=(20, 3))
+    angle = np.radians(40.0)
+    rot = np.array([[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0], [-np.sin(angle), 0.0, np.cos(angle)]])
+    dst = src @ rot.T + [0.1, -0.2, 0.3]
+    r, t = _kabsch(src, dst, np.ones(len(src)))
+    assert np.allclose(r, rot, atol=1e-9) and np.allclose(t, [0.1, -0.2, 0.3], atol=1e-9)
+
+
+def test_a_rigid_collar_is_moved_to_meet_the_neckline_it_is_sewn_to(female_body):
+    """rand_s01134's lapel backs keep GarmentCode's rotated 3D layout, made for torso pieces laid
+    out flat: placed so, their seams to the wrapped back neckline and to the lapel fronts start
+    44-53 cm open.  Moved as rigid bodies to meet the pieces they are sewn to, every one of those
+    seams starts under 20 cm open, the median under 10 cm (3 cm edges)."""
+    import bolt.patterns.placement as placement
+
+    design = "rand_s01134"
+    pattern = read_garmentcode(DATA / "corpus" / design / f"{design}_specification.json", body=female_body).pattern
+    rigid = {p.name for p in pattern.panels if p.placement.part == "rigid"}
+    assert rigid == {"left_collar_back", "right_collar_back"}
+    gaps = {}
+    for align in (False, True):
+        config = placement.PlacementConfig(align_rigid=align)
+        garment, info = mesh_pattern(pattern, edge_length=0.03, body=female_body, placement=config)
+        names = [p.name for p in pattern.panels]
+        gaps[align] = np.array([
+            np.linalg.norm(garment.vertices[s.side_a] - garment.vertices[s.side_b], axis=1).max()
+            for s in garment.seams
+            if {names[garment.vertex_panel[s.side_a[0]]], names[garment.vertex_panel[s.side_b[0]]]} & rigid])
+        assert body_penetration(female_body.vertices, female_body.faces, garment.vertices).count == 0
+    # 5 seams: each collar back to its front, to the back neckline, and the two backs together
+    assert len(gaps[True]) == 5
+    assert gaps[False].min() > 0.3 and gaps[True].max() < 0.2 and np.median(gaps[True]) < 0.1, gaps
