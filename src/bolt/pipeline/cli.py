@@ -139,7 +139,10 @@ def _load_or_report(source_spec, outfit_path, target_spec, out, config, loader):
               show_default=True, help="Output folder.")
 @click.option("--quick", is_flag=True, help="A small, fast version (two targets, coarse settings), for tests.")
 @click.option("--targets", default=None, help="Comma-separated target presets (default: the four demo targets).")
-def demo_command(out, quick, targets):
+@click.option("--quality", "quality_name", type=click.Choice(list(QUALITIES)), default=None,
+              help=f"Resolution preset: cloth edges and transfer cells (default {DEFAULT_QUALITY}, the shipped "
+                   "outfit's; another one sews the outfit at its edges first, into OUT/source-QUALITY/).")
+def demo_command(out, quick, targets, quality_name):
     """Fit the built-in outfit (t-shirt, trousers, hi-vis vest, sewn on female-average) to four
     target bodies and write a gallery, OUT/index.html.
 
@@ -148,11 +151,13 @@ def demo_command(out, quick, targets):
     ladder); one that fails goes to OUT/<target>.failed/ and the gallery marks it.
     Exit codes: 0 every character passed, 1 a stage failed, 3 bad input, 6 quality gates failed.
     """
-    from .demo import GATES_FAILED, run_demo
+    from .demo import GATES_FAILED, SHIPPED_QUALITY, run_demo
 
+    if quick and quality_name is not None:
+        raise click.UsageError("--quick fits the shipped outfit at coarse settings of its own: leave --quality out")
     names = [t.strip() for t in targets.split(",") if t.strip()] if targets else None
     try:
-        summary = run_demo(out, quick=quick, targets=names, echo=click.echo)
+        summary = run_demo(out, quick=quick, targets=names, echo=click.echo, quality=quality_name or SHIPPED_QUALITY)
     except Exception as err:  # noqa: BLE001 -- one line and an exit code
         _fail(err)
     failed = [n for n, ok in summary["status"].items() if ok != "ok"]

@@ -1,9 +1,11 @@
 """``bolt demo``: the built-in outfit on four target bodies, with a gallery.
 
-The source outfit (trousers, t-shirt, hi-vis vest sewn on ``female-average``) ships as package
-data in ``bolt/data`` (made by ``python -m bolt.pipeline.make_demo_outfit``), so the demo does
-not sew.  Each target is one :func:`~bolt.pipeline.fit.fit_character` run into
-``OUT/<target>/``; ``OUT/index.html`` shows them side by side.
+The source outfit (trousers, t-shirt, hi-vis vest sewn on ``female-average`` at 1.5 cm edges,
+the ``standard`` quality) ships as package data in ``bolt/data`` (made by ``python -m
+bolt.pipeline.make_demo_outfit``), so the demo at that quality does not sew; at ``draft`` or
+``high`` it sews the outfit at that quality's edges first, into ``OUT/source-<quality>/``.
+Each target is one :func:`~bolt.pipeline.fit.fit_character` run into ``OUT/<target>/``;
+``OUT/index.html`` shows them side by side.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..quality import DEFAULT_QUALITY
+from ..quality import quality as quality_preset
 from .fit import STAGES, FitConfig, FitError, QualityGateError, fit_character, with_overrides
 
 #: The four demo targets: obesity class 1 (a man), slim woman, child, elderly woman.
@@ -24,20 +28,28 @@ DEMO_OUTFIT = DATA / "demo-outfit.yaml"
 GATES_FAILED = "failed quality gates"
 
 
-def demo_config(quick: bool = False) -> FitConfig:
-    """The demo's settings: 2.5 cm transfer cells, 200 drape steps per layer, 640 px renders
-    (chosen so that four characters fit in 15 minutes on 2 CPU cores); ``quick``: 4 cm cells,
-    40 steps, 240 px."""
-    # the demo outfit ships sewn at 2.5 cm: draft resolution (bolt.quality), with finer cells
+#: The quality the shipped outfit is sewn at (its edges: :data:`bolt.quality.QUALITIES`).
+SHIPPED_QUALITY = DEFAULT_QUALITY
+
+
+def demo_config(quick: bool = False, quality: str = SHIPPED_QUALITY) -> FitConfig:
+    """The demo's settings: the transfer cells of ``quality`` (:mod:`bolt.quality`), 200 drape
+    steps per layer, 640 px renders; ``quick``: draft's 3 cm cells made 4 cm, 40 steps, 240 px
+    (for tests: the shipped outfit is finer than draft, which a fit takes as it is)."""
     if quick:
         config = with_overrides(FitConfig(), quality="draft", cell_size=0.04, max_steps=40, render_height=240)
     else:
-        config = with_overrides(FitConfig(), quality="draft", cell_size=0.025, max_steps=200, render_height=640)
+        config = with_overrides(FitConfig(), quality=quality, max_steps=200, render_height=640)
     return dataclasses.replace(config, usd_format="usda")
 
 
-def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, outfit: Path = DEMO_OUTFIT) -> dict:
+def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, outfit: Path = DEMO_OUTFIT,
+             quality: str = SHIPPED_QUALITY) -> dict:
     """Fit the demo outfit to each target and write ``out/index.html``.
+
+    At a ``quality`` other than :data:`SHIPPED_QUALITY` (and ``outfit`` the shipped one) the
+    outfit is first sewn at that quality's edges into ``out/source-<quality>/``
+    (:func:`bolt.pipeline.make_demo_outfit.make_demo_outfit`), and fitted from there.
 
     Each character is written atomically to ``out/<target>/``; one that fails (a stage, or the
     quality gates after the retry ladder) leaves an earlier ``out/<target>/`` as it was and goes
@@ -55,14 +67,21 @@ def run_demo(out: str | Path, *, quick: bool = False, targets=None, echo=print, 
     names = list(targets or (QUICK_TARGETS if quick else DEMO_TARGETS))
     for n in names:
         get_preset(n)  # a typo fails before any work
-    config = demo_config(quick)
+    preset = quality_preset(quality)  # and so does an unknown quality
+    config = demo_config(quick, preset.name)
+    t_start = time.perf_counter()
+    if preset.name != SHIPPED_QUALITY and Path(outfit) == DEMO_OUTFIT and not quick:
+        from .make_demo_outfit import make_demo_outfit
+
+        echo(f"sewing the demo outfit at {preset.name} quality ({preset.edge_length * 100:g} cm edges) into "
+             f"{out / f'source-{preset.name}'}/")
+        outfit = make_demo_outfit(preset.edge_length, out / f"source-{preset.name}", echo=echo)
     spec = read_outfit(outfit)
     items = load_outfit_items(outfit)
     out.mkdir(parents=True, exist_ok=True)
     echo(f"demo outfit {spec.name!r}: " + ", ".join(f"{i.garment.name} (layer {i.garment.layer}, "
                                                     f"{i.garment.vertex_count} vertices)" for i in items)
          + f", sewn on {items[0].source_spec}; targets: {', '.join(names)}")
-    t_start = time.perf_counter()
     source_renders = _render_source(out, items, config.render_height)
     status, reports = {}, {}
     for name in names:

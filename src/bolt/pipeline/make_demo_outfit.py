@@ -1,6 +1,6 @@
 """Sew the demo's source outfit onto the built-in source body and write it as package data.
 
-    python -m bolt.pipeline.make_demo_outfit [--edge-length 0.02] [--out src/bolt/data]
+    python -m bolt.pipeline.make_demo_outfit [--edge-length 0.015] [--out src/bolt/data]
 
 Each garment is sewn alone onto the body, then the three are draped together layer by layer
 (the pipeline's progressive drape through the semantic proxy), so that the source outfit is a
@@ -8,7 +8,8 @@ layered one.  Writes ``demo-<garment>.bolt.json`` per garment, ``demo-outfit.yam
 file the demo fits) and ``demo-sewing.json`` (each garment's sewing and layered-drape reports:
 penetration, intersections, seam gap, strain).
 Run it again after a change to the garment library or the sewing; ``bolt demo`` only reads the
-files.
+files, except at another ``--quality`` than the shipped one, where it sews the outfit at that
+quality's edges first (:func:`make_demo_outfit`).
 """
 
 from __future__ import annotations
@@ -19,18 +20,20 @@ from pathlib import Path
 
 import click
 
+from ..quality import DEFAULT_QUALITY, QUALITIES
+
 #: The demo outfit: (library garment, layer in the outfit).  The vest's reflective straps are
 #: decorative panels, so the demo exercises the semantic proxy (§6).
 DEMO_GARMENTS = (("trousers", 0), ("t-shirt", 1), ("hi-vis-vest", 2))
 DEMO_SOURCE = "female-average"
-DEFAULT_EDGE = 0.02
+#: The shipped outfit's edges [m]: the default quality's (``standard``, 1.5 cm).
+DEFAULT_EDGE = QUALITIES[DEFAULT_QUALITY].edge_length
 
 
-@click.command()
-@click.option("--edge-length", default=DEFAULT_EDGE, show_default=True, help="Mesh edge length [m].")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              default=Path(__file__).resolve().parent.parent / "data", show_default=True)
-def main(edge_length: float, out: Path) -> None:
+def make_demo_outfit(edge_length: float, out: Path, echo=print) -> Path:
+    """Sew the demo garments at ``edge_length`` [m] onto :data:`DEMO_SOURCE`, drape them together
+    layer by layer and write them to ``out`` (each file atomically); returns the OUTFIT file
+    ``out/demo-outfit.yaml``."""
     import dataclasses
 
     from ..bodies import make_preset
@@ -42,6 +45,7 @@ def main(edge_length: float, out: Path) -> None:
     from .outfit import OutfitEntry, OutfitSpec, write_outfit
 
     body = make_preset(DEMO_SOURCE)
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sewn_garments, reports = [], {}
     for name, layer in DEMO_GARMENTS:
@@ -61,14 +65,23 @@ def main(edge_length: float, out: Path) -> None:
         write_garment(out / file, g)
         entries.append(OutfitEntry(file=file, layer=layer, source=DEMO_SOURCE))
         reports[name].update(vertices=g.vertex_count, layered_drape=metrics)
-        click.echo(f"{name}: {g.vertex_count} vertices, sewn in {reports[name]['sew_seconds']:.1f} s; layered: "
-                   f"inside body {metrics['penetration']['count']}, lower-layer intersections "
-                   f"{sum(metrics['lower_layer_intersections'].values())}, "
-                   f"seam gap {metrics['seam_gap_max_m'] * 1000:.1f} mm")
+        echo(f"{name}: {g.vertex_count} vertices, sewn in {reports[name]['sew_seconds']:.1f} s; layered: "
+             f"inside body {metrics['penetration']['count']}, lower-layer intersections "
+             f"{sum(metrics['lower_layer_intersections'].values())}, "
+             f"seam gap {metrics['seam_gap_max_m'] * 1000:.1f} mm")
     reports["layered_drape_seconds"] = round(drape_s, 2)
     write_outfit(out / "demo-outfit.yaml", OutfitSpec(name="demo", garments=tuple(entries)))
     write_text_atomic(out / "demo-sewing.json", json.dumps(reports, indent=1, default=str))
-    click.echo(f"wrote {len(entries)} garments, demo-outfit.yaml and demo-sewing.json to {out}/")
+    echo(f"wrote {len(entries)} garments, demo-outfit.yaml and demo-sewing.json to {out}/")
+    return out / "demo-outfit.yaml"
+
+
+@click.command()
+@click.option("--edge-length", default=DEFAULT_EDGE, show_default=True, help="Mesh edge length [m].")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+              default=Path(__file__).resolve().parent.parent / "data", show_default=True)
+def main(edge_length: float, out: Path) -> None:
+    make_demo_outfit(edge_length, out, echo=click.echo)
 
 
 if __name__ == "__main__":
