@@ -19,8 +19,7 @@ up to the body before sewing:
   ellipse above the crotch.
 - ``on-panel``: a piece sewn onto the face of another (pocket, strap) sits at
   ``attach_offset`` outside its host, at its host-frame position.
-- ``rigid``: a given 4×4 transform (GarmentCode's panel translation and rotation); a collar so
-  placed is then moved, as one rigid body, to meet the wrapped pieces it is sewn to.
+- ``rigid``: a given 4×4 transform (GarmentCode's panel translation and rotation).
 
 Then every vertex is pushed out along its wrap direction until it is ``clearance`` outside the
 body (a Warp ray walk per vertex), and the radii are smoothed (an upper envelope) so the panel
@@ -75,8 +74,6 @@ class PlacementConfig:
         layer_rounds: rounds of intersection test and layering (default 12).
         max_fold_deg: neighbouring triangles folded more sharply than this [°] are smoothed
             (default 90°).
-        align_rigid: move rigid collar panels, each as one rigid body, to meet the pieces they
-            are sewn to before clearing the body (:func:`_align_rigid`; default on).
         device: Warp device for the ray walks; None = the default device.
     """
 
@@ -90,7 +87,6 @@ class PlacementConfig:
     layer_max_step: float = 0.06
     layer_rounds: int = 12
     max_fold_deg: float = 90.0
-    align_rigid: bool = True
     device: str | None = None
 
 
@@ -618,8 +614,6 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
     adj, deg = _vertex_neighbours(garment)
     radius = r0 + _smooth_push(need, adj, deg, cfg)
     positions = origin + radius[:, None] * dirs
-    if cfg.align_rigid:
-        positions = _align_rigid(positions, garment, pattern, info)
     positions = _push_out(positions, w, mesh, cfg, device)
     for _ in range(6):  # laying panels apart and clearing the body again can undo each other
         before = positions.copy()
@@ -641,70 +635,6 @@ def place(garment: Garment, pattern: Pattern, info, body: Body, *, config: Place
             break
         positions = _push_out(_smooth_around(positions, collapsed, adj, deg), everything, mesh, cfg, device)
     return garment.with_vertices(positions)
-
-
-#: The labels of the rigid panels :func:`_align_rigid` moves to meet their seams.
-ALIGNED_LABELS = frozenset({"collar"})
-
-
-def _kabsch(src: np.ndarray, dst: np.ndarray, weight: np.ndarray):
-    """The rotation R and translation t minimising sum w |R src + t - dst|² (proper: det R = 1)."""
-    w = weight / weight.sum()
-    cs, cd = w @ src, w @ dst
-    h = ((src - cs) * w[:, None]).T @ (dst - cd)
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    return r, cd - r @ cs
-
-
-def _align_rigid(positions, garment: Garment, pattern: Pattern, info, rounds: int = 4, hold: float = 0.05):
-    """Move each ``rigid`` collar panel, as one rigid body, to meet the pieces it is sewn to.
-
-    A rigid panel keeps its design's 3D transform (GarmentCode's layout), made for torso pieces
-    laid out flat in front of and behind the body; the pieces a collar is sewn to are wrapped
-    round this body, so its seams start far open (rand_s01134's lapel backs 44-53 cm from the
-    back neckline they are sewn to, rand_s01162's 21-27 cm; moved, 1-14 and 7-25 cm, and
-    rand_s01162 sews clean at its first attempt, 27 s, where it needed the second, 142 s).  The
-    rotation and translation that bring its seam vertices closest to their partners (least
-    squares, Kabsch) are applied to the whole panel; every vertex of it also pulls, ``hold`` as much in all as the
-    seam pairs, toward where it is, so that a panel sewn along one straight edge turns no more
-    than it must.  Collars sewn to each other follow their partners over ``rounds``; one with no
-    seam to a wrapped piece (directly or through such collars) stays where its transform puts it.
-
-    Only collars (:data:`ALIGNED_LABELS`): by measurement, a hood moved so (rand_s01093) put a
-    third of its vertices inside the head and sewed with 180 body crossings, and a
-    SkirtManyPanels skirt's pieces (rand_s01056), whose layout already rings the body, slid
-    5.5 cm down the hips once sewn; both sew clean as laid out."""
-    rigid = [p.name for p in pattern.panels
-             if p.placement is not None and p.placement.part == "rigid" and p.label in ALIGNED_LABELS]
-    if not rigid:
-        return positions
-    n = garment.vertex_count
-    owner = np.full(n, -1)
-    for k, name in enumerate(rigid):
-        owner[info.panel_vertices[name]] = k
-    a = np.concatenate([np.asarray(s.side_a) for s in garment.seams]) if garment.seams else np.zeros(0, int)
-    b = np.concatenate([np.asarray(s.side_b) for s in garment.seams]) if garment.seams else np.zeros(0, int)
-    pairs = np.r_[np.c_[a, b], np.c_[b, a]]
-    anchored = np.zeros(len(rigid), dtype=bool)  # sewn, directly or through other rigid panels, to a wrapped piece
-    for k in range(len(rigid)):
-        anchored[k] = ((owner[pairs[:, 0]] == k) & (owner[pairs[:, 1]] < 0)).any()
-    positions = positions.copy()
-    for _ in range(rounds):
-        for k, name in enumerate(rigid):
-            mine = pairs[(owner[pairs[:, 0]] == k) & (owner[pairs[:, 1]] != k)]
-            mine = mine[(owner[mine[:, 1]] < 0) | anchored[np.maximum(owner[mine[:, 1]], 0)]]
-            if not len(mine):
-                continue
-            anchored[k] = True
-            idx = info.panel_vertices[name]
-            src = np.r_[positions[mine[:, 0]], positions[idx]]
-            dst = np.r_[positions[mine[:, 1]], positions[idx]]
-            weight = np.r_[np.ones(len(mine)), np.full(len(idx), hold * len(mine) / len(idx))]
-            r, t = _kabsch(src, dst, weight)
-            positions[idx] = positions[idx] @ r.T + t
-    return positions
 
 
 def _collapsed_vertices(positions, garment: Garment, ratio: float = 0.01) -> np.ndarray:
