@@ -105,6 +105,22 @@ def test_strips_through_each_other_come_apart_as_their_contour_shrinks():
     assert all(b < a for a, b in zip(lengths, lengths[1:])), lengths
 
 
+def test_once_untangled_the_last_moves_go_on_to_part_the_sheets():
+    """UntangleConfig.separation: the moves that took the bump out of the sheet go on (while they
+    make no new pair), so that the settling starts from a gap its contact sees.  On the CPU the
+    positions once aliased the kernel's output, which made those moves zero: the sheet and the
+    bump's top stopped 0.5 mm apart whatever the separation (4.5 mm with it now)."""
+    g = tent_through_sheet()
+    centre = np.linalg.norm(g.vertices[:, [0, 2]], axis=1) < 1e-9
+    sheet, top = (np.flatnonzero(centre & (g.vertex_panel == k))[0] for k in (0, 1))
+    gap = {}
+    for separation in (0.0, 0.002):
+        r = untangle(g, config=UntangleConfig(separation=separation))
+        assert r.pairs_after == 0 and len(self_intersections(r.positions, g.triangles)) == 0
+        gap[separation] = r.positions[sheet, 1] - r.positions[top, 1]
+    assert 0.0 < gap[0.0] < 0.002 and gap[0.002] > gap[0.0] + 0.002, gap
+
+
 def test_untangled_cloth_is_not_moved():
     """Identity: nothing intersects, nothing moves."""
     g = tent_through_sheet(peak=-0.005)

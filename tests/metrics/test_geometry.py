@@ -83,6 +83,35 @@ def test_self_intersections_of_a_crumpled_sheet_match_libigl(seed):
     assert np.array_equal(ours, ref[np.lexsort((ref[:, 1], ref[:, 0]))])
 
 
+@pytest.mark.parametrize("seed", [5, 6])
+def test_an_incremental_query_finds_what_a_whole_one_finds(seed):
+    """A crumpled sheet whose vertices move a few at a time (as the untangling moves them): the
+    refit BVH queried for the moved triangles only, the pairs of the others kept, gives exactly
+    the pairs of a whole query from a new tree, against libigl too, with itself and with a fixed
+    mesh; a whole move of every vertex as well."""
+    from bolt.metrics.geometry import StaticMesh
+
+    rng = np.random.default_rng(seed)
+    v, f = grid_sheet(12)
+    v = v + rng.normal(0, 0.06, v.shape)
+    other, of = grid_sheet(8)
+    fixed = StaticMesh(other + rng.normal(0, 0.05, other.shape) + [0.0, 0.0, 0.1], of)
+    mine = StaticMesh(v, f)
+    own, cross = mine.self_intersections(), fixed.intersections(v, f)
+    for k in (3, 12, 40, len(v)):
+        moved = np.zeros(len(v), bool)
+        moved[rng.choice(len(v), k, replace=False)] = True
+        v = v.copy()
+        v[moved] += rng.normal(0, 0.03, (k, 3))
+        own = mine.refit(v).self_intersections(previous=own, moved=moved)
+        cross = fixed.intersections(v, f, previous=cross, moved=moved)
+        assert np.array_equal(own, self_intersections(v, f))
+        assert np.array_equal(cross, mesh_intersections(v, f, fixed.vertices, fixed.faces))
+        ref = np.sort(igl_pairs(igl.predicates.find_self_intersections(v, f)), axis=1)
+        assert np.array_equal(own, ref[np.lexsort((ref[:, 1], ref[:, 0]))])
+    assert len(own) > 50 and len(cross) > 5
+
+
 def test_triangles_joined_by_a_seam_count_as_the_welded_mesh():
     tube = tube_garment()
     group = tube.seam_group_of

@@ -30,7 +30,6 @@ import scipy.sparse as sp
 import warp as wp
 from scipy.sparse import csgraph
 
-from ..metrics import self_intersections
 from ..metrics.geometry import StaticMesh
 from ..model import BoltInputError, Garment
 from . import untangle_kernels
@@ -133,7 +132,8 @@ def untangle(
     moved = wp.zeros(V, dtype=int, device=device)
     step = wp.float64(config.step)
 
-    own, others = _intersections(x, tri, group, fixed, device)
+    mine = StaticMesh(x, tri, group=group, device=device)  # its BVH refit as it moves
+    own, others = _intersections(x, mine, fixed)
     before = len(own) + sum(len(o) for o in others)
     left, iterations = before, 0
     graph = _Graph(garment)
@@ -163,7 +163,7 @@ def untangle(
                       outputs=[grad, grad])
         wp.launch(untangle_kernels.icm_apply_kernel, dim=V, device=device, inputs=[w_x, w_group, move, grad, step],
                   outputs=[y, moved])
-        new = y.numpy()
+        new = y.numpy().copy()  # on the CPU numpy() is a view of y, which the next iteration writes
         if collider is not None:
             # only the vertices that moved can have come too close: the field is queried at those
             # (querying all of them was a third of the untangling's time)
@@ -175,14 +175,15 @@ def untangle(
                 new[mv[out]] += normal[out] * gap[out].astype(np.float64)[:, None]
         last, x = new - x, new
         iterations += 1
-        own, others = _intersections(x, tri, group, fixed, device)
+        # only the triangles of the few vertices that moved are queried again
+        own, others = _intersections(x, mine, fixed, previous=(own, others), moved=(last != 0).any(axis=1))
         left = len(own) + sum(len(o) for o in others)
     if before and not left:
         # the last moves part the sheets only just: carry them on so that the cloth settles
         # from a gap contact can see, as long as no new pair appears
         for _ in range(int(np.ceil(config.separation / config.step))):
             ahead = x + last
-            own, others = _intersections(ahead, tri, group, fixed, device)
+            own, others = _intersections(ahead, mine, fixed)
             if len(own) or any(len(o) for o in others):
                 break
             if collider is not None:
@@ -194,11 +195,16 @@ def untangle(
     return UntangleResult(x, before, left, iterations, time.perf_counter() - t0)
 
 
-def _intersections(x, tri, group, fixed, device):
-    """Intersecting triangle pairs of the garment (x, tri; seam ``group`` per vertex) with itself,
-    and with each of the ``fixed`` meshes (:class:`bolt.metrics.geometry.StaticMesh`)."""
-    own = self_intersections(x, tri, vertex_group=group, device=device)
-    return own, [f.intersections(x, tri) for f in fixed]
+def _intersections(x, mine, fixed, previous=None, moved=None):
+    """Intersecting triangle pairs of the garment at ``x`` with itself (``mine``: its
+    :class:`bolt.metrics.geometry.StaticMesh`, refit to ``x``), and with each of the ``fixed``
+    meshes; incremental from the ``previous`` (own, others) where only the vertices ``moved``
+    (a mask) changed since."""
+    if previous is None:
+        return mine.refit(x).self_intersections(), [f.intersections(x, mine.faces) for f in fixed]
+    own, others = previous
+    own = mine.refit(x).self_intersections(previous=own, moved=moved)
+    return own, [f.intersections(x, mine.faces, previous=o, moved=moved) for f, o in zip(fixed, others)]
 
 
 class _Graph:
@@ -280,9 +286,13 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
     Returns the last settling run (the rest phase appended), one summary per round (empty when
     nothing intersected) and the final positions."""
     static = [StaticMesh(v, f, device=device) for v, f in fixed]
+    mine = None
 
     def pairs(x) -> int:
-        own, others = _intersections(x, garment.triangles, garment.seam_group_of, static, device)
+        nonlocal mine
+        if mine is None:
+            mine = StaticMesh(x, garment.triangles, group=garment.seam_group_of, device=device)
+        own, others = _intersections(x, mine, static)
         return len(own) + sum(len(o) for o in others)
 
     rounds = []

@@ -60,8 +60,9 @@ def body_penetration(body_vertices: np.ndarray, body_faces: np.ndarray, points: 
 
 
 class StaticMesh:
-    """A mesh that does not move (a body, a lower layer) with its BVH built once, for many
-    intersection queries against moving meshes (:meth:`intersections`)."""
+    """A mesh with its BVH built once, for many intersection queries: one that does not move (a
+    body, a lower layer) against moving meshes (:meth:`intersections`), or one that moves a
+    little between queries of itself (:meth:`refit`, :meth:`self_intersections`)."""
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, group: np.ndarray | None = None, device=None):
         self.device = _device(device)
@@ -75,38 +76,93 @@ class StaticMesh:
             if len(self.faces) else None
         self.tp = wp.array(self.vertices, dtype=wp.vec3d, device=d)
         self.tt = wp.array(self.faces, dtype=wp.vec3i, device=d)
-        group = np.zeros(len(self.vertices)) if group is None else group  # seam group per vertex
-        self.tg = wp.array(np.asarray(group, np.int32), dtype=wp.int32, device=d)
+        # seam group per vertex (each its own by default), for queries of the mesh with itself
+        self.group = np.arange(len(self.vertices), dtype=np.int32) if group is None else np.asarray(group, np.int32)
+        self.tg = wp.array(self.group, dtype=wp.int32, device=d)
 
-    def intersections(self, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-        """Intersecting triangle pairs (face of the given mesh, face of this one), shape [n, 2]."""
-        return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, 0)
+    def intersections(self, vertices: np.ndarray, faces: np.ndarray, *, previous: np.ndarray | None = None,
+                      moved: np.ndarray | None = None) -> np.ndarray:
+        """Intersecting triangle pairs (face of the given mesh, face of this one), shape [n, 2].
+
+        ``previous`` (this call's result before the given mesh's vertices ``moved``, a mask)
+        makes it incremental: only the faces with a moved vertex are queried, the pairs of the
+        others are kept; the result is the same as a whole query's."""
+        faces = np.asarray(faces, np.int32).reshape(-1, 3)
+        if previous is None or moved is None:
+            return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, 0)
+        dirty = np.asarray(moved, bool)[faces].any(axis=1)
+        kept = previous[~dirty[previous[:, 0]]]
+        found = _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, 0, query=np.flatnonzero(dirty))
+        return _sorted_pairs(np.concatenate([kept, found]))
+
+    def refit(self, vertices: np.ndarray) -> StaticMesh:
+        """Move the mesh to ``vertices`` (same faces) for the next queries: the BVH keeps its
+        tree and only its boxes are refit (Warp's ``Bvh.refit``), for a mesh queried again and
+        again as it moves a little (the untangling's garment: building the tree anew each
+        iteration was an eighth of a sewing's time).  The pairs found are the same as with a tree
+        built at ``vertices``; only the query's speed depends on how far the mesh has moved."""
+        self.vertices = np.asarray(vertices, np.float64)
+        if self.bvh is not None:
+            tri = self.vertices[self.faces]
+            pad = 1e-6
+            self.bvh.lowers.assign((tri.min(axis=1) - pad).astype(np.float32))
+            self.bvh.uppers.assign((tri.max(axis=1) + pad).astype(np.float32))
+            self.bvh.refit()
+        self.tp.assign(self.vertices)
+        return self
+
+    def self_intersections(self, *, previous: np.ndarray | None = None, moved: np.ndarray | None = None) -> np.ndarray:
+        """Intersecting triangle pairs (i < j) within this mesh at its vertices, welded by its
+        groups as :func:`self_intersections` has it (``sewn=True``), shape [n, 2].
+
+        ``previous`` (the pairs before the vertices ``moved``, a mask, and the mesh was refit)
+        makes it incremental: only the triangles with a moved vertex are queried, against every
+        triangle; pairs of two unmoved ones are kept.  The result is the same as a whole query's
+        (the untangling moves a few vertices an iteration: a whole query each time was most of
+        its time)."""
+        if previous is None or moved is None:
+            return _triangle_pairs(self.vertices, self.faces, self.group, self, 1)
+        dirty = np.asarray(moved, bool)[self.faces].any(axis=1)
+        kept = previous[~(dirty[previous[:, 0]] | dirty[previous[:, 1]])]
+        found = _triangle_pairs(self.vertices, self.faces, self.group, self, 1, query=np.flatnonzero(dirty),
+                                queried=dirty)
+        return _sorted_pairs(np.concatenate([kept, found]))
 
 
-def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: int) -> np.ndarray:
+def _sorted_pairs(pairs: np.ndarray) -> np.ndarray:
+    pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
+
+
+def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: int, *, query: np.ndarray | None = None,
+                    queried: np.ndarray | None = None) -> np.ndarray:
+    """The intersecting pairs of the query faces ``query`` (default all of ``fa``) with ``static``;
+    with ``same`` (one mesh), ``queried`` flags the faces that are queried (default all)."""
     device = static.device
     pa = np.asarray(pa, np.float64)
     fa = np.asarray(fa, np.int32).reshape(-1, 3)
-    if len(fa) == 0 or len(static.faces) == 0:
+    query = np.arange(len(fa), dtype=np.int32) if query is None else np.asarray(query, np.int32)
+    if len(query) == 0 or len(static.faces) == 0:
         return np.zeros((0, 2), dtype=np.int64)
+    queried = np.ones(len(fa), np.int32) if queried is None else np.asarray(queried, np.int32)
     bvh = static.bvh
     arrays = dict(
         qp=wp.array(pa, dtype=wp.vec3d, device=device), qt=wp.array(fa, dtype=wp.vec3i, device=device),
         qg=wp.array(np.asarray(ga, np.int32), dtype=wp.int32, device=device),
         tp=static.tp, tt=static.tt, tg=static.tg,
+        qi=wp.array(query, dtype=wp.int32, device=device), qd=wp.array(queried, dtype=wp.int32, device=device),
     )
-    capacity = max(1024, len(fa))
+    capacity = max(1024, len(query))
     while True:
         count = wp.zeros(1, dtype=wp.int32, device=device)
         pairs = wp.zeros(capacity, dtype=wp.vec2i, device=device)
-        wp.launch(kernels.triangle_pairs_kernel, dim=len(fa),
+        wp.launch(kernels.triangle_pairs_kernel, dim=len(query),
                   inputs=[bvh.id, arrays["qp"], arrays["qt"], arrays["qg"], arrays["tp"], arrays["tt"], arrays["tg"],
-                          same, capacity],
+                          same, arrays["qi"], arrays["qd"], capacity],
                   outputs=[count, pairs], device=device)
         n = int(count.numpy()[0])
         if n <= capacity:
-            out = pairs.numpy()[:n].astype(np.int64)
-            return out[np.lexsort((out[:, 1], out[:, 0]))] if n else out.reshape(0, 2)
+            return _sorted_pairs(pairs.numpy()[:n])
         capacity = n
 
 

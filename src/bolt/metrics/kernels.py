@@ -118,20 +118,25 @@ def triangle_pairs_kernel(
     tree_tris: wp.array(dtype=wp.vec3i),
     tree_group: wp.array(dtype=wp.int32),
     same_mesh: int,
+    query_index: wp.array(dtype=wp.int32),
+    queried: wp.array(dtype=wp.int32),
     capacity: int,
     # outputs
     count: wp.array(dtype=wp.int32),
     pairs: wp.array(dtype=wp.vec2i),
 ):
-    """Intersecting (query, tree) triangle pairs.
+    """Intersecting (query, tree) triangle pairs, for the query triangles ``query_index`` (one per
+    thread).
 
-    With ``same_mesh`` only pairs j > i are tested, and the vertex groups (a vertex, or the
-    vertices joined by a seam) decide how: pairs sharing two or three groups (an edge) are
-    skipped; pairs sharing one meet there, so they intersect only where the edge opposite that
-    corner in one crosses the other (what libigl tests for a shared vertex).  With
-    ``same_mesh`` = 2 every pair sharing a group is skipped (seams still open).
+    With ``same_mesh`` (query and tree one mesh) a pair is tested once: a tree triangle j that is
+    queried too (``queried[j]``) only for j > i, one that is not for any j != i, and the pair is
+    written (smaller, larger); the vertex groups (a vertex, or the vertices joined by a seam)
+    decide how: pairs sharing two or three groups (an edge) are skipped; pairs sharing one meet
+    there, so they intersect only where the edge opposite that corner in one crosses the other
+    (what libigl tests for a shared vertex).  With ``same_mesh`` = 2 every pair sharing a group
+    is skipped (seams still open).
     """
-    i = wp.tid()
+    i = query_index[wp.tid()]
     t = query_tris[i]
     a0 = query_points[t[0]]
     a1 = query_points[t[1]]
@@ -144,7 +149,7 @@ def triangle_pairs_kernel(
     query = wp.bvh_query_aabb(bvh, lo - pad, hi + pad)
     j = int(0)
     while wp.bvh_query_next(query, j):
-        if same_mesh != 0 and j <= i:
+        if same_mesh != 0 and (j == i or (j < i and queried[j] != 0)):
             continue
         s = tree_tris[j]
         b0 = tree_points[s[0]]
@@ -167,4 +172,7 @@ def triangle_pairs_kernel(
         if hit:
             slot = wp.atomic_add(count, 0, 1)
             if slot < capacity:
-                pairs[slot] = wp.vec2i(i, j)
+                if same_mesh != 0 and j < i:
+                    pairs[slot] = wp.vec2i(j, i)
+                else:
+                    pairs[slot] = wp.vec2i(i, j)
