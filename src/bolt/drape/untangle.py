@@ -48,8 +48,14 @@ class UntangleConfig:
         rounds: untangle–settle rounds while intersections remain after settling (0: off) [-].
         edge_contact: the solver's edge contact while settling after a round.
         separation: once no pair is left, the last moves go on (while they make no new pair)
-            until the sheets they parted are this far apart [m], so that the settling starts
-            from a gap its contact sees.
+            for this distance [m], so that the settling starts from a gap its contact sees
+            (default 0: off).  Until now they were zero on the CPU (the positions were a view
+            of the kernel's output, which the next iteration overwrote) and every measurement
+            was made without them.  Working, 2 mm on the GarmentCode corpus (1.5 cm,
+            female-average) kept the rest phase of 3 more designs (29 of 40 at rest) with the
+            same 33 clean, but two fits at 5 cm edges then failed their tests (a vest's waist
+            3.1 cm from its place; a vest 1.7 cm narrower on a slimmer body, not 2 cm), so it
+            stays off until it is measured on the fits too.
 
     The rounds stop early when a round and its settling leave at least as many pairs as the
     round started with: what is left is a knot the moves do not undo, and more rounds only cost
@@ -62,7 +68,7 @@ class UntangleConfig:
     max_iterations: int = 200
     rounds: int = 3
     edge_contact: str = "all"
-    separation: float = 0.002
+    separation: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.step > 0.0:
