@@ -292,12 +292,9 @@ def untangle_and_settle(garment: Garment, settled, collider: CollisionField, clo
     Returns the last settling run (the rest phase appended), one summary per round (empty when
     nothing intersected) and the final positions."""
     static = [StaticMesh(v, f, device=device) for v, f in fixed]
-    mine = None
+    mine = StaticMesh(settled.positions, garment.triangles, group=garment.seam_group_of, device=device)
 
     def pairs(x) -> int:
-        nonlocal mine
-        if mine is None:
-            mine = StaticMesh(x, garment.triangles, group=garment.seam_group_of, device=device)
         own, others = _intersections(x, mine, static)
         return len(own) + sum(len(o) for o in others)
 

@@ -68,17 +68,23 @@ class StaticMesh:
         self.device = _device(device)
         self.vertices = np.asarray(vertices, np.float64)
         self.faces = np.asarray(faces, np.int32).reshape(-1, 3)
-        tri = self.vertices[self.faces]
-        pad = 1e-6
         d = self.device
-        self.bvh = wp.Bvh(wp.array((tri.min(axis=1) - pad).astype(np.float32), dtype=wp.vec3, device=d),
-                          wp.array((tri.max(axis=1) + pad).astype(np.float32), dtype=wp.vec3, device=d)) \
-            if len(self.faces) else None
+        if len(self.faces):
+            lowers, uppers = self._bounds()
+            self.bvh = wp.Bvh(wp.array(lowers, dtype=wp.vec3, device=d), wp.array(uppers, dtype=wp.vec3, device=d))
+        else:
+            self.bvh = None
         self.tp = wp.array(self.vertices, dtype=wp.vec3d, device=d)
         self.tt = wp.array(self.faces, dtype=wp.vec3i, device=d)
         # seam group per vertex (each its own by default), for queries of the mesh with itself
         self.group = np.arange(len(self.vertices), dtype=np.int32) if group is None else np.asarray(group, np.int32)
         self.tg = wp.array(self.group, dtype=wp.int32, device=d)
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each face's box (lower and upper corners, padded) at the current vertices, float32."""
+        tri = self.vertices[self.faces]
+        pad = 1e-6
+        return (tri.min(axis=1) - pad).astype(np.float32), (tri.max(axis=1) + pad).astype(np.float32)
 
     def intersections(self, vertices: np.ndarray, faces: np.ndarray, *, previous: np.ndarray | None = None,
                       moved: np.ndarray | None = None) -> np.ndarray:
@@ -88,11 +94,14 @@ class StaticMesh:
         makes it incremental: only the faces with a moved vertex are queried, the pairs of the
         others are kept; the result is the same as a whole query's."""
         faces = np.asarray(faces, np.int32).reshape(-1, 3)
+        d = self.device
+        mesh = (wp.array(np.asarray(vertices, np.float64), dtype=wp.vec3d, device=d),
+                wp.array(faces, dtype=wp.vec3i, device=d), wp.zeros(len(vertices), dtype=wp.int32, device=d))
         if previous is None or moved is None:
-            return _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, 0)
+            return _triangle_pairs(mesh, len(faces), self, 0)
         dirty = np.asarray(moved, bool)[faces].any(axis=1)
         kept = previous[~dirty[previous[:, 0]]]
-        found = _triangle_pairs(vertices, faces, np.zeros(len(vertices)), self, 0, query=np.flatnonzero(dirty))
+        found = _triangle_pairs(mesh, len(faces), self, 0, query=np.flatnonzero(dirty))
         return _sorted_pairs(np.concatenate([kept, found]))
 
     def refit(self, vertices: np.ndarray) -> StaticMesh:
@@ -103,29 +112,29 @@ class StaticMesh:
         built at ``vertices``; only the query's speed depends on how far the mesh has moved."""
         self.vertices = np.asarray(vertices, np.float64)
         if self.bvh is not None:
-            tri = self.vertices[self.faces]
-            pad = 1e-6
-            self.bvh.lowers.assign((tri.min(axis=1) - pad).astype(np.float32))
-            self.bvh.uppers.assign((tri.max(axis=1) + pad).astype(np.float32))
+            lowers, uppers = self._bounds()
+            self.bvh.lowers.assign(lowers)
+            self.bvh.uppers.assign(uppers)
             self.bvh.refit()
         self.tp.assign(self.vertices)
         return self
 
-    def self_intersections(self, *, previous: np.ndarray | None = None, moved: np.ndarray | None = None) -> np.ndarray:
+    def self_intersections(self, *, sewn: bool = True, previous: np.ndarray | None = None,
+                           moved: np.ndarray | None = None) -> np.ndarray:
         """Intersecting triangle pairs (i < j) within this mesh at its vertices, welded by its
-        groups as :func:`self_intersections` has it (``sewn=True``), shape [n, 2].
+        groups as :func:`self_intersections` has it, shape [n, 2].
 
         ``previous`` (the pairs before the vertices ``moved``, a mask, and the mesh was refit)
         makes it incremental: only the triangles with a moved vertex are queried, against every
         triangle; pairs of two unmoved ones are kept.  The result is the same as a whole query's
         (the untangling moves a few vertices an iteration: a whole query each time was most of
         its time)."""
+        mesh, same = (self.tp, self.tt, self.tg), 1 if sewn else 2  # queried against itself: no copies
         if previous is None or moved is None:
-            return _triangle_pairs(self.vertices, self.faces, self.group, self, 1)
+            return _triangle_pairs(mesh, len(self.faces), self, same)
         dirty = np.asarray(moved, bool)[self.faces].any(axis=1)
         kept = previous[~(dirty[previous[:, 0]] | dirty[previous[:, 1]])]
-        found = _triangle_pairs(self.vertices, self.faces, self.group, self, 1, query=np.flatnonzero(dirty),
-                                queried=dirty)
+        found = _triangle_pairs(mesh, len(self.faces), self, same, query=np.flatnonzero(dirty), queried=dirty)
         return _sorted_pairs(np.concatenate([kept, found]))
 
 
@@ -134,31 +143,24 @@ def _sorted_pairs(pairs: np.ndarray) -> np.ndarray:
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
 
 
-def _triangle_pairs(pa, fa, ga, static: StaticMesh, same: int, *, query: np.ndarray | None = None,
+def _triangle_pairs(mesh, n_faces: int, static: StaticMesh, same: int, *, query: np.ndarray | None = None,
                     queried: np.ndarray | None = None) -> np.ndarray:
-    """The intersecting pairs of the query faces ``query`` (default all of ``fa``) with ``static``;
-    with ``same`` (one mesh), ``queried`` flags the faces that are queried (default all)."""
+    """The intersecting pairs of ``mesh``'s faces ``query`` (default all ``n_faces``) with
+    ``static``; ``mesh`` is (points, triangles, vertex groups) as Warp arrays.  With ``same`` (one
+    mesh), ``queried`` flags the faces that are queried (default all)."""
     device = static.device
-    pa = np.asarray(pa, np.float64)
-    fa = np.asarray(fa, np.int32).reshape(-1, 3)
-    query = np.arange(len(fa), dtype=np.int32) if query is None else np.asarray(query, np.int32)
+    query = np.arange(n_faces, dtype=np.int32) if query is None else np.asarray(query, np.int32)
     if len(query) == 0 or len(static.faces) == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    queried = np.ones(len(fa), np.int32) if queried is None else np.asarray(queried, np.int32)
-    bvh = static.bvh
-    arrays = dict(
-        qp=wp.array(pa, dtype=wp.vec3d, device=device), qt=wp.array(fa, dtype=wp.vec3i, device=device),
-        qg=wp.array(np.asarray(ga, np.int32), dtype=wp.int32, device=device),
-        tp=static.tp, tt=static.tt, tg=static.tg,
-        qi=wp.array(query, dtype=wp.int32, device=device), qd=wp.array(queried, dtype=wp.int32, device=device),
-    )
+    queried = np.ones(n_faces, np.int32) if queried is None else np.asarray(queried, np.int32)
+    qi = wp.array(query, dtype=wp.int32, device=device)
+    qd = wp.array(queried, dtype=wp.int32, device=device)
     capacity = max(1024, len(query))
     while True:
         count = wp.zeros(1, dtype=wp.int32, device=device)
         pairs = wp.zeros(capacity, dtype=wp.vec2i, device=device)
         wp.launch(kernels.triangle_pairs_kernel, dim=len(query),
-                  inputs=[bvh.id, arrays["qp"], arrays["qt"], arrays["qg"], arrays["tp"], arrays["tt"], arrays["tg"],
-                          same, arrays["qi"], arrays["qd"], capacity],
+                  inputs=[static.bvh.id, *mesh, static.tp, static.tt, static.tg, same, qi, qd, capacity],
                   outputs=[count, pairs], device=device)
         n = int(count.numpy()[0])
         if n <= capacity:
@@ -178,9 +180,7 @@ def self_intersections(vertices: np.ndarray, faces: np.ndarray, *, vertex_group:
     sewing will join, not a fold.  Coplanar overlapping pairs are not reported (cloth triangles
     are never exactly coplanar).
     """
-    group = np.arange(len(vertices)) if vertex_group is None else np.asarray(vertex_group)
-    return _triangle_pairs(vertices, faces, group, StaticMesh(vertices, faces, group=group, device=device),
-                           1 if sewn else 2)
+    return StaticMesh(vertices, faces, group=vertex_group, device=device).self_intersections(sewn=sewn)
 
 
 def mesh_intersections(vertices_a, faces_a, vertices_b, faces_b, *, device=None) -> np.ndarray:
